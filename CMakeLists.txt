@@ -1,0 +1,69 @@
+# SPDX-License-Identifier: MIT
+cmake_minimum_required(VERSION 3.25)
+project(gmf VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+
+option(GMF_BUILD_TESTS "Build the test suite" ON)
+option(GMF_BUILD_BENCH "Build the benchmarks" ON)
+option(GMF_BUILD_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nanoflann REQUIRED)
+find_package(Open3D REQUIRED)          # no version argument: its ConfigVersion wants an exact match
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(PNG REQUIRED)
+find_package(JPEG REQUIRED)
+find_package(Threads REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+# tcmalloc: glibc serves big blocks with fresh mmap, which costs ~150 ms per 100 MB on the target VMs.
+find_library(GMF_TCMALLOC NAMES tcmalloc_minimal libtcmalloc_minimal.so.4
+             PATHS /usr/lib/x86_64-linux-gnu)
+
+include(cmake/warnings.cmake)
+
+# gmf_core: everything that does not need LibTorch (docs/style.md): fast to build, used by the
+# fuzzers and the classical pipeline.
+file(GLOB_RECURSE GMF_CORE_SOURCES CONFIGURE_DEPENDS
+     ${PROJECT_SOURCE_DIR}/src/gmf/core/*.cpp
+     ${PROJECT_SOURCE_DIR}/src/gmf/io/*.cpp
+     ${PROJECT_SOURCE_DIR}/src/gmf/geometry/*.cpp
+     ${PROJECT_SOURCE_DIR}/src/gmf/correspondence/*.cpp
+     ${PROJECT_SOURCE_DIR}/src/gmf/data/*.cpp
+     ${PROJECT_SOURCE_DIR}/src/gmf/estimators/*.cpp
+     ${PROJECT_SOURCE_DIR}/src/gmf/evaluation/*.cpp
+     ${PROJECT_SOURCE_DIR}/src/gmf/pipeline/*.cpp)
+list(FILTER GMF_CORE_SOURCES EXCLUDE REGEX "_torch\\.cpp$")
+add_library(gmf_core STATIC ${GMF_CORE_SOURCES})
+target_include_directories(gmf_core PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(gmf_core
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads OpenMP::OpenMP_CXX
+  PRIVATE Open3D::Open3D nanoflann::nanoflann PNG::PNG JPEG::JPEG)
+gmf_warnings(gmf_core)
+
+add_executable(gmf ${PROJECT_SOURCE_DIR}/apps/gmf/main.cpp)
+file(GLOB GMF_APP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/apps/gmf/cmd_*.cpp)
+target_sources(gmf PRIVATE ${GMF_APP_SOURCES})
+target_link_libraries(gmf PRIVATE gmf_core CLI11::CLI11)
+if(GMF_TCMALLOC)
+  target_link_libraries(gmf PRIVATE ${GMF_TCMALLOC})
+endif()
+gmf_warnings(gmf)
+
+if(GMF_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(GMF_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(GMF_BUILD_FUZZ)
+  add_subdirectory(fuzz)
+endif()
