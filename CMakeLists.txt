@@ -13,6 +13,7 @@ endif()
 option(GMF_BUILD_TESTS "Build the test suite" ON)
 option(GMF_BUILD_BENCH "Build the benchmarks" ON)
 option(GMF_BUILD_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+option(GMF_WITH_TORCH "Build the learned models (LibTorch)" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nanoflann REQUIRED)
@@ -56,6 +57,11 @@ if(GMF_TCMALLOC)
   target_link_libraries(gmf PRIVATE ${GMF_TCMALLOC})
 endif()
 gmf_warnings(gmf)
+
+# gmf_torch: models/, training/ and *_torch.cpp files (docs/style.md); see cmake/gmf_torch.cmake.
+if(GMF_WITH_TORCH)
+  include(cmake/gmf_torch.cmake)
+endif()
 
 if(GMF_BUILD_TESTS)
   enable_testing()

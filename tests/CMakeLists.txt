@@ -4,7 +4,7 @@ include(GoogleTest)
 
 # gmf_tests: every torch-free test, mirroring src/gmf (tests/<area>/<file>_test.cpp).
 file(GLOB_RECURSE GMF_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
-list(FILTER GMF_TEST_SOURCES EXCLUDE REGEX "_torch_test\\.cpp$")
+list(FILTER GMF_TEST_SOURCES EXCLUDE REGEX "(_torch_test\\.cpp|/models/.*|/training/.*)$")
 add_executable(gmf_tests ${GMF_TEST_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/test_data.cpp)
 target_include_directories(gmf_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(gmf_tests PRIVATE gmf_core GTest::gtest_main GTest::gmock)
@@ -13,3 +13,9 @@ target_compile_definitions(gmf_tests PRIVATE
   GMF_BINARY="$<TARGET_FILE:gmf>")
 add_dependencies(gmf_tests gmf)
 gtest_discover_tests(gmf_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# gmf_torch_tests: every torch-linked test in one binary (a torch executable takes ~0.8 s and
+# 160 MB just to start). Defined in cmake/gmf_torch.cmake's tests part.
+if(GMF_WITH_TORCH)
+  include(${PROJECT_SOURCE_DIR}/cmake/gmf_torch_tests.cmake)
+endif()

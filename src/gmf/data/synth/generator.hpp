@@ -1,0 +1,65 @@
+// SPDX-License-Identifier: MIT
+// `gmf synth`: the built-in multimodal dataset in the 3DMatch layout (our training set and the demo
+// data, since no public dataset can be downloaded here). Each scene is a procedural room; a camera
+// path through it gives fragments fused from a few RGB-D frames, each expressed in its first
+// frame's camera (like 3DMatch), with that frame's colour image, depth image and pose. Pairs with
+// overlap > 30% form the 3DMatch-like benchmark, 10-30% the 3DLoMatch-like one.
+//
+// OUT/dataset.json
+// OUT/<split>/fragments/<scene>/cloud_bin_<k>.{ply,color.png,depth.png,pose.txt}
+// OUT/<split>/fragments/<scene>/camera-intrinsics.txt
+// OUT/<split>/benchmarks/{3DMatch,3DLoMatch}/<scene>/{gt.log,gt.info,gt_overlap.log,pairs.csv}
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+
+#include "gmf/data/synth/scene.hpp"
+#include "gmf/data/synth/sensor.hpp"
+
+namespace gmf::data {
+
+struct SynthOptions {
+    int scenes = 12;  // split into train/val/test by scene
+    int fragments_per_scene = 16;
+    int frames_per_fragment = 6;  // 3DMatch fuses 50; a few suffice to fill holes and average noise
+    int width = 320;  // image size; fx = fy = 585 * width / 640, principal point centred
+    int height = 240;
+    double voxel_size = 0.02;  // m: spacing of the written fragments
+    std::uint64_t seed = 0;
+    double train_fraction = 0.7;  // test gets 1 - train - val; with >= 3 scenes every split whose
+    double val_fraction = 0.15;   // fraction is > 0 gets at least one scene
+
+    // Difficulty knobs (docs/synth.md has the calibration behind the defaults).
+    double fragment_step_deg = 24.0;  // path angle between consecutive fragments' first frames
+    double frame_step_deg = 2.0;      // path angle between frames of one fragment
+    double fragment_extent = 3.0;     // m: crop volume of a fragment (3DMatch: 3 m)
+    double pose_jitter_m = 0.002;     // m: per-frame fusion drift (translation sigma)
+    double pose_jitter_deg = 0.1;     // deg: per-frame fusion drift (rotation sigma)
+    double overlap_radius = 0.03;     // m: neighbour radius of the overlap ratio
+    double repeated_min_area = 0.08;  // m^2: visible area that makes an instance count as seen
+    synth::SceneOptions scene;        // room contents: clutter, repeated rows
+    synth::SensorOptions sensor;      // depth noise, dropout, range, colour noise
+
+    int threads = 0;  // OpenMP threads over scenes; 0 = OpenMP's default
+
+    // Throws InvalidArgument naming the field and its value.
+    void validate() const;
+};
+
+struct SynthSummary {
+    int scenes = 0;
+    int fragments = 0;
+    int pairs_3dmatch = 0;    // overlap > 0.3
+    int pairs_3dlomatch = 0;  // 0.1 < overlap <= 0.3
+    int repeated_pairs = 0;   // pairs of either benchmark flagged "repeated"
+    double seconds = 0.0;
+};
+
+// Writes the dataset under `out` (created if missing; existing files are replaced atomically).
+// Deterministic in options.seed: scene k draws from Rng(seed).fork(k) whatever the thread count.
+// A progress bar over fragments goes to stderr when `progress` is set.
+SynthSummary generate_synthetic_dataset(const std::filesystem::path& out,
+                                        const SynthOptions& options, bool progress = true);
+
+}  // namespace gmf::data

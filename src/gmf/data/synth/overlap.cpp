@@ -1,0 +1,88 @@
+// SPDX-License-Identifier: MIT
+#include "gmf/data/synth/overlap.hpp"
+
+#include <algorithm>
+
+#include "gmf/core/transform.hpp"
+
+namespace gmf::data::synth {
+
+namespace {
+
+// Fraction of `from` points (mapped by T) with a `to` point within radius; the indices of those
+// points when `hits` is non-null.
+double covered(const PointCloud& from, const geometry::KDTree3& to, const Eigen::Matrix4d& T,
+               double radius, std::vector<std::size_t>* hits) {
+    if (from.empty() || to.size() == 0) return 0.0;
+    const double r2 = radius * radius;
+    std::size_t n = 0;
+    for (std::size_t k = 0; k < from.size(); ++k) {
+        double d2 = 0.0;
+        to.nearest(apply(T, from.points[k]), &d2);
+        if (d2 <= r2) {
+            ++n;
+            if (hits) hits->push_back(k);
+        }
+    }
+    return double(n) / double(from.size());
+}
+
+}  // namespace
+
+PairOverlap compute_overlap(const PointCloud& cloud_i, const geometry::KDTree3& tree_i,
+                            const PointCloud& cloud_j, const geometry::KDTree3& tree_j,
+                            const Eigen::Matrix4d& T_i_j, double radius) {
+    PairOverlap o;
+    o.ratio_j = covered(cloud_j, tree_i, T_i_j, radius, nullptr);
+    o.ratio_i = covered(cloud_i, tree_j, inverse_rigid(T_i_j), radius, &o.overlap_i);
+    o.overlap = std::min(o.ratio_i, o.ratio_j);
+    return o;
+}
+
+Matrix6d information_matrix(const std::vector<Eigen::Vector3d>& points, std::size_t max_points) {
+    Matrix6d info = Matrix6d::Zero();
+    const std::size_t n = points.size(), m = std::min(n, max_points);
+    for (std::size_t k = 0; k < m; ++k) {
+        const Eigen::Vector3d& p = points[k * n / m];
+        Eigen::Matrix<double, 3, 6> J;
+        J.leftCols<3>().setIdentity();
+        // A small rotation with quaternion vector part q moves p by 2 q x p = -2 [p]x q.
+        J.rightCols<3>() << 0, 2 * p.z(), -2 * p.y(), -2 * p.z(), 0, 2 * p.x(), 2 * p.y(),
+            -2 * p.x(), 0;
+        info += J.transpose() * J;
+    }
+    return info;
+}
+
+std::vector<int> instance_counts(const std::vector<RepeatedInstance>& instances,
+                                 const PointCloud& cloud, const Eigen::Matrix4d& T_world_cloud,
+                                 double margin, const std::vector<std::size_t>* subset) {
+    std::vector<int> counts(instances.size(), 0);
+    auto visit = [&](std::size_t k) {
+        const Eigen::Vector3d p = apply(T_world_cloud, cloud.points[k]);
+        for (std::size_t g = 0; g < instances.size(); ++g) {
+            if (instances[g].contains(p, margin)) ++counts[g];
+        }
+    };
+    if (subset) {
+        for (std::size_t k : *subset) visit(k);
+    } else {
+        for (std::size_t k = 0; k < cloud.size(); ++k) visit(k);
+    }
+    return counts;
+}
+
+bool is_repeated_pair(const std::vector<RepeatedInstance>& instances,
+                      const std::vector<int>& overlap_counts, const std::vector<int>& counts_i,
+                      const std::vector<int>& counts_j, int min_points) {
+    for (std::size_t a = 0; a < instances.size(); ++a) {
+        if (overlap_counts[a] < min_points) continue;
+        for (std::size_t b = 0; b < instances.size(); ++b) {
+            if (b == a || instances[b].group != instances[a].group) continue;
+            if (counts_i[b] >= min_points || counts_j[b] >= min_points) return true;
+        }
+    }
+    return false;
+}
+
+}  // namespace gmf::data::synth

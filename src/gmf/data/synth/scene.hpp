@@ -1,0 +1,52 @@
+// SPDX-License-Identifier: MIT
+// Procedural indoor scenes in the spirit of 3DMatch's rooms: a room shell (rectangular or L-shaped,
+// floor, walls, ceiling, baseboards, doors, posters), furniture along the walls and in the free
+// space, and rows of 2-4 identical pieces painted differently, the case where structure-only
+// matching finds consistent wrong correspondences (GMF paper Fig. 1). World frame: z up, the floor
+// at z = 0, metres.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <vector>
+
+#include "gmf/core/rng.hpp"
+#include "gmf/data/synth/mesh.hpp"
+#include "gmf/data/synth/texture.hpp"
+
+namespace gmf::data::synth {
+
+struct SceneOptions {
+    double clutter = 1.0;     // scales how densely furniture fills the walls and the free space
+    int repeated_groups = 2;  // rows of identical furniture per scene: 1..repeated_groups
+    int repeated_min = 2;     // instances per row, drawn in [repeated_min, repeated_max]
+    int repeated_max = 4;
+    double free_radius = 0.5;  // metres: the disc around the room centre kept free for the camera
+
+    void validate() const;
+};
+
+// One copy of a repeated piece: points inside its oriented box belong to it.
+struct RepeatedInstance {
+    int group = 0;  // copies of a group share geometry exactly
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  // box centre frame -> world
+    Eigen::Vector3d half = Eigen::Vector3d::Zero();          // half extents, metres
+
+    bool contains(const Eigen::Vector3d& p_world, double margin) const;
+};
+
+struct Scene {
+    Mesh mesh;
+    std::vector<Material> materials;
+    std::vector<RepeatedInstance> repeated;
+    std::vector<Eigen::Vector2d> outline;  // room polygon on the floor, counter-clockwise
+    Eigen::Vector2d centre = Eigen::Vector2d::Zero();  // centre of the camera's free disc
+    double camera_radius = 0.5;  // metres: the camera path stays within this of `centre`
+    double ceiling = 2.7;        // metres
+    Eigen::Vector3d light = Eigen::Vector3d::Zero();  // a point light under the ceiling
+};
+
+// A random scene; every draw comes from `rng`, so a forked Rng per scene makes scenes independent.
+Scene generate_scene(const SceneOptions& options, Rng& rng);
+
+}  // namespace gmf::data::synth

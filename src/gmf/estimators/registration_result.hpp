@@ -1,0 +1,23 @@
+// SPDX-License-Identifier: MIT
+// The one result type of every estimator (docs/style.md "Exposing an algorithm").
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace gmf::estimators {
+
+struct RegistrationResult {
+    Eigen::Matrix4d T_tgt_src = Eigen::Matrix4d::Identity();  // maps source points into the target
+    // One 0/1 flag per input correspondence (||T p - q|| < the estimator's inlier threshold); empty
+    // for estimators that work on clouds rather than correspondences (ICP).
+    std::vector<std::uint8_t> inlier_mask;
+    std::size_t num_inliers = 0;
+    int iterations = 0;  // hypotheses drawn (RANSAC), optimiser steps (FGR); 0 when not reported
+    bool valid = false;
+    std::string reason;  // why valid is false; empty otherwise
+};
+
+}  // namespace gmf::estimators

@@ -1,0 +1,6 @@
+// SPDX-License-Identifier: MIT
+#pragma once
+
+#include "gmf/evaluation/metrics.hpp"
+#include "gmf/evaluation/protocol.hpp"
+#include "gmf/evaluation/report.hpp"

@@ -1,0 +1,40 @@
+// SPDX-License-Identifier: MIT
+#include "gmf/evaluation/metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "gmf/core/error.hpp"
+
+namespace gmf::evaluation {
+
+double rotation_error_deg(const Eigen::Matrix3d& R, const Eigen::Matrix3d& R_gt) {
+    const double c = std::clamp(((R.transpose() * R_gt).trace() - 1.0) / 2.0, -1.0, 1.0);
+    return std::acos(c) * 180.0 / M_PI;
+}
+
+double translation_error_m(const Eigen::Vector3d& t, const Eigen::Vector3d& t_gt) {
+    return (t - t_gt).norm();
+}
+
+InlierScores inlier_scores(const std::vector<std::uint8_t>& predicted,
+                           const std::vector<std::uint8_t>& labels) {
+    if (predicted.size() != labels.size()) {
+        throw InvalidArgument("inlier_scores: " + std::to_string(predicted.size()) +
+                              " predictions for " + std::to_string(labels.size()) + " labels");
+    }
+    InlierScores s;
+    for (std::size_t i = 0; i < labels.size(); ++i) {
+        const bool p = predicted[i] != 0, l = labels[i] != 0;
+        s.predicted += p;
+        s.true_inliers += l;
+        s.true_positives += p && l;
+    }
+    s.precision = s.predicted ? double(s.true_positives) / double(s.predicted) : 0.0;
+    s.recall = s.true_inliers ? double(s.true_positives) / double(s.true_inliers) : 0.0;
+    s.f1 = s.precision + s.recall > 0 ? 2 * s.precision * s.recall / (s.precision + s.recall) : 0.0;
+    return s;
+}
+
+}  // namespace gmf::evaluation

@@ -1,0 +1,33 @@
+// SPDX-License-Identifier: MIT
+// Per-pair metrics of spec §6. Units inside are SI (radians are converted to degrees only here, where
+// the protocol states its thresholds in degrees; translations stay in metres until a report).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+namespace gmf::evaluation {
+
+// RE = arccos((tr(R^T R_gt) - 1) / 2), in degrees; the cosine is clamped so that round-off on
+// identical rotations gives 0, not NaN.
+double rotation_error_deg(const Eigen::Matrix3d& R, const Eigen::Matrix3d& R_gt);
+
+// TE = ||t - t_gt||, in metres.
+double translation_error_m(const Eigen::Vector3d& t, const Eigen::Vector3d& t_gt);
+
+// Precision, recall and F1 of a predicted inlier mask against ground-truth labels, in [0, 1].
+// Conventions (PointDSC's evaluation): precision is 0 when nothing is predicted, recall is 0 when
+// there is no true inlier, F1 is 0 when precision + recall is 0.
+struct InlierScores {
+    double precision = 0.0;
+    double recall = 0.0;
+    double f1 = 0.0;
+    std::size_t predicted = 0;  // predicted inliers
+    std::size_t true_inliers = 0;
+    std::size_t true_positives = 0;
+};
+InlierScores inlier_scores(const std::vector<std::uint8_t>& predicted,
+                           const std::vector<std::uint8_t>& labels);
+
+}  // namespace gmf::evaluation

@@ -1,0 +1,82 @@
+// SPDX-License-Identifier: MIT
+#include "gmf/evaluation/report.hpp"
+
+#include <cstdio>
+
+namespace gmf::evaluation {
+
+namespace {
+std::string fmt(const char* f, double v) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, f, v);
+    return buf;
+}
+
+nlohmann::json matrix_json(const Eigen::Matrix4d& T) {
+    nlohmann::json rows = nlohmann::json::array();
+    for (int r = 0; r < 4; ++r) rows.push_back({T(r, 0), T(r, 1), T(r, 2), T(r, 3)});
+    return rows;
+}
+}  // namespace
+
+std::string markdown_table(const std::vector<ReportRow>& rows) {
+    std::string out =
+        "| method | pairs | RR (%) | scene RR (%) | RE (°) | TE (cm) | IP (%) | IR (%) | F1 (%) | "
+        "inlier ratio (%) | time (ms) |\n"
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+    for (const auto& row : rows) {
+        const Summary& s = row.summary;
+        // RE/TE are undefined without a successful pair: print a dash, not a misleading 0.
+        const std::string re = s.successes ? fmt("%.2f", s.re_deg) : "-";
+        const std::string te = s.successes ? fmt("%.2f", s.te_m * 100.0) : "-";
+        out += "| " + row.label + " | " + std::to_string(s.pairs) + " | " +
+               fmt("%.2f", s.rr * 100) + " | " + fmt("%.2f", s.scene_rr * 100) + " | " + re +
+               " | " + te + " | " + fmt("%.2f", s.ip * 100) + " | " + fmt("%.2f", s.ir * 100) +
+               " | " + fmt("%.2f", s.f1 * 100) + " | " + fmt("%.2f", s.input_inlier_ratio * 100) +
+               " | " + fmt("%.1f", s.mean_time_ms) + " |\n";
+    }
+    return out;
+}
+
+nlohmann::json summary_json(const Summary& s) {
+    nlohmann::json j;
+    j["pairs"] = s.pairs;
+    j["successes"] = s.successes;
+    j["invalid"] = s.invalid;
+    j["RR"] = s.rr * 100.0;
+    j["scene_RR"] = s.scene_rr * 100.0;
+    // null rather than 0 when no pair succeeded: 0° would read as perfect.
+    j["RE"] = s.successes ? nlohmann::json(s.re_deg) : nlohmann::json(nullptr);
+    j["TE"] = s.successes ? nlohmann::json(s.te_m * 100.0) : nlohmann::json(nullptr);
+    j["IP"] = s.ip * 100.0;
+    j["IR"] = s.ir * 100.0;
+    j["F1"] = s.f1 * 100.0;
+    j["input_inlier_ratio"] = s.input_inlier_ratio * 100.0;
+    j["mean_correspondences"] = s.mean_correspondences;
+    j["mean_time_ms"] = s.mean_time_ms;
+    return j;
+}
+
+nlohmann::json pair_json(const PairResult& r) {
+    nlohmann::json j;
+    j["scene"] = r.scene;
+    j["i"] = r.i;
+    j["j"] = r.j;
+    j["valid"] = r.valid;
+    if (!r.reason.empty()) j["reason"] = r.reason;
+    j["success"] = r.success;
+    j["RE"] = r.rotation_error_deg;
+    j["TE"] = r.translation_error_m * 100.0;
+    j["IP"] = r.inliers.precision * 100.0;
+    j["IR"] = r.inliers.recall * 100.0;
+    j["F1"] = r.inliers.f1 * 100.0;
+    j["input_inlier_ratio"] = r.input_inlier_ratio * 100.0;
+    j["num_correspondences"] = r.num_correspondences;
+    j["time_ms"] = r.time_ms;
+    j["repeated"] = r.repeated;
+    if (r.overlap >= 0) j["overlap"] = r.overlap;
+    j["transform"] = matrix_json(r.T_tgt_src);
+    return j;
+}
+
+}  // namespace gmf::evaluation

@@ -1,0 +1,44 @@
+// SPDX-License-Identifier: MIT
+// FPFH descriptors (Rusu et al. 2009) via Open3D's ComputeFPFHFeature, with the 3DMatch settings of
+// spec §6: voxel 0.05 m, normals r 0.10 m / 30 nn, feature r 0.25 m / 100 nn, L2-normalised rows.
+#pragma once
+
+#include "gmf/core/point_cloud.hpp"
+#include "gmf/geometry/kdtree.hpp"
+
+namespace gmf::geometry {
+
+// FPFH histograms have 3 x 11 bins.
+constexpr int kFPFHDim = 33;
+
+struct FPFHOptions {
+    double voxel_size = 0.05;     // m; keypoints = voxel centroids; 0 keeps the cloud as is
+    double normal_radius = 0.10;  // m
+    int normal_max_nn = 30;
+    double feature_radius = 0.25;  // m
+    int feature_max_nn = 100;
+    bool l2_normalize = true;  // unit-length rows (an all-zero row, an isolated point, stays zero)
+
+    // Throws InvalidArgument naming the field: voxel_size finite >= 0, radii finite > 0,
+    // max_nn >= 3.
+    void validate() const;
+};
+
+// Keypoints and their descriptors; features.rows() == cloud.size(), features.cols() == kFPFHDim.
+struct Keypoints {
+    PointCloud cloud;
+    Descriptors features;
+};
+
+// FPFH of every point of a cloud that already has normals (N x 33, float). Only the feature_*
+// and l2_normalize fields are used. No normals, a non-finite point or an empty cloud throw
+// InvalidArgument.
+Descriptors compute_fpfh(const PointCloud& cloud_with_normals, const FPFHOptions& options = {});
+
+// The full spec §6 recipe on a raw cloud: voxel downsampling -> normals (oriented towards the
+// origin, the sensor of a 3DMatch fragment) -> FPFH. Colours survive as voxel averages. Throws
+// InvalidArgument for an empty or non-finite cloud, or when fewer than kMinKeypoints remain.
+constexpr std::size_t kMinKeypoints = 3;
+Keypoints fpfh_keypoints(const PointCloud& raw, const FPFHOptions& options = {});
+
+}  // namespace gmf::geometry

@@ -1,0 +1,86 @@
+// SPDX-License-Identifier: MIT
+// The structure-backbone interface (issue 3 item 1, spec §4). A backbone maps a batch of
+// correspondence sets to per-correspondence features F_p (where GMF plugs in), inlier logits, and
+// a transform from its own solver. Backbones are chosen by name (`--model pointdsc|...`).
+#pragma once
+
+#include <torch/torch.h>
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "gmf/core/correspondences.hpp"
+
+namespace gmf::models {
+
+struct BackboneInput {
+    torch::Tensor corr;         // [B, N, 6] src xyz ‖ tgt xyz, centred by the pair mean (spec §4)
+    torch::Tensor src;          // [B, N, 3] source end points p_i, m
+    torch::Tensor tgt;          // [B, N, 3] target end points q_i, m
+    torch::Tensor descriptors;  // optional [B, N, D]; undefined when unused
+
+    // corr = (src ‖ tgt) − its mean over N, as the reference data loaders centre it. float32.
+    static BackboneInput from_points(const torch::Tensor& src, const torch::Tensor& tgt);
+    // One set (B = 1) from gmf::Correspondences, float32 on `device`.
+    static BackboneInput from_correspondences(const Correspondences& c,
+                                              torch::Device device = torch::kCPU);
+
+    // Throws InvalidArgument naming the field when a shape, dtype or device disagrees, when
+    // corr is not [B, N, corr_dim] or a value is not finite.
+    void validate(int64_t corr_dim) const;
+
+    int64_t batch_size() const { return src.size(0); }
+    int64_t num_corr() const { return src.size(1); }
+};
+
+// Why a solver gave no transform for one set (valid = false: too few correspondences, ...).
+struct SolverStatus {
+    bool valid = true;
+    std::string reason;  // empty when valid
+};
+
+struct BackboneOutput {
+    torch::Tensor features;  // F_p [B, C, N], the per-correspondence features (spec §4)
+    torch::Tensor logits;    // [B, N] inlier logits, before any sigmoid
+    // Filled by infer() only (undefined after forward()):
+    torch::Tensor T_tgt_src;            // [B, 4, 4] the solver's transform, q ≈ R p + t
+    torch::Tensor inlier_mask;          // [B, N] bool, the solver's inlier labels
+    std::vector<SolverStatus> status;   // per set; an invalid set has T = identity
+};
+
+class Backbone {
+public:
+    virtual ~Backbone() = default;
+    // The network: features and logits (training and GMF use this).
+    virtual BackboneOutput forward(const BackboneInput& input) = 0;
+    // The network plus the backbone's own solver (test time; call under eval() + NoGradGuard).
+    virtual BackboneOutput infer(const BackboneInput& input) = 0;
+    // The torch module: parameters, train()/eval(), to(device), state_dict loading.
+    virtual torch::nn::Module& module() = 0;
+};
+
+// Dataset-level settings every backbone understands; each maps them to its own options.
+struct BackboneConfig {
+    int64_t in_dim = 6;              // correspondence input width (src xyz ‖ tgt xyz)
+    int64_t num_layers = 12;         // blocks (spec §4)
+    int64_t num_channels = 128;      // feature width C_p (spec §4)
+    double sigma_d = 0.10;           // β's σ_d, m: 0.10 3DMatch, 1.2 KITTI (spec §4)
+    double inlier_threshold = 0.10;  // τ, m: 0.10 3DMatch, 0.6 KITTI (spec §6)
+    void validate() const;           // throws InvalidArgument naming the field
+};
+
+using BackboneFactory = std::function<std::shared_ptr<Backbone>(const BackboneConfig&)>;
+
+// A new backbone with fresh (reference-initialised) weights. Throws InvalidArgument listing the
+// known names when `name` is unknown.
+std::shared_ptr<Backbone> make_backbone(const std::string& name, const BackboneConfig& config = {});
+
+// Known names, sorted.
+std::vector<std::string> backbone_names();
+
+// Adds or replaces a backbone (built-ins are listed in backbone.cpp; this is for extensions).
+void register_backbone(const std::string& name, BackboneFactory factory);
+
+}  // namespace gmf::models

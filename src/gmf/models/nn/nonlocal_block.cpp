@@ -1,0 +1,59 @@
+// SPDX-License-Identifier: MIT
+#include "gmf/models/nn/nonlocal_block.hpp"
+
+#include <cmath>
+
+namespace gmf::models {
+
+namespace nn = torch::nn;
+
+torch::Tensor compatibility_attention(const torch::Tensor& q, const torch::Tensor& k,
+                                      const torch::Tensor& v, const torch::Tensor& beta) {
+    const double scale = std::sqrt(static_cast<double>(q.size(2)));
+    // The same contractions as the reference's einsums, so the GEMMs see the same layouts.
+    const torch::Tensor logits = torch::einsum("bhco,bhci->bhoi", {q, k}) / scale;  // [B,H,N,N]
+    const torch::Tensor weight = torch::softmax(beta.unsqueeze(1) * logits, -1);
+    return torch::einsum("bhoi,bhci->bhco", {weight, v});
+}
+
+NonLocalBlockImpl::NonLocalBlockImpl(const NonLocalBlockOptions& options_) : options(options_) {
+    reset();
+}
+
+void NonLocalBlockImpl::reset() {
+    const int64_t c = options.num_channels();
+    TORCH_CHECK(c > 0 && c % 2 == 0, "NonLocalBlockOptions.num_channels = ", c,
+                ": must be positive and even");
+    TORCH_CHECK(options.num_heads() > 0 && c % options.num_heads() == 0,
+                "NonLocalBlockOptions.num_heads = ", options.num_heads(),
+                ": must be positive and divide num_channels = ", c);
+    // Registration order = the reference's state_dict order.
+    fc_message = register_module(
+        "fc_message", nn::Sequential(nn::Conv1d(nn::Conv1dOptions(c, c / 2, 1)),
+                                     nn::BatchNorm1d(c / 2), nn::ReLU(),
+                                     nn::Conv1d(nn::Conv1dOptions(c / 2, c / 2, 1)),
+                                     nn::BatchNorm1d(c / 2), nn::ReLU(),
+                                     nn::Conv1d(nn::Conv1dOptions(c / 2, c, 1))));
+    projection_q = register_module("projection_q", nn::Conv1d(nn::Conv1dOptions(c, c, 1)));
+    projection_k = register_module("projection_k", nn::Conv1d(nn::Conv1dOptions(c, c, 1)));
+    projection_v = register_module("projection_v", nn::Conv1d(nn::Conv1dOptions(c, c, 1)));
+}
+
+torch::Tensor NonLocalBlockImpl::attention_message(const torch::Tensor& feat,
+                                                   const torch::Tensor& compatibility) {
+    const int64_t b = feat.size(0);
+    const int64_t n = feat.size(2);
+    const int64_t h = options.num_heads();
+    const int64_t d = options.num_channels() / h;
+    const torch::Tensor q = projection_q->forward(feat).view({b, h, d, n});
+    const torch::Tensor k = projection_k->forward(feat).view({b, h, d, n});
+    const torch::Tensor v = projection_v->forward(feat).view({b, h, d, n});
+    return compatibility_attention(q, k, v, compatibility).reshape({b, -1, n});
+}
+
+torch::Tensor NonLocalBlockImpl::forward(const torch::Tensor& feat,
+                                         const torch::Tensor& compatibility) {
+    return feat + fc_message->forward(attention_message(feat, compatibility));
+}
+
+}  // namespace gmf::models

@@ -1,0 +1,91 @@
+// SPDX-License-Identifier: MIT
+#include "gmf/pipeline/register_pair.hpp"
+
+#include <algorithm>
+#include <chrono>
+
+#include "gmf/core/error.hpp"
+#include "gmf/correspondence/labels.hpp"
+#include "gmf/correspondence/sampling.hpp"
+#include "gmf/estimators/svd.hpp"
+
+namespace gmf::pipeline {
+
+namespace {
+double ms_since(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+        .count();
+}
+}  // namespace
+
+void RegisterOptions::validate() const {
+    const auto& names = method_names();
+    if (std::find(names.begin(), names.end(), method) == names.end()) {
+        std::string list;
+        for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+        throw InvalidArgument("RegisterOptions.method = '" + method + "': must be one of " + list);
+    }
+    fpfh.validate();
+    ransac.validate();
+}
+
+const std::vector<std::string>& method_names() {
+    static const std::vector<std::string> names = {"ransac", "fgr", "svd"};
+    return names;
+}
+
+estimators::RegistrationResult estimate_transform(const Correspondences& c,
+                                                  const RegisterOptions& options) {
+    options.validate();
+    if (options.method == "ransac") {
+        estimators::RANSACOptions ro = options.ransac;
+        ro.seed = options.seed;
+        return estimators::ransac(c, ro);
+    }
+    if (options.method == "fgr") return estimators::fgr(c, options.fgr);
+    return estimators::svd_all(c, options.ransac.inlier_threshold);
+}
+
+Correspondences match_keypoints(const geometry::Keypoints& src, const geometry::Keypoints& tgt,
+                                const RegisterOptions& options) {
+    Correspondences c = correspondence::match_descriptors(src, tgt, options.match);
+    if (options.max_correspondences && c.size() > options.max_correspondences) {
+        // A stream of its own, so sampling does not shift RANSAC's draws.
+        Rng rng = Rng(options.seed).fork(0x5a3b1e);
+        c = correspondence::sample_correspondences(c, options.max_correspondences, rng);
+    }
+    return c;
+}
+
+PairRegistration register_clouds(const PointCloud& src, const PointCloud& tgt,
+                                 const RegisterOptions& options) {
+    options.validate();
+    PairRegistration out;
+    auto t0 = std::chrono::steady_clock::now();
+    const auto src_kp = geometry::fpfh_keypoints(src, options.fpfh);
+    const auto tgt_kp = geometry::fpfh_keypoints(tgt, options.fpfh);
+    out.descriptor_ms = ms_since(t0);
+
+    t0 = std::chrono::steady_clock::now();
+    out.correspondences = match_keypoints(src_kp, tgt_kp, options);
+    out.matching_ms = ms_since(t0);
+
+    t0 = std::chrono::steady_clock::now();
+    out.result = estimate_transform(out.correspondences, options);
+    if (options.icp && out.result.valid) {
+        const auto refined =
+            estimators::icp_refine(src, tgt, out.result.T_tgt_src, options.icp_options);
+        if (refined.valid) {
+            // The mask must describe the transform we return, not the pre-ICP one.
+            out.result.T_tgt_src = refined.T_tgt_src;
+            out.result.inlier_mask = correspondence::inlier_labels(
+                out.correspondences, refined.T_tgt_src, options.ransac.inlier_threshold);
+            out.result.num_inliers = std::size_t(
+                std::count(out.result.inlier_mask.begin(), out.result.inlier_mask.end(), 1));
+        }
+    }
+    out.estimation_ms = ms_since(t0);
+    return out;
+}
+
+}  // namespace gmf::pipeline

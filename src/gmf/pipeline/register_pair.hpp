@@ -1,0 +1,60 @@
+// SPDX-License-Identifier: MIT
+// Registration of one pair of clouds, as the algorithm reads: descriptors -> putative
+// correspondences -> an estimator chosen by name -> optional ICP refinement.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "gmf/core/correspondences.hpp"
+#include "gmf/core/point_cloud.hpp"
+#include "gmf/core/rng.hpp"
+#include "gmf/correspondence/matching.hpp"
+#include "gmf/estimators/fgr.hpp"
+#include "gmf/estimators/icp.hpp"
+#include "gmf/estimators/ransac.hpp"
+#include "gmf/estimators/registration_result.hpp"
+#include "gmf/geometry/fpfh.hpp"
+
+namespace gmf::pipeline {
+
+struct RegisterOptions {
+    std::string method = "ransac";              // see method_names()
+    geometry::FPFHOptions fpfh;                 // spec §6 defaults
+    correspondence::MatchOptions match;         // NN, not mutual (spec §6)
+    std::size_t max_correspondences = 0;        // 0: keep all; else sample this many (seeded)
+    estimators::RANSACOptions ransac;           // 50k iterations, τ = 10 cm
+    estimators::FGROptions fgr;
+    bool icp = false;                           // refine the estimate with ICP on the full clouds
+    estimators::ICPOptions icp_options;
+    std::uint64_t seed = 0;                     // sampling and RANSAC
+
+    void validate() const;
+};
+
+// The classical estimators that `--method` accepts.
+const std::vector<std::string>& method_names();
+
+// Runs options.method on putative correspondences. Throws InvalidArgument for an unknown method;
+// expected failures (too few correspondences, degenerate geometry) come back as valid = false.
+estimators::RegistrationResult estimate_transform(const Correspondences& c,
+                                                  const RegisterOptions& options);
+
+// Putative correspondences between two keypoint sets, sampled to max_correspondences if set.
+Correspondences match_keypoints(const geometry::Keypoints& src, const geometry::Keypoints& tgt,
+                                const RegisterOptions& options);
+
+struct PairRegistration {
+    Correspondences correspondences;
+    estimators::RegistrationResult result;
+    double descriptor_ms = 0.0;  // voxel + normals + FPFH, both clouds
+    double matching_ms = 0.0;
+    double estimation_ms = 0.0;  // estimator (+ ICP)
+};
+
+// The whole pipeline on raw clouds; T_tgt_src in the result maps src into tgt (q ≈ R p + t).
+PairRegistration register_clouds(const PointCloud& src, const PointCloud& tgt,
+                                 const RegisterOptions& options = {});
+
+}  // namespace gmf::pipeline

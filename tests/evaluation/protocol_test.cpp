@@ -1,0 +1,82 @@
+// SPDX-License-Identifier: MIT
+#include "gmf/evaluation/protocol.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include "gmf/core/error.hpp"
+#include "gmf/core/transform.hpp"
+#include "gmf/evaluation/report.hpp"
+
+using namespace gmf::evaluation;
+
+namespace {
+PairResult pair(const std::string& scene, double angle_deg, double dt, bool valid = true) {
+    PairResult r;
+    r.scene = scene;
+    r.valid = valid;
+    r.T_tgt_src = gmf::make_transform(
+        Eigen::AngleAxisd(angle_deg * M_PI / 180, Eigen::Vector3d::UnitY()).matrix(),
+        Eigen::Vector3d(dt, 0, 0));
+    return r;
+}
+}  // namespace
+
+TEST(Protocol, ThresholdsPerDataset) {
+    EXPECT_EQ(Protocol::for_dataset("3DMatch").max_rotation_deg, 15.0);
+    EXPECT_EQ(Protocol::for_dataset("3dlomatch").max_translation_m, 0.30);
+    const auto k = Protocol::for_dataset("KITTI");
+    EXPECT_EQ(k.max_rotation_deg, 5.0);
+    EXPECT_EQ(k.max_translation_m, 0.60);
+    EXPECT_THROW(Protocol::for_dataset("scannet"), gmf::InvalidArgument);
+}
+
+TEST(Protocol, SuccessNeedsBothThresholdsAndAValidResult) {
+    const auto p = Protocol::for_dataset("3DMatch");
+    auto a = pair("s", 14.9, 0.29);
+    score_pair(a, p);
+    EXPECT_TRUE(a.success);
+    auto b = pair("s", 15.1, 0.0);
+    score_pair(b, p);
+    EXPECT_FALSE(b.success);
+    auto c = pair("s", 0.0, 0.31);
+    score_pair(c, p);
+    EXPECT_FALSE(c.success);
+    auto d = pair("s", 0.0, 0.0, /*valid=*/false);  // identity by accident must not count
+    score_pair(d, p);
+    EXPECT_FALSE(d.success);
+    // The same pair passes 3DMatch but fails KITTI's 5°.
+    auto e = pair("s", 6.0, 0.1);
+    score_pair(e, Protocol::for_dataset("KITTI"));
+    EXPECT_FALSE(e.success);
+}
+
+TEST(Protocol, SummaryAveragesErrorsOverSuccessesAndRecallPerScene) {
+    const auto p = Protocol::for_dataset("3DMatch");
+    // scene A: 2 of 2 succeed (RE 2° and 4°); scene B: 1 of 4 (RE 6°).
+    std::vector<PairResult> rs = {pair("A", 2, 0.1), pair("A", 4, 0.1), pair("B", 6, 0.0),
+                                  pair("B", 40, 0), pair("B", 0, 1.0), pair("B", 0, 0, false)};
+    for (auto& r : rs) score_pair(r, p);
+    const auto s = summarize(rs);
+    EXPECT_EQ(s.pairs, 6u);
+    EXPECT_EQ(s.successes, 3u);
+    EXPECT_EQ(s.invalid, 1u);
+    EXPECT_NEAR(s.rr, 0.5, 1e-12);
+    EXPECT_NEAR(s.scene_rr, (1.0 + 0.25) / 2, 1e-12);
+    EXPECT_NEAR(s.re_deg, 4.0, 1e-9);
+    EXPECT_NEAR(s.te_m, (0.1 + 0.1 + 0.0) / 3, 1e-12);
+    const auto j = summary_json(s);
+    EXPECT_NEAR(j["RR"].get<double>(), 50.0, 1e-9);
+    EXPECT_NEAR(j["TE"].get<double>(), 100.0 * 0.2 / 3, 1e-9);  // cm
+    const std::string md = markdown_table({{"x", s}});
+    EXPECT_NE(md.find("| x | 6 | 50.00 | 62.50 | 4.00 | 6.67 |"), std::string::npos) << md;
+}
+
+TEST(Protocol, NoSuccessGivesNullErrors) {
+    std::vector<PairResult> rs = {pair("A", 40, 0)};
+    score_pair(rs[0], Protocol::for_dataset("3DMatch"));
+    const auto j = summary_json(summarize(rs));
+    EXPECT_TRUE(j["RE"].is_null());
+    EXPECT_EQ(j["RR"].get<double>(), 0.0);
+}

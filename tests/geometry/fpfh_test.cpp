@@ -1,0 +1,99 @@
+// SPDX-License-Identifier: MIT
+#include "gmf/geometry/fpfh.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "estimators/test_scene.hpp"
+#include "gmf/core/error.hpp"
+#include "gmf/geometry/normals.hpp"
+#include "gmf/geometry/voxel.hpp"
+
+namespace gmf::geometry {
+namespace {
+
+TEST(FPFH, KeypointsShapeAndNormalisation) {
+    const PointCloud raw = test::make_scene(21, 60000, 0.002);
+    const Keypoints kp = fpfh_keypoints(raw);
+    const PointCloud voxels = voxel_down_sample(raw, 0.05);
+    EXPECT_EQ(kp.cloud.size(), voxels.size());
+    ASSERT_EQ(std::size_t(kp.features.rows()), kp.cloud.size());
+    ASSERT_EQ(kp.features.cols(), kFPFHDim);
+    ASSERT_EQ(kp.cloud.normals.size(), kp.cloud.size());
+    EXPECT_EQ(kp.cloud.colors.size(), kp.cloud.size());
+    std::size_t unit = 0;
+    for (Eigen::Index i = 0; i < kp.features.rows(); ++i) {
+        const float len = kp.features.row(i).norm();
+        EXPECT_GE(kp.features.row(i).minCoeff(), 0.0f);
+        unit += std::abs(len - 1.0f) < 1e-5f;
+    }
+    EXPECT_EQ(unit, kp.cloud.size());
+    for (const auto& n : kp.cloud.normals) {
+        EXPECT_NEAR(n.norm(), 1.0, 1e-9);
+    }
+    // Normals point towards the origin (the sensor).
+    std::size_t towards = 0;
+    for (std::size_t i = 0; i < kp.cloud.size(); ++i) {
+        towards += kp.cloud.normals[i].dot(-kp.cloud.points[i]) >= 0.0;
+    }
+    EXPECT_EQ(towards, kp.cloud.size());
+    // Without normalisation each of the 3 sub-histograms sums to 100 (Open3D's FPFH).
+    FPFHOptions raw_hist;
+    raw_hist.l2_normalize = false;
+    const Descriptors h = compute_fpfh(kp.cloud, raw_hist);
+    for (Eigen::Index i = 0; i < std::min<Eigen::Index>(h.rows(), 200); ++i) {
+        for (int part = 0; part < 3; ++part) {
+            EXPECT_NEAR(h.row(i).segment(part * 11, 11).sum(), 100.0f, 1e-3f);
+        }
+    }
+}
+
+TEST(FPFH, InvariantToRigidMotion) {
+    PointCloud cloud = voxel_down_sample(test::make_scene(22, 30000, 0.001), 0.05);
+    NormalOptions no;
+    no.orient_towards = {1.5, 1.5, 3.0};
+    PointCloud a = cloud;
+    estimate_normals(a, no);
+
+    Rng rng(23);
+    const Eigen::Matrix4d T = test::random_rigid(rng, M_PI, 3.0);
+    PointCloud b = transformed(cloud, T);
+    NormalOptions nb = no;
+    nb.orient_towards = apply(T, no.orient_towards);
+    estimate_normals(b, nb);
+
+    const Descriptors fa = compute_fpfh(a), fb = compute_fpfh(b);
+    ASSERT_EQ(fa.rows(), fb.rows());
+    const float worst = (fa - fb).cwiseAbs().maxCoeff();
+    EXPECT_LT(worst, 1e-4f);
+    // And the features do discriminate: distinct points have distinct descriptors.
+    EXPECT_GT((fa.row(0) - fa.row(fa.rows() / 2)).norm(), 1e-2f);
+}
+
+TEST(FPFH, BadInput) {
+    PointCloud empty;
+    EXPECT_THROW(fpfh_keypoints(empty), InvalidArgument);
+    PointCloud nan_cloud = test::make_scene(24, 1000);
+    nan_cloud.points[10].z() = std::nan("");
+    EXPECT_THROW(fpfh_keypoints(nan_cloud), InvalidArgument);
+    // Two points end up in two voxels: too few keypoints.
+    PointCloud two;
+    two.points = {{0, 0, 0}, {1, 0, 0}};
+    EXPECT_THROW(fpfh_keypoints(two), InvalidArgument);
+    // compute_fpfh needs normals.
+    EXPECT_THROW(compute_fpfh(test::make_scene(25, 100)), InvalidArgument);
+    FPFHOptions o;
+    o.feature_radius = -1;
+    EXPECT_THROW(o.validate(), InvalidArgument);
+    o = {};
+    o.voxel_size = std::nan("");
+    EXPECT_THROW(fpfh_keypoints(test::make_scene(26, 100), o), InvalidArgument);
+    o = {};
+    o.normal_max_nn = 1;
+    EXPECT_THROW(o.validate(), InvalidArgument);
+    FPFHOptions{}.validate();
+}
+
+}  // namespace
+}  // namespace gmf::geometry
