@@ -1,2 +1,28 @@
 # SPDX-License-Identifier: MIT
-# Placeholder-free minimal form; the models helper extends this file.
+# gmf_torch: the LibTorch part of gmf (docs/style.md): src/gmf/models/**, src/gmf/training/** and
+# any src/gmf/**/*_torch.cpp. A torch translation unit costs ~17 s and 1.1 GB to compile, so keep
+# them few; one precompiled <torch/torch.h> is built here and reused by the other torch targets.
+find_package(Torch REQUIRED)
+
+file(GLOB_RECURSE GMF_TORCH_SOURCES CONFIGURE_DEPENDS
+     ${PROJECT_SOURCE_DIR}/src/gmf/models/*.cpp
+     ${PROJECT_SOURCE_DIR}/src/gmf/training/*.cpp
+     ${PROJECT_SOURCE_DIR}/src/gmf/*_torch.cpp)
+list(REMOVE_DUPLICATES GMF_TORCH_SOURCES)
+
+add_library(gmf_torch STATIC ${GMF_TORCH_SOURCES})
+target_include_directories(gmf_torch PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(gmf_torch PUBLIC gmf_core ${TORCH_LIBRARIES})
+# PRIVATE + REUSE_FROM builds one .gch (a PUBLIC PCH is rebuilt for every consumer).
+target_precompile_headers(gmf_torch PRIVATE <torch/torch.h>)
+gmf_warnings(gmf_torch)
+
+# Links an executable against gmf_torch and tcmalloc (glibc's fresh mmap per big tensor costs
+# ~150 ms per 100 MB on the target VMs; docs/toolchain.md §1) and reuses the torch PCH.
+function(gmf_link_torch target)
+  target_link_libraries(${target} PRIVATE gmf_torch)
+  if(GMF_TCMALLOC)
+    target_link_libraries(${target} PRIVATE ${GMF_TCMALLOC})
+  endif()
+  target_precompile_headers(${target} REUSE_FROM gmf_torch)
+endfunction()

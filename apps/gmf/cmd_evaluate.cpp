@@ -1,14 +1,111 @@
 // SPDX-License-Identifier: MIT
 #include <CLI/CLI.hpp>
+#include <cstdio>
+#include <memory>
+#include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "gmf/core/error.hpp"
+#include "gmf/data/datasets/fragment_dataset.hpp"
+#include "gmf/evaluation/report.hpp"
+#include "gmf/io/atomic_file.hpp"
+#include "gmf/pipeline/evaluate_dataset.hpp"
+#include "registration_flags.hpp"
 
 namespace gmf::app {
 
+namespace {
+
+// Rows for the repeated-structure split, when the dataset marks such pairs (synthetic data).
+void add_repeated_rows(const std::string& label, const pipeline::EvaluateResult& r,
+                       std::vector<evaluation::ReportRow>* rows) {
+    std::vector<evaluation::PairResult> rep, other;
+    for (const auto& p : r.pairs) (p.repeated ? rep : other).push_back(p);
+    if (rep.empty()) return;
+    rows->push_back({label + " (repeated structure)", evaluation::summarize(rep)});
+    rows->push_back({label + " (other)", evaluation::summarize(other)});
+}
+
+}  // namespace
+
 void add_evaluate(CLI::App& app) {
-    auto* cmd = app.add_subcommand("evaluate", "(being written in this session)");
-    cmd->callback([] { throw gmf::Error("gmf evaluate: not built yet"); });
+    struct Args {
+        std::string dataset, split = "test", benchmark = "3DMatch", json, markdown, protocol;
+        std::size_t max_pairs = 0;
+        bool quiet = false;
+        pipeline::RegisterOptions options;
+    };
+    auto args = std::make_shared<Args>();
+    auto* cmd = app.add_subcommand(
+        "evaluate",
+        "run a method over every pair of a benchmark in the 3DMatch layout and print RR, RE, TE, "
+        "IP, IR, F1 (spec §6)");
+    cmd->add_option("--dataset", args->dataset,
+                    "dataset root: a `gmf synth` output, or a folder with fragments/ and "
+                    "benchmarks/")
+        ->required();
+    cmd->add_option("--split", args->split, "split of a `gmf synth` dataset")
+        ->capture_default_str();
+    cmd->add_option("--benchmark", args->benchmark,
+                    "benchmark folder (3DMatch, 3DLoMatch) or 'all'")
+        ->capture_default_str();
+    cmd->add_option("--protocol", args->protocol,
+                    "thresholds: 3DMatch or KITTI (default: from the benchmark name)");
+    cmd->add_option("--max-pairs", args->max_pairs, "evaluate at most this many pairs (0 = all)")
+        ->capture_default_str();
+    cmd->add_option("--json", args->json,
+                    "write {RR, RE, TE, IP, IR, F1, pairs, ...} and every pair to this file");
+    cmd->add_option("--markdown", args->markdown, "also write the table to this file");
+    cmd->add_flag("--quiet", args->quiet, "no progress output");
+    add_descriptor_flags(cmd, args->options);
+    add_estimator_flags(cmd, args->options);
+    cmd->callback([args] {
+        const auto root = data::resolve_split(args->dataset, args->split);
+        std::vector<std::string> benches;
+        if (args->benchmark == "all") {
+            benches = data::FragmentDataset::benchmarks(root);
+        } else {
+            benches = {args->benchmark};
+        }
+        std::vector<evaluation::ReportRow> rows;
+        std::vector<evaluation::PairResult> all_pairs;
+        nlohmann::json per_bench = nlohmann::json::object();
+        for (const auto& b : benches) {
+            data::FragmentDatasetOptions dopt;
+            dopt.benchmark = b;
+            dopt.max_pairs = args->max_pairs;
+            const data::FragmentDataset ds(root, dopt);
+            pipeline::EvaluateOptions eopt;
+            eopt.registration = args->options;
+            eopt.protocol = evaluation::Protocol::for_dataset(
+                args->protocol.empty() ? (b == "KITTI" ? "KITTI" : "3DMatch") : args->protocol);
+            eopt.progress = !args->quiet;
+            const auto result = pipeline::evaluate_dataset(ds, eopt);
+            std::string label = args->options.method;
+            if (args->options.method == "ransac") {
+                label += "-" + std::to_string(args->options.ransac.max_iterations / 1000) + "k";
+            }
+            label += " / " + b;
+            rows.push_back({label, result.summary});
+            add_repeated_rows(label, result, &rows);
+            nlohmann::json bj = evaluation::summary_json(result.summary);
+            bj["seconds"] = result.seconds;
+            per_bench[b] = bj;
+            all_pairs.insert(all_pairs.end(), result.pairs.begin(), result.pairs.end());
+        }
+        const std::string table = evaluation::markdown_table(rows);
+        std::printf("%s", table.c_str());
+        if (!args->markdown.empty()) io::write_file_atomic(args->markdown, table);
+        if (!args->json.empty()) {
+            nlohmann::json j = evaluation::summary_json(evaluation::summarize(all_pairs));
+            j["method"] = args->options.method;
+            j["dataset"] = root.string();
+            j["benchmarks"] = per_bench;
+            nlohmann::json pj = nlohmann::json::array();
+            for (const auto& p : all_pairs) pj.push_back(evaluation::pair_json(p));
+            j["per_pair"] = pj;
+            io::write_file_atomic(args->json, j.dump(2) + "\n");
+        }
+    });
 }
 
 }  // namespace gmf::app

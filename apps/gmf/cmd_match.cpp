@@ -1,14 +1,43 @@
 // SPDX-License-Identifier: MIT
 #include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <memory>
 
 #include "commands.hpp"
-#include "gmf/core/error.hpp"
+#include "gmf/io/correspondence_file.hpp"
+#include "gmf/io/point_cloud_io.hpp"
+#include "registration_flags.hpp"
 
 namespace gmf::app {
 
 void add_match(CLI::App& app) {
-    auto* cmd = app.add_subcommand("match", "(being written in this session)");
-    cmd->callback([] { throw gmf::Error("gmf match: not built yet"); });
+    struct Args {
+        std::string src, tgt, out;
+        pipeline::RegisterOptions options;
+    };
+    auto args = std::make_shared<Args>();
+    auto* cmd = app.add_subcommand(
+        "match", "FPFH descriptors of two clouds -> putative correspondences (a text file of "
+                 "'xs ys zs xt yt zt src_index tgt_index' lines)");
+    cmd->add_option("SRC", args->src, "source cloud (.ply, .pcd, .bin)")->required();
+    cmd->add_option("TGT", args->tgt, "target cloud (.ply, .pcd, .bin)")->required();
+    cmd->add_option("--out", args->out, "output correspondence file")->required();
+    add_descriptor_flags(cmd, args->options);
+    cmd->callback([args] {
+        const auto t0 = std::chrono::steady_clock::now();
+        const auto src = geometry::fpfh_keypoints(io::read_point_cloud(args->src),
+                                                  args->options.fpfh);
+        const auto tgt = geometry::fpfh_keypoints(io::read_point_cloud(args->tgt),
+                                                  args->options.fpfh);
+        const auto c = pipeline::match_keypoints(src, tgt, args->options);
+        io::write_correspondences(args->out, c);
+        const double ms = std::chrono::duration<double, std::milli>(
+                              std::chrono::steady_clock::now() - t0)
+                              .count();
+        std::printf("%zu correspondences (%zu source and %zu target keypoints) -> %s in %.0f ms\n",
+                    c.size(), src.cloud.size(), tgt.cloud.size(), args->out.c_str(), ms);
+    });
 }
 
 }  // namespace gmf::app

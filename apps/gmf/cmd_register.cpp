@@ -1,14 +1,104 @@
 // SPDX-License-Identifier: MIT
 #include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "gmf/core/error.hpp"
+#include "gmf/evaluation/metrics.hpp"
+#include "gmf/evaluation/protocol.hpp"
+#include "gmf/io/atomic_file.hpp"
+#include "gmf/io/correspondence_file.hpp"
+#include "gmf/io/image.hpp"
+#include "gmf/io/point_cloud_io.hpp"
+#include "gmf/io/rgbd.hpp"
+#include "registration_flags.hpp"
 
 namespace gmf::app {
 
 void add_register(CLI::App& app) {
-    auto* cmd = app.add_subcommand("register", "(being written in this session)");
-    cmd->callback([] { throw gmf::Error("gmf register: not built yet"); });
+    struct Args {
+        std::string src, tgt, src_image, tgt_image, json, corr, gt, protocol = "3DMatch";
+        pipeline::RegisterOptions options;
+    };
+    auto args = std::make_shared<Args>();
+    auto* cmd = app.add_subcommand(
+        "register",
+        "register SRC onto TGT; prints {\"transform\", \"inliers\", \"num_correspondences\", "
+        "\"time_ms\"} where the 4x4 transform maps SRC points into TGT's frame (q = R p + t)");
+    cmd->add_option("SRC", args->src, "source cloud (.ply, .pcd, .bin)")->required();
+    cmd->add_option("TGT", args->tgt, "target cloud (.ply, .pcd, .bin)")->required();
+    cmd->add_option("--src-image", args->src_image,
+                    "source colour image (read and checked; used by the learned methods)");
+    cmd->add_option("--tgt-image", args->tgt_image, "target colour image");
+    cmd->add_option("--json", args->json, "also write the result to this JSON file");
+    cmd->add_option("--corr", args->corr,
+                    "use these putative correspondences (gmf match output, or 6-column "
+                    "'xs ys zs xt yt zt' text) instead of computing FPFH matches");
+    cmd->add_option("--gt", args->gt,
+                    "ground-truth 4x4 T_tgt_src (text); adds RE/TE and success to the output");
+    cmd->add_option("--protocol", args->protocol,
+                    "success thresholds for --gt: 3DMatch (15°, 30 cm) or KITTI (5°, 60 cm)")
+        ->capture_default_str();
+    add_descriptor_flags(cmd, args->options);
+    add_estimator_flags(cmd, args->options);
+    cmd->callback([args] {
+        const auto protocol = evaluation::Protocol::for_dataset(args->protocol);
+        args->options.validate();
+        // Images are checked even when the method ignores them, so a bad path fails now and
+        // not in a later learned run.
+        if (!args->src_image.empty()) io::read_color_image(args->src_image);
+        if (!args->tgt_image.empty()) io::read_color_image(args->tgt_image);
+        const auto t0 = std::chrono::steady_clock::now();
+        const PointCloud src = io::read_point_cloud(args->src);
+        const PointCloud tgt = io::read_point_cloud(args->tgt);
+        pipeline::PairRegistration reg;
+        if (!args->corr.empty()) {
+            reg.correspondences = io::read_correspondences(args->corr);
+            reg.result = pipeline::estimate_transform(reg.correspondences, args->options);
+        } else {
+            reg = pipeline::register_clouds(src, tgt, args->options);
+        }
+        const double ms = std::chrono::duration<double, std::milli>(
+                              std::chrono::steady_clock::now() - t0)
+                              .count();
+        const auto& r = reg.result;
+        nlohmann::json j;
+        nlohmann::json T = nlohmann::json::array();
+        for (int row = 0; row < 4; ++row) {
+            T.push_back({r.T_tgt_src(row, 0), r.T_tgt_src(row, 1), r.T_tgt_src(row, 2),
+                         r.T_tgt_src(row, 3)});
+        }
+        j["transform"] = T;
+        std::vector<std::size_t> inliers;
+        for (std::size_t i = 0; i < r.inlier_mask.size(); ++i) {
+            if (r.inlier_mask[i]) inliers.push_back(i);
+        }
+        j["inliers"] = inliers;
+        j["num_correspondences"] = reg.correspondences.size();
+        j["time_ms"] = ms;
+        j["method"] = args->options.method;
+        j["valid"] = r.valid;
+        if (!r.valid) j["reason"] = r.reason;
+        if (!args->gt.empty()) {
+            const Eigen::Matrix4d gt = io::read_pose(args->gt);
+            const double re = evaluation::rotation_error_deg(r.T_tgt_src.topLeftCorner<3, 3>(),
+                                                             gt.topLeftCorner<3, 3>());
+            const double te = evaluation::translation_error_m(r.T_tgt_src.topRightCorner<3, 1>(),
+                                                              gt.topRightCorner<3, 1>());
+            j["RE"] = re;
+            j["TE"] = te * 100.0;
+            j["success"] = r.valid && re < protocol.max_rotation_deg && te < protocol.max_translation_m;
+        }
+        const std::string text = j.dump(2);
+        std::printf("%s\n", text.c_str());
+        if (!args->json.empty()) io::write_file_atomic(args->json, text + "\n");
+        if (!r.valid) {
+            std::fprintf(stderr, "gmf register: no valid transform: %s\n", r.reason.c_str());
+            throw Exit{1};
+        }
+    });
 }
 
 }  // namespace gmf::app

@@ -1,14 +1,68 @@
 // SPDX-License-Identifier: MIT
 #include <CLI/CLI.hpp>
+#include <cstdio>
+#include <memory>
+#include <string>
 
 #include "commands.hpp"
-#include "gmf/core/error.hpp"
+#include "gmf/data/synth/generator.hpp"
 
 namespace gmf::app {
 
 void add_synth(CLI::App& app) {
-    auto* cmd = app.add_subcommand("synth", "(being written in this session)");
-    cmd->callback([] { throw gmf::Error("gmf synth: not built yet"); });
+    struct Args {
+        std::string out;
+        bool quiet = false;
+        data::SynthOptions options;
+    };
+    auto args = std::make_shared<Args>();
+    auto* cmd = app.add_subcommand(
+        "synth",
+        "generate the built-in multimodal synthetic benchmark (procedural rooms, RGB-D fragments, "
+        "3DMatch layout; docs/synth.md)");
+    auto& o = args->options;
+    cmd->add_option("--out", args->out, "output folder (created; files are replaced atomically)")
+        ->required();
+    cmd->add_option("--scenes", o.scenes, "number of scenes, split train/val/test by scene")
+        ->capture_default_str();
+    cmd->add_option("--seed", o.seed, "random seed: the same seed gives the same files")
+        ->capture_default_str();
+    cmd->add_option("--fragments", o.fragments_per_scene, "fragments per scene")
+        ->capture_default_str();
+    cmd->add_option("--frames", o.frames_per_fragment, "RGB-D frames fused into each fragment")
+        ->capture_default_str();
+    cmd->add_option("--width", o.width, "image width in pixels")->capture_default_str();
+    cmd->add_option("--height", o.height, "image height in pixels")->capture_default_str();
+    cmd->add_option("--voxel", o.voxel_size, "fragment point spacing, metres")
+        ->capture_default_str();
+    cmd->add_option("--train-fraction", o.train_fraction, "share of scenes in train")
+        ->capture_default_str();
+    cmd->add_option("--val-fraction", o.val_fraction, "share of scenes in val")
+        ->capture_default_str();
+    cmd->add_option("--fragment-step", o.fragment_step_deg,
+                    "camera-path angle between consecutive fragments, degrees (controls overlap)")
+        ->capture_default_str();
+    cmd->add_option("--clutter", o.scene.clutter, "furniture density multiplier")
+        ->capture_default_str();
+    cmd->add_option("--repeated-groups", o.scene.repeated_groups,
+                    "at most this many rows of identical, differently painted furniture per scene")
+        ->capture_default_str();
+    cmd->add_option("--depth-noise", o.sensor.noise_scale,
+                    "multiplier of the Kinect axial depth-noise model")
+        ->capture_default_str();
+    cmd->add_option("--threads", o.threads, "worker threads over scenes (0 = OpenMP default)")
+        ->capture_default_str();
+    cmd->add_flag("--quiet", args->quiet, "no progress output");
+    cmd->callback([args] {
+        const bool progress = !args->quiet;
+        const data::SynthSummary s =
+            data::generate_synthetic_dataset(args->out, args->options, progress);
+        std::printf(
+            "gmf synth: %d scenes, %d fragments, %d 3DMatch-like pairs, %d 3DLoMatch-like pairs "
+            "(%d with repeated structure) in %.1f s -> %s\n",
+            s.scenes, s.fragments, s.pairs_3dmatch, s.pairs_3dlomatch, s.repeated_pairs, s.seconds,
+            args->out.c_str());
+    });
 }
 
 }  // namespace gmf::app

@@ -47,9 +47,8 @@ TEST(MatchDescriptors, RecoversAPermutation) {
 }
 
 TEST(MatchDescriptors, MutualDropsOneSidedPairs) {
-    // 1-d descriptors: src {0, 0.1, 5}, tgt {0.05, 4}. NN: 0->0, 0.1->0, 5->1.
-    // Back from tgt: 0.05 -> src 0 (distance 0.05 ties with 0.1 at 0.05: either is fine) and
-    // 4 -> src 2 (5). We use 0.04 instead to avoid the tie: 0.04 -> src 0.
+    // 1-d descriptors: src {0, 0.1, 5}, tgt {0.04, 4}. Forward NN: 0->0, 0.1->0, 5->1.
+    // Backward: 0.04 -> src 0 and 4 -> src 2, so src 1's pair is one-sided.
     geometry::Keypoints src, tgt;
     src.features.resize(3, 1);
     src.features << 0.0f, 0.1f, 5.0f;

@@ -57,11 +57,21 @@ inline PointCloud make_scene(std::uint64_t seed, std::size_t n, double noise = 0
             const int face = int(rng.index(5));
             const double u = rng.uniform(), v = rng.uniform();
             switch (face) {
-                case 0: p = {0.5, 0.4 + 0.4 * u, 0.7 * v}; break;
-                case 1: p = {1.1, 0.4 + 0.4 * u, 0.7 * v}; break;
-                case 2: p = {0.5 + 0.6 * u, 0.4, 0.7 * v}; break;
-                case 3: p = {0.5 + 0.6 * u, 0.8, 0.7 * v}; break;
-                default: p = {0.5 + 0.6 * u, 0.4 + 0.4 * v, 0.7}; break;
+                case 0:
+                    p = {0.5, 0.4 + 0.4 * u, 0.7 * v};
+                    break;
+                case 1:
+                    p = {1.1, 0.4 + 0.4 * u, 0.7 * v};
+                    break;
+                case 2:
+                    p = {0.5 + 0.6 * u, 0.4, 0.7 * v};
+                    break;
+                case 3:
+                    p = {0.5 + 0.6 * u, 0.8, 0.7 * v};
+                    break;
+                default:
+                    p = {0.5 + 0.6 * u, 0.4 + 0.4 * v, 0.7};
+                    break;
             }
             colour = {0.8, 0.2, 0.2};
         } else if (pick < 0.87) {  // sphere centre (2, 1.2, 0.4), r 0.35

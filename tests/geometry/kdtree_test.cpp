@@ -38,7 +38,8 @@ TEST(KDTree3, KnnMatchesBruteForce) {
     EXPECT_EQ(tree.size(), 2000u);
     Rng rng(2);
     for (int trial = 0; trial < 50; ++trial) {
-        const Eigen::Vector3d q(rng.uniform(-1.2, 1.2), rng.uniform(-1.2, 1.2), rng.uniform(-1.2, 1.2));
+        const Eigen::Vector3d q(rng.uniform(-1.2, 1.2), rng.uniform(-1.2, 1.2),
+                                rng.uniform(-1.2, 1.2));
         std::vector<std::int64_t> idx;
         std::vector<double> d2;
         tree.knn(q, 7, &idx, &d2);

@@ -18,7 +18,8 @@ std::vector<Eigen::Vector3d> cloud(std::uint64_t seed, std::size_t n) {
     return p;
 }
 
-std::vector<Eigen::Vector3d> mapped(const std::vector<Eigen::Vector3d>& p, const Eigen::Matrix4d& T) {
+std::vector<Eigen::Vector3d> mapped(const std::vector<Eigen::Vector3d>& p,
+                                    const Eigen::Matrix4d& T) {
     std::vector<Eigen::Vector3d> q;
     for (const auto& x : p) q.push_back(apply(T, x));
     return q;

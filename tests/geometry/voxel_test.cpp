@@ -15,7 +15,8 @@ TEST(VoxelDownSample, CentroidsColoursNormalsAndOrder) {
     // Grid origin = min corner - half a voxel = (-0.5, -0.5, -0.5) for voxel 1: cells are
     // [-0.5, 0.5), [0.5, 1.5), ...
     PointCloud c;
-    c.points = {{2.0, 0.0, 0.0}, {0.0, 0.0, 0.0}, {0.2, 0.2, 0.0}, {2.2, 0.0, 0.0}, {0.0, 1.0, 0.0}};
+    c.points = {
+        {2.0, 0.0, 0.0}, {0.0, 0.0, 0.0}, {0.2, 0.2, 0.0}, {2.2, 0.0, 0.0}, {0.0, 1.0, 0.0}};
     c.colors = {{1, 0, 0}, {0, 0, 1}, {0, 1, 1}, {0, 0, 0}, {1, 1, 1}};
     c.normals = {{0, 0, 1}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {0, 0, -1}};
     const PointCloud v = voxel_down_sample(c, 1.0);
@@ -52,7 +53,8 @@ TEST(VoxelDownSample, CountOnARegularGridAndDeterminism) {
     }
     const PointCloud v2 = voxel_down_sample(shuffled, 0.025);
     ASSERT_EQ(v2.size(), v.size());
-    for (std::size_t i = 0; i < v.size(); ++i) EXPECT_TRUE(v.points[i].isApprox(v2.points[i], 1e-12));
+    for (std::size_t i = 0; i < v.size(); ++i)
+        EXPECT_TRUE(v.points[i].isApprox(v2.points[i], 1e-12));
 }
 
 TEST(VoxelDownSample, SceneReduction) {

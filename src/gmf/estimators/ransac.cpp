@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "gmf/estimators/ransac.hpp"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
 #include <cmath>

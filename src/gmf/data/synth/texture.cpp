@@ -101,7 +101,7 @@ double value_noise(double x, double y, std::uint64_t seed, int octaves) {
 Eigen::Vector3f albedo(const Material& m, double u, double v) {
     const double ca = std::cos(m.angle), sa = std::sin(m.angle);
     const double s = ca * u + sa * v, t = -sa * u + ca * v;
-    Eigen::Vector3f colour;
+    Eigen::Vector3f colour = m.a;
     switch (m.pattern) {
         case Pattern::kSolid:
             colour = m.a;

@@ -1,0 +1,40 @@
+// SPDX-License-Identifier: MIT
+// Flags shared by match, register and evaluate, bound straight to RegisterOptions fields so the
+// defaults printed by --help are the library's.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include "gmf/pipeline/register_pair.hpp"
+
+namespace gmf::app {
+
+inline void add_descriptor_flags(CLI::App* cmd, pipeline::RegisterOptions& o) {
+    cmd->add_option("--voxel", o.fpfh.voxel_size, "voxel size for down-sampling [m]")
+        ->capture_default_str();
+    cmd->add_option("--normal-radius", o.fpfh.normal_radius, "normal estimation radius [m]")
+        ->capture_default_str();
+    cmd->add_option("--feature-radius", o.fpfh.feature_radius, "FPFH radius [m]")
+        ->capture_default_str();
+    cmd->add_flag("--mutual", o.match.mutual, "keep only mutual nearest neighbours");
+    cmd->add_option("--max-correspondences", o.max_correspondences,
+                    "sample this many correspondences (0 = all)")
+        ->capture_default_str();
+    cmd->add_option("--seed", o.seed, "seed of sampling and RANSAC")->capture_default_str();
+}
+
+inline void add_estimator_flags(CLI::App* cmd, pipeline::RegisterOptions& o) {
+    cmd->add_option("--method", o.method, "estimator: ransac, fgr or svd")
+        ->capture_default_str()
+        ->check(CLI::IsMember(pipeline::method_names()));
+    cmd->add_option("--iterations", o.ransac.max_iterations, "RANSAC iterations")
+        ->capture_default_str();
+    cmd->add_option("--confidence", o.ransac.confidence, "RANSAC stopping confidence")
+        ->capture_default_str();
+    cmd->add_option("--inlier-threshold", o.ransac.inlier_threshold,
+                    "inlier distance of the estimators [m]")
+        ->capture_default_str();
+    cmd->add_flag("--icp", o.icp, "refine with point-to-plane ICP on the full clouds");
+}
+
+}  // namespace gmf::app

@@ -1,0 +1,159 @@
+// SPDX-License-Identifier: MIT
+#include "gmf/models/backbones/pointdsc.hpp"
+
+#include <string>
+
+#include "gmf/core/error.hpp"
+#include "gmf/models/nn/geometry.hpp"
+
+namespace gmf::models {
+
+namespace nn = torch::nn;
+
+NonLocalNetImpl::NonLocalNetImpl(const NonLocalNetOptions& options_) : options(options_) {
+    reset();
+}
+
+void NonLocalNetImpl::reset() {
+    const int64_t c = options.num_channels();
+    TORCH_CHECK(options.in_dim() > 0, "NonLocalNetOptions.in_dim = ", options.in_dim(),
+                ": must be positive");
+    TORCH_CHECK(options.num_layers() > 0, "NonLocalNetOptions.num_layers = ",
+                options.num_layers(), ": must be positive");
+    // The reference assigns `blocks` before `layer0`, which fixes the state_dict order.
+    blocks = register_module("blocks", nn::ModuleDict());
+    layer0 = register_module("layer0", nn::Conv1d(nn::Conv1dOptions(options.in_dim(), c, 1)));
+    pointcn.clear();
+    nonlocal.clear();
+    for (int64_t i = 0; i < options.num_layers(); ++i) {
+        pointcn.emplace_back(nn::Conv1d(nn::Conv1dOptions(c, c, 1)), nn::BatchNorm1d(c),
+                             nn::ReLU());
+        nonlocal.emplace_back(NonLocalBlockOptions(c));
+        blocks->insert("PointCN_layer_" + std::to_string(i), pointcn.back().ptr());
+        blocks->insert("NonLocal_layer_" + std::to_string(i), nonlocal.back().ptr());
+    }
+}
+
+torch::Tensor NonLocalNetImpl::forward(const torch::Tensor& corr,
+                                       const torch::Tensor& compatibility) {
+    torch::Tensor feat = layer0->forward(corr);
+    for (size_t i = 0; i < pointcn.size(); ++i) {
+        feat = pointcn[i]->forward(feat);
+        feat = nonlocal[i]->forward(feat, compatibility);
+    }
+    return feat;
+}
+
+PointDSCOptions PointDSCOptions::from_config(const BackboneConfig& config) {
+    config.validate();
+    PointDSCOptions o;
+    o.in_dim(config.in_dim).num_layers(config.num_layers).num_channels(config.num_channels);
+    o.sigma_d(config.sigma_d);
+    o.solver().inlier_threshold = config.inlier_threshold;
+    o.solver().nms_radius = config.inlier_threshold;
+    o.solver().refine_threshold = config.inlier_threshold;
+    return o;
+}
+
+BackboneOutput PointDSCInference::output() const {
+    BackboneOutput out;
+    out.features = features;
+    out.logits = logits;
+    std::vector<torch::Tensor> T;
+    std::vector<torch::Tensor> labels;
+    for (const SeedSolution& s : sets) {
+        T.push_back(s.final_trans);
+        labels.push_back(s.initial_labels);
+        out.status.push_back({s.valid, s.reason});
+    }
+    out.T_tgt_src = torch::stack(T);
+    out.inlier_mask = torch::stack(labels);
+    return out;
+}
+
+PointDSCImpl::PointDSCImpl(const PointDSCOptions& options_) : options(options_) { reset(); }
+
+void PointDSCImpl::reset() {
+    TORCH_CHECK(options.sigma_d() > 0, "PointDSCOptions.sigma_d = ", options.sigma_d(),
+                ": must be > 0 (m)");
+    TORCH_CHECK(options.sigma() > 0, "PointDSCOptions.sigma = ", options.sigma(),
+                ": must be > 0");
+    options.solver().validate();
+    const int64_t c = options.num_channels();
+    // Registration order = the reference's state_dict order (sigma, sigma_spat, encoder, head).
+    sigma = register_parameter("sigma", torch::full({1}, options.sigma(), torch::kFloat32));
+    sigma_spat = register_parameter("sigma_spat",
+                                    torch::full({1}, options.sigma_d(), torch::kFloat32),
+                                    /*requires_grad=*/false);
+    encoder = register_module(
+        "encoder",
+        NonLocalNet(NonLocalNetOptions(options.in_dim(), options.num_layers(), c)));
+    classification = register_module(
+        "classification",
+        nn::Sequential(nn::Conv1d(nn::Conv1dOptions(c, 32, 1)), nn::ReLU(),
+                       nn::Conv1d(nn::Conv1dOptions(32, 32, 1)), nn::ReLU(),
+                       nn::Conv1d(nn::Conv1dOptions(32, 1, 1))));
+    reset_parameters();
+}
+
+void PointDSCImpl::reset_parameters() {
+    torch::NoGradGuard no_grad;
+    for (const auto& m : modules(/*include_self=*/false)) {
+        if (auto* conv = m->as<nn::Conv1d>()) {
+            nn::init::xavier_normal_(conv->weight, 1.0);
+        } else if (auto* bn = m->as<nn::BatchNorm1d>()) {
+            nn::init::ones_(bn->weight);
+            nn::init::zeros_(bn->bias);
+        }
+    }
+}
+
+torch::Tensor PointDSCImpl::compatibility(const BackboneInput& input) {
+    input.validate(options.in_dim());
+    torch::NoGradGuard no_grad;
+    return spatial_compatibility(pairwise_distance(input.src), pairwise_distance(input.tgt),
+                                 sigma_spat);
+}
+
+PointDSCInference PointDSCImpl::run_network(const BackboneInput& input, torch::Tensor* src_dist) {
+    input.validate(options.in_dim());
+    PointDSCInference out;
+    {
+        torch::NoGradGuard no_grad;
+        *src_dist = pairwise_distance(input.src);
+        out.compatibility =
+            spatial_compatibility(*src_dist, pairwise_distance(input.tgt), sigma_spat);
+    }
+    out.features = encoder->forward(input.corr.permute({0, 2, 1}), out.compatibility);
+    out.logits = classification->forward(out.features).squeeze(1);
+    out.normed_features = nn::functional::normalize(
+        out.features.permute({0, 2, 1}), nn::functional::NormalizeFuncOptions().p(2).dim(-1));
+    return out;
+}
+
+BackboneOutput PointDSCImpl::forward(const BackboneInput& input) {
+    torch::Tensor src_dist;
+    PointDSCInference net = run_network(input, &src_dist);
+    BackboneOutput out;
+    out.features = net.features;
+    out.logits = net.logits;
+    return out;
+}
+
+PointDSCInference PointDSCImpl::infer_detailed(const BackboneInput& input) {
+    torch::Tensor src_dist;
+    PointDSCInference out = run_network(input, &src_dist);
+    torch::NoGradGuard no_grad;
+    for (int64_t b = 0; b < input.batch_size(); ++b) {
+        out.sets.push_back(solve_seeds(out.logits[b], out.normed_features[b], input.src[b],
+                                       input.tgt[b], src_dist[b], sigma, sigma_spat,
+                                       options.solver()));
+    }
+    return out;
+}
+
+BackboneOutput PointDSCImpl::infer(const BackboneInput& input) {
+    return infer_detailed(input).output();
+}
+
+}  // namespace gmf::models

@@ -1,0 +1,98 @@
+// SPDX-License-Identifier: MIT
+// PointDSC (Bai et al. 2021), 3DMatch configuration (spec §4): the 6-d centred input →
+// Conv1d(6, 128) → 12 × [PointCN (Conv1d + BN + ReLU); NonLocalBlock with β-weighted attention] →
+// classification head 128→32→32→1, and the test-time seed solver (pointdsc_solver.hpp).
+// Module names are the reference's, so its state_dict loads strictly (models/state_dict.hpp).
+#pragma once
+
+#include <torch/torch.h>
+
+#include <vector>
+
+#include "gmf/models/backbone.hpp"
+#include "gmf/models/backbones/pointdsc_solver.hpp"
+#include "gmf/models/nn/nonlocal_block.hpp"
+
+namespace gmf::models {
+
+struct NonLocalNetOptions {
+    NonLocalNetOptions(int64_t in_dim, int64_t num_layers, int64_t num_channels)
+        : in_dim_(in_dim), num_layers_(num_layers), num_channels_(num_channels) {}
+    TORCH_ARG(int64_t, in_dim);        // 6: src xyz ‖ tgt xyz
+    TORCH_ARG(int64_t, num_layers);    // 12 in the released 3DMatch model
+    TORCH_ARG(int64_t, num_channels);  // 128
+};
+
+// PointDSC's encoder (reference name `encoder`): layer0, then blocks.PointCN_layer_i and
+// blocks.NonLocal_layer_i alternating.
+class NonLocalNetImpl : public torch::nn::Cloneable<NonLocalNetImpl> {
+public:
+    explicit NonLocalNetImpl(const NonLocalNetOptions& options);
+
+    void reset() override;
+
+    // corr [B, in_dim, N], compatibility β [B, N, N] -> features [B, C, N].
+    torch::Tensor forward(const torch::Tensor& corr, const torch::Tensor& compatibility);
+
+    NonLocalNetOptions options;
+    torch::nn::ModuleDict blocks{nullptr};
+    torch::nn::Conv1d layer0{nullptr};
+    std::vector<torch::nn::Sequential> pointcn;  // blocks.PointCN_layer_i: Conv1d, BN, ReLU
+    std::vector<NonLocalBlock> nonlocal;         // blocks.NonLocal_layer_i
+};
+TORCH_MODULE(NonLocalNet);
+
+struct PointDSCOptions {
+    PointDSCOptions() = default;
+    // Dataset settings: σ_d, τ (and the NMS radius = τ, as the reference's test scripts set it).
+    static PointDSCOptions from_config(const BackboneConfig& config);
+
+    TORCH_ARG(int64_t, in_dim) = 6;
+    TORCH_ARG(int64_t, num_layers) = 12;
+    TORCH_ARG(int64_t, num_channels) = 128;
+    TORCH_ARG(double, sigma_d) = 0.10;  // m, initial `sigma_spat` (fixed; 1.2 on KITTI)
+    TORCH_ARG(double, sigma) = 1.0;     // initial learnable feature-similarity σ (spec §4)
+    TORCH_ARG(SeedSolverOptions, solver) = {};
+};
+
+// Everything inference computes, for tests and diagnostics.
+struct PointDSCInference {
+    torch::Tensor compatibility;    // β [B, N, N]
+    torch::Tensor features;         // F_p [B, C, N]
+    torch::Tensor normed_features;  // [B, N, C] L2-normalised rows of F_p
+    torch::Tensor logits;           // [B, N]
+    std::vector<SeedSolution> sets;  // one per batch item
+
+    // features, logits, final transform, the reference's labels (before post-refinement).
+    BackboneOutput output() const;
+};
+
+class PointDSCImpl : public torch::nn::Cloneable<PointDSCImpl>, public Backbone {
+public:
+    explicit PointDSCImpl(const PointDSCOptions& options = {});
+
+    void reset() override;
+    // Conv1d weights xavier_normal (gain 1), BN weight 1 / bias 0, as the reference constructor.
+    void reset_parameters();
+
+    BackboneOutput forward(const BackboneInput& input) override;
+    BackboneOutput infer(const BackboneInput& input) override;
+    PointDSCInference infer_detailed(const BackboneInput& input);
+    torch::nn::Module& module() override { return *this; }
+
+    // β from the end points (no gradient: the reference treats it as data), [B, N, N].
+    torch::Tensor compatibility(const BackboneInput& input);
+
+    PointDSCOptions options;
+    torch::Tensor sigma;       // [1] learnable σ of the feature similarity
+    torch::Tensor sigma_spat;  // [1] σ_d, registered as a frozen parameter like the reference
+    NonLocalNet encoder{nullptr};
+    torch::nn::Sequential classification{nullptr};  // Conv1d 128→32, ReLU, 32→32, ReLU, 32→1
+
+private:
+    // The network on validated input; src_dist gets the [B, N, N] source distances.
+    PointDSCInference run_network(const BackboneInput& input, torch::Tensor* src_dist);
+};
+TORCH_MODULE(PointDSC);
+
+}  // namespace gmf::models

@@ -1,0 +1,31 @@
+// SPDX-License-Identifier: MIT
+// Runs a method over every pair of a fragment benchmark under the protocol of spec §6.
+#pragma once
+
+#include <vector>
+
+#include "gmf/data/datasets/fragment_dataset.hpp"
+#include "gmf/evaluation/protocol.hpp"
+#include "gmf/pipeline/register_pair.hpp"
+
+namespace gmf::pipeline {
+
+struct EvaluateOptions {
+    RegisterOptions registration;
+    evaluation::Protocol protocol;  // 3DMatch by default
+    bool progress = true;           // a bar on a terminal, log lines otherwise (stderr)
+};
+
+struct EvaluateResult {
+    std::vector<evaluation::PairResult> pairs;  // dataset order
+    evaluation::Summary summary;
+    double seconds = 0.0;
+};
+
+// Descriptors are computed once per fragment and shared by its pairs. The seed of a pair is derived
+// from (options seed, scene, i, j), so a pair's result does not depend on which other pairs run.
+// Ground-truth labels use protocol.inlier_threshold_m.
+EvaluateResult evaluate_dataset(const data::FragmentDataset& dataset,
+                                const EvaluateOptions& options);
+
+}  // namespace gmf::pipeline

@@ -1,0 +1,107 @@
+// SPDX-License-Identifier: MIT
+// End-to-end checks of the `gmf` command: real data in, numbers and exit codes out.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "gmf/evaluation/metrics.hpp"
+#include "gmf/io/rgbd.hpp"
+#include "test_data.hpp"
+
+namespace {
+
+struct Run {
+    int code = -1;
+    std::string output;  // stdout and stderr together
+};
+
+Run run(const std::string& args) {
+    Run r;
+    const std::string cmd = gmf::test::gmf_binary() + " " + args + " 2>&1";
+    FILE* pipe = popen(cmd.c_str(), "r");
+    if (!pipe) return r;
+    std::array<char, 4096> buf;
+    while (std::size_t n = fread(buf.data(), 1, buf.size(), pipe)) r.output.append(buf.data(), n);
+    const int status = pclose(pipe);
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return r;
+}
+
+std::string q(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+
+}  // namespace
+
+TEST(Cli, HelpOnEverySubcommand) {
+    for (const char* verb : {"synth", "match", "register", "evaluate"}) {
+        const auto r = run(std::string(verb) + " --help");
+        EXPECT_EQ(r.code, 0) << verb;
+        EXPECT_NE(r.output.find("--help"), std::string::npos) << verb << ": " << r.output;
+    }
+}
+
+TEST(Cli, RegisterRealPairWithFpfhRansac) {
+    const auto dir = gmf::test::real_data("3dmatch_fragments_redkitchen/geotransformer_demo_pair_0_6");
+    GMF_REQUIRE_DATA(dir);
+    const auto frames = gmf::test::real_data("3dmatch_rgbd_7scenes_redkitchen/rgbd-frames");
+    const auto out = gmf::test::scratch_dir() / "reg.json";
+    const auto r = run("register " + q(dir / "cloud_bin_6.ply") + " " + q(dir / "cloud_bin_0.ply") +
+                       " --src-image " + q(frames / "frame-000300.color.jpg") + " --tgt-image " +
+                       q(frames / "frame-000000.color.jpg") + " --method ransac --json " + q(out));
+    ASSERT_EQ(r.code, 0) << r.output;
+    std::ifstream in(out);
+    const auto j = nlohmann::json::parse(in);
+    Eigen::Matrix4d T;
+    for (int a = 0; a < 4; ++a)
+        for (int b = 0; b < 4; ++b) T(a, b) = j["transform"][a][b].get<double>();
+    const Eigen::Matrix4d gt = gmf::io::read_pose(dir / "gt_T_0_6.txt");
+    EXPECT_LT(gmf::evaluation::rotation_error_deg(T.topLeftCorner<3, 3>(), gt.topLeftCorner<3, 3>()),
+              15.0);
+    EXPECT_LT((T.topRightCorner<3, 1>() - gt.topRightCorner<3, 1>()).norm(), 0.30);
+    EXPECT_GT(j["num_correspondences"].get<int>(), 1000);
+    EXPECT_GT(j["inliers"].size(), 10u);
+    EXPECT_GT(j["time_ms"].get<double>(), 0.0);
+}
+
+TEST(Cli, RegisterFromCorrespondenceFileWithGroundTruth) {
+    const auto dir = gmf::test::real_data("3dmatch_fragments_redkitchen/mac_fpfh_correspondences_24_59");
+    GMF_REQUIRE_DATA(dir);
+    // The correspondences need no clouds; any readable cloud satisfies the positional arguments.
+    const auto r = run("register " + q(dir / "cloud_bin_59.ply") + " " + q(dir / "cloud_bin_59.ply") +
+                       " --corr " + q(dir / "corr_data.txt") + " --gt " + q(dir / "GTmat.txt"));
+    ASSERT_EQ(r.code, 0) << r.output;
+    const auto j = nlohmann::json::parse(r.output.substr(r.output.find('{')));
+    EXPECT_EQ(j["num_correspondences"].get<int>(), 5678);
+    EXPECT_TRUE(j["success"].get<bool>()) << r.output;
+}
+
+TEST(Cli, BadInputsGiveOneLineAndNonZeroExit) {
+    const auto dir = gmf::test::scratch_dir();
+    {
+        std::ofstream(dir / "bad.ply") << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n";
+        std::ofstream(dir / "two.txt") << "0 0 0 0 0 0\n1 0 0 1 0 0\n";
+        std::ofstream(dir / "ok.ply") << "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
+                                         "property float y\nproperty float z\nend_header\n0 0 0\n";
+    }
+    struct Case {
+        std::string args, expect;
+    };
+    const std::vector<Case> cases = {
+        {"register " + q(dir / "missing.ply") + " " + q(dir / "ok.ply"), "missing.ply"},
+        {"register " + q(dir / "bad.ply") + " " + q(dir / "ok.ply"), "bad.ply"},
+        {"register " + q(dir / "ok.ply") + " " + q(dir / "ok.ply") + " --corr " + q(dir / "two.txt") +
+             " --method svd",
+         "correspondences"},
+        {"evaluate --dataset " + q(dir / "nowhere"), "nowhere"},
+    };
+    for (const auto& c : cases) {
+        const auto r = run(c.args);
+        EXPECT_NE(r.code, 0) << c.args;
+        EXPECT_NE(r.output.find(c.expect), std::string::npos) << c.args << "\n" << r.output;
+        EXPECT_LE(std::count(r.output.begin(), r.output.end(), '\n'), 2) << r.output;
+        EXPECT_EQ(r.output.find("terminate"), std::string::npos) << r.output;
+    }
+}

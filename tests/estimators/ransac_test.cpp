@@ -1,0 +1,153 @@
+// SPDX-License-Identifier: MIT
+#include "gmf/estimators/ransac.hpp"
+
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <chrono>
+#include <cmath>
+
+#include "estimators/test_scene.hpp"
+#include "gmf/core/error.hpp"
+#include "gmf/correspondence/correspondence_txt.hpp"
+#include "gmf/correspondence/labels.hpp"
+#include "test_data.hpp"
+
+namespace gmf::estimators {
+namespace {
+
+TEST(RANSAC, RecoversTransformAtTenPercentInliers) {
+    Rng rng(1);
+    const Eigen::Matrix4d T = test::random_rigid(rng, M_PI, 2.0);
+    const Correspondences c = test::make_correspondences(2, 2000, 200, T, 0.01);
+    RANSACOptions o;
+    o.seed = 3;
+    const RegistrationResult r = ransac(c, o);
+    ASSERT_TRUE(r.valid) << r.reason;
+    EXPECT_LT(test::rotation_error_deg(r.T_tgt_src, T), 1.0);
+    EXPECT_LT(test::translation_error_m(r.T_tgt_src, T), 0.02);
+    // Every true inlier (noise 1 cm << 10 cm) is found; random pairs rarely land within 10 cm.
+    std::size_t found = 0;
+    for (std::size_t i = 0; i < 200; ++i) found += r.inlier_mask[i];
+    EXPECT_EQ(found, 200u);
+    EXPECT_GE(r.num_inliers, 200u);
+    EXPECT_LT(r.num_inliers, 260u);
+    // 10% inliers: the adaptive stop needs ~6.9e3 samples at 0.999.
+    EXPECT_GT(r.iterations, 3000);
+    EXPECT_LT(r.iterations, 12000);
+}
+
+TEST(RANSAC, DeterministicForASeedAndAnyThreadCount) {
+    Rng rng(4);
+    const Eigen::Matrix4d T = test::random_rigid(rng, M_PI, 2.0);
+    const Correspondences c = test::make_correspondences(5, 1500, 60, T, 0.02);
+    RANSACOptions o;
+    o.seed = 9;
+    o.max_iterations = 20000;
+    const int saved = omp_get_max_threads();
+    omp_set_num_threads(1);
+    const RegistrationResult a = ransac(c, o);
+    omp_set_num_threads(std::max(2, saved));
+    const RegistrationResult b = ransac(c, o);
+    const RegistrationResult b2 = ransac(c, o);
+    omp_set_num_threads(saved);
+    ASSERT_TRUE(a.valid);
+    EXPECT_EQ(a.T_tgt_src, b.T_tgt_src);
+    EXPECT_EQ(a.inlier_mask, b.inlier_mask);
+    EXPECT_EQ(a.iterations, b.iterations);
+    EXPECT_EQ(b.T_tgt_src, b2.T_tgt_src);
+    o.seed = 10;
+    const RegistrationResult other = ransac(c, o);
+    EXPECT_NE(other.T_tgt_src, a.T_tgt_src);  // another seed, another sample sequence
+}
+
+TEST(RANSAC, EdgeCheckAndAdaptiveStop) {
+    // All inliers: the first good sample makes w = 1 and stops after one block.
+    Rng rng(6);
+    const Eigen::Matrix4d T = test::random_rigid(rng, 1.0, 1.0);
+    const Correspondences clean = test::make_correspondences(7, 300, 300, T);
+    const RegistrationResult r = ransac(clean, {});
+    ASSERT_TRUE(r.valid);
+    EXPECT_EQ(r.num_inliers, 300u);
+    EXPECT_LE(r.iterations, 512);
+    EXPECT_LT((r.T_tgt_src - T).cwiseAbs().maxCoeff(), 1e-9);
+    // Pure outliers with an edge ratio near 1: nothing passes.
+    Correspondences noise;
+    Rng nr(8);
+    for (int i = 0; i < 100; ++i) {
+        noise.src.push_back({nr.uniform(), nr.uniform(), nr.uniform()});
+        noise.tgt.push_back({10 * nr.uniform(), 10 * nr.uniform(), 10 * nr.uniform()});
+    }
+    RANSACOptions strict;
+    strict.edge_length_ratio = 0.999999;
+    strict.max_iterations = 1000;
+    const RegistrationResult none = ransac(noise, strict);
+    EXPECT_FALSE(none.valid);
+    EXPECT_EQ(none.iterations, 1000);
+    EXPECT_NE(none.reason.find("edge-length"), std::string::npos) << none.reason;
+}
+
+TEST(RANSAC, BadInput) {
+    Correspondences two;
+    two.src = {{0, 0, 0}, {1, 0, 0}};
+    two.tgt = two.src;
+    const RegistrationResult r = ransac(two);
+    EXPECT_FALSE(r.valid);
+    EXPECT_NE(r.reason.find("need at least 3"), std::string::npos);
+    EXPECT_EQ(r.inlier_mask.size(), 2u);
+    // Collinear correspondences: every sample is a degenerate triangle.
+    Correspondences line;
+    for (int i = 0; i < 20; ++i) {
+        line.src.push_back({double(i), 0, 0});
+        line.tgt.push_back({double(i), 1, 0});
+    }
+    EXPECT_FALSE(ransac(line).valid);
+    Correspondences nan = two;
+    nan.src.push_back({std::nan(""), 0, 0});
+    nan.tgt.push_back({0, 0, 0});
+    EXPECT_THROW(ransac(nan), InvalidArgument);
+    RANSACOptions o;
+    o.confidence = 1.5;
+    EXPECT_THROW(ransac(two, o), InvalidArgument);
+    o = {};
+    o.max_iterations = 0;
+    EXPECT_THROW(o.validate(), InvalidArgument);
+    o = {};
+    o.inlier_threshold = -0.1;
+    EXPECT_THROW(o.validate(), InvalidArgument);
+    o = {};
+    o.edge_length_ratio = 1.0;
+    EXPECT_THROW(o.validate(), InvalidArgument);
+}
+
+TEST(RANSAC, RealMacCorrespondences) {
+    const auto dir = test::real_data("3dmatch_fragments_redkitchen/mac_fpfh_correspondences_24_59");
+    GMF_REQUIRE_DATA(dir);
+    const Correspondences c =
+        correspondence::read_correspondences_txt((dir / "corr_data.txt").string());
+    const Eigen::Matrix4d T_gt = test::read_matrix4_txt((dir / "GTmat.txt").string());
+    const auto labels = correspondence::inlier_labels(c, T_gt, 0.10);
+    ASSERT_NEAR(correspondence::inlier_ratio(labels), 210.0 / 5678.0, 1e-12);
+
+    RANSACOptions o;  // 50k iterations, 10 cm, edge ratio 0.9
+    o.seed = 0;
+    const auto t0 = std::chrono::steady_clock::now();
+    const RegistrationResult r = ransac(c, o);
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    ASSERT_TRUE(r.valid) << r.reason;
+    const double re = test::rotation_error_deg(r.T_tgt_src, T_gt);
+    const double te = test::translation_error_m(r.T_tgt_src, T_gt);
+    std::size_t tp = 0;
+    for (std::size_t i = 0; i < c.size(); ++i) tp += r.inlier_mask[i] && labels[i];
+    std::cout << "[ RANSAC real ] 5678 correspondences, 3.7% inliers: RE " << re << " deg, TE "
+              << te * 100 << " cm, " << r.num_inliers << " inliers (" << tp << " true), "
+              << r.iterations << " iterations, " << ms << " ms, " << omp_get_max_threads()
+              << " threads\n";
+    EXPECT_LT(re, 15.0);
+    EXPECT_LT(te, 0.30);
+    EXPECT_EQ(r.iterations, 50000);  // 3.7% inliers: the adaptive bound (~1.4e5) is never reached
+}
+
+}  // namespace
+}  // namespace gmf::estimators

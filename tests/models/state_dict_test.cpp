@@ -1,0 +1,211 @@
+// SPDX-License-Identifier: MIT
+#include "gmf/models/state_dict.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <string>
+
+#include "gmf/core/error.hpp"
+#include "gmf/models/backbones/pointdsc.hpp"
+#include "test_data.hpp"
+
+namespace gmf::models {
+namespace {
+
+using ::testing::HasSubstr;
+
+struct TinyImpl : torch::nn::Module {
+    TinyImpl() {
+        scale = register_parameter("scale", torch::ones({1}));
+        body = register_module("body", torch::nn::Sequential(torch::nn::Linear(3, 2),
+                                                            torch::nn::BatchNorm1d(2)));
+    }
+    torch::Tensor scale;
+    torch::nn::Sequential body{nullptr};
+};
+
+std::vector<std::string> keys_of(const TensorDict& d) {
+    std::vector<std::string> keys;
+    for (const auto& item : d) keys.push_back(item.first);
+    return keys;
+}
+
+bool have_python_torch() {
+    static const bool ok =
+        std::system("/usr/bin/python3 -c 'import torch' >/dev/null 2>&1") == 0;
+    return ok;
+}
+
+// Runs a Python script with Debian's python3-torch; returns its exit status.
+int run_python(const std::filesystem::path& dir, const std::string& code) {
+    const auto script = dir / "script.py";
+    std::ofstream(script) << code;
+    return std::system(("/usr/bin/python3 " + script.string() + " >/dev/null 2>&1").c_str());
+}
+
+#define GMF_REQUIRE_PYTHON_TORCH()                                                           \
+    do {                                                                                     \
+        if (!have_python_torch()) {                                                          \
+            GTEST_SKIP() << "/usr/bin/python3 with torch not found (apt-get install "        \
+                            "python3-torch); the Python interoperability is untested here";  \
+        }                                                                                    \
+    } while (0)
+
+TEST(StateDict, KeysFollowPyTorchOrder) {
+    auto tiny = std::make_shared<TinyImpl>();
+    EXPECT_THAT(keys_of(state_dict(*tiny)),
+                ::testing::ElementsAre("scale", "body.0.weight", "body.0.bias", "body.1.weight",
+                                       "body.1.bias", "body.1.running_mean", "body.1.running_var",
+                                       "body.1.num_batches_tracked"));
+}
+
+TEST(StateDict, RoundTripRestoresEveryTensorAndTheOutput) {
+    const auto dir = test::scratch_dir();
+    torch::manual_seed(1);
+    PointDSC a(PointDSCOptions().num_layers(2).num_channels(16));
+    {
+        // Non-default BN statistics, so the round trip covers buffers too.
+        torch::NoGradGuard no_grad;
+        for (auto& b : a->buffers()) {
+            if (b.is_floating_point()) b.uniform_(0.5, 1.5);
+        }
+    }
+    save_state_dict(*a, dir / "w.pt");
+    torch::manual_seed(2);
+    PointDSC b(PointDSCOptions().num_layers(2).num_channels(16));
+    load_state_dict(*b, dir / "w.pt");
+
+    const TensorDict da = state_dict(*a);
+    const TensorDict db = state_dict(*b);
+    ASSERT_EQ(da.size(), db.size());
+    for (size_t i = 0; i < da.size(); ++i) {
+        EXPECT_TRUE(torch::equal(da[i].second, db[i].second)) << da[i].first;
+    }
+    a->eval();
+    b->eval();
+    const auto in = BackboneInput::from_points(torch::rand({1, 50, 3}), torch::rand({1, 50, 3}));
+    torch::NoGradGuard no_grad;
+    EXPECT_TRUE(torch::equal(a->forward(in).logits, b->forward(in).logits));
+}
+
+TEST(StateDict, MissingKeyNamesTheFileAndTheKey) {
+    const auto dir = test::scratch_dir();
+    auto tiny = std::make_shared<TinyImpl>();
+    TensorDict d = state_dict(*tiny);
+    d.erase(d.begin() + 2);  // body.0.bias
+    write_tensor_dict(dir / "w.pt", d);
+    try {
+        load_state_dict(*tiny, dir / "w.pt");
+        FAIL() << "expected FormatError";
+    } catch (const FormatError& e) {
+        EXPECT_THAT(e.what(), HasSubstr((dir / "w.pt").string()));
+        EXPECT_THAT(e.what(), HasSubstr("missing key 'body.0.bias'"));
+    }
+}
+
+TEST(StateDict, UnexpectedKeyAndShapeMismatchAreErrors) {
+    const auto dir = test::scratch_dir();
+    auto tiny = std::make_shared<TinyImpl>();
+    TensorDict extra = state_dict(*tiny);
+    extra.emplace_back("body.2.weight", torch::zeros({2}));
+    try {
+        load_state_dict(*tiny, extra, "extra.pt");
+        FAIL() << "expected FormatError";
+    } catch (const FormatError& e) {
+        EXPECT_THAT(e.what(), HasSubstr("extra.pt"));
+        EXPECT_THAT(e.what(), HasSubstr("unexpected key 'body.2.weight'"));
+    }
+    TensorDict wrong = state_dict(*tiny);
+    wrong[1].second = torch::zeros({3, 2});  // body.0.weight is [2, 3]
+    try {
+        load_state_dict(*tiny, wrong, "wrong.pt");
+        FAIL() << "expected FormatError";
+    } catch (const FormatError& e) {
+        EXPECT_THAT(e.what(), HasSubstr("wrong.pt: key 'body.0.weight': shape [3, 2] in the file, "
+                                        "[2, 3] in the model"));
+    }
+}
+
+TEST(StateDict, UnreadableOrForeignFilesAreClearErrors) {
+    const auto dir = test::scratch_dir();
+    EXPECT_THROW(read_tensor_dict(dir / "absent.pt"), IoError);
+
+    std::ofstream(dir / "garbage.pt") << "this is not a pickle";
+    try {
+        read_tensor_dict(dir / "garbage.pt");
+        FAIL() << "expected FormatError";
+    } catch (const FormatError& e) {
+        EXPECT_THAT(e.what(), HasSubstr((dir / "garbage.pt").string()));
+    }
+
+    c10::Dict<std::string, int64_t> ints;
+    ints.insert("epoch", 3);
+    const std::vector<char> bytes = torch::pickle_save(torch::IValue(ints));
+    std::ofstream(dir / "ints.pt", std::ios::binary).write(bytes.data(),
+                                                           static_cast<long>(bytes.size()));
+    try {
+        read_tensor_dict(dir / "ints.pt");
+        FAIL() << "expected FormatError";
+    } catch (const FormatError& e) {
+        EXPECT_THAT(e.what(), HasSubstr("key 'epoch' holds a Int, expected a tensor"));
+    }
+}
+
+TEST(StateDict, ReadsAPlainDictSavedByPython) {
+    GMF_REQUIRE_PYTHON_TORCH();
+    const auto dir = test::scratch_dir();
+    ASSERT_EQ(run_python(dir, "import torch\n"
+                              "torch.save({'w': torch.arange(6.).reshape(2, 3) / 4, "
+                              "'n': torch.tensor(7)}, '" +
+                                  (dir / "plain.pt").string() + "')\n"),
+              0);
+    const TensorDict d = read_tensor_dict(dir / "plain.pt");
+    ASSERT_EQ(d.size(), 2u);
+    EXPECT_EQ(d[0].first, "w");
+    EXPECT_TRUE(torch::equal(d[0].second, torch::arange(6.0f).reshape({2, 3}) / 4));
+    EXPECT_EQ(d[1].first, "n");
+    EXPECT_EQ(d[1].second.item<int64_t>(), 7);
+}
+
+TEST(StateDict, OrderedDictSaysSoAndItsConversionCommandWorks) {
+    GMF_REQUIRE_PYTHON_TORCH();
+    const auto dir = test::scratch_dir();
+    // What the reference project's model_best.pkl is: torch.save(model.state_dict()).
+    ASSERT_EQ(run_python(dir, "import torch\n"
+                              "torch.manual_seed(0)\n"
+                              "m = torch.nn.Linear(3, 2)\n"
+                              "torch.save(m.state_dict(), '" +
+                                  (dir / "model_best.pkl").string() +
+                                  "')\n"
+                                  "torch.save(dict(m.state_dict()), '" +
+                                  (dir / "expected.pt").string() + "')\n"),
+              0);
+    std::string message;
+    try {
+        read_tensor_dict(dir / "model_best.pkl");
+        FAIL() << "expected FormatError";
+    } catch (const FormatError& e) {
+        message = e.what();
+    }
+    EXPECT_THAT(message, HasSubstr((dir / "model_best.pkl").string()));
+    EXPECT_THAT(message, HasSubstr("OrderedDict"));
+    const std::string marker = "with: ";
+    const auto at = message.find(marker);
+    ASSERT_NE(at, std::string::npos) << message;
+    const std::string command = message.substr(at + marker.size());
+    EXPECT_THAT(command, HasSubstr("/usr/bin/python3 -c"));
+
+    ASSERT_EQ(std::system((command + " >/dev/null 2>&1").c_str()), 0) << command;
+    torch::nn::Linear linear(3, 2);
+    load_state_dict(*linear, dir / "model_best_plain.pt");
+    const TensorDict expected = read_tensor_dict(dir / "expected.pt");
+    ASSERT_EQ(expected.size(), 2u);
+    EXPECT_TRUE(torch::equal(linear->weight, expected[0].second));
+    EXPECT_TRUE(torch::equal(linear->bias, expected[1].second));
+}
+
+}  // namespace
+}  // namespace gmf::models
