@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "gmf/core/error.hpp"
 #include "gmf/evaluation/metrics.hpp"
 #include "gmf/evaluation/protocol.hpp"
 #include "gmf/io/atomic_file.hpp"
@@ -56,6 +57,12 @@ void add_register(CLI::App& app) {
         pipeline::PairRegistration reg;
         if (!args->corr.empty()) {
             reg.correspondences = io::read_correspondences(args->corr);
+            // Too few to define a rigid transform is bad input, not an algorithmic failure.
+            if (reg.correspondences.size() < 3) {
+                throw InvalidArgument(args->corr + ": " +
+                                      std::to_string(reg.correspondences.size()) +
+                                      " correspondences; a rigid transform needs at least 3");
+            }
             reg.result = pipeline::estimate_transform(reg.correspondences, args->options);
         } else {
             reg = pipeline::register_clouds(src, tgt, args->options);

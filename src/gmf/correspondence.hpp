@@ -2,7 +2,6 @@
 // Umbrella header of gmf/correspondence: descriptors -> putative correspondences, sampling, labels.
 #pragma once
 
-#include "gmf/correspondence/correspondence_txt.hpp"
 #include "gmf/correspondence/labels.hpp"
 #include "gmf/correspondence/matching.hpp"
 #include "gmf/correspondence/sampling.hpp"

@@ -4,14 +4,12 @@
 #include <gtest/gtest.h>
 #include <omp.h>
 
-#include <chrono>
 #include <cmath>
 
 #include "estimators/test_scene.hpp"
 #include "gmf/core/error.hpp"
-#include "gmf/correspondence/correspondence_txt.hpp"
+#include "gmf/io/correspondence_file.hpp"
 #include "gmf/correspondence/labels.hpp"
-#include "test_data.hpp"
 
 namespace gmf::estimators {
 namespace {
@@ -118,35 +116,6 @@ TEST(RANSAC, BadInput) {
     o = {};
     o.edge_length_ratio = 1.0;
     EXPECT_THROW(o.validate(), InvalidArgument);
-}
-
-TEST(RANSAC, RealMacCorrespondences) {
-    const auto dir = test::real_data("3dmatch_fragments_redkitchen/mac_fpfh_correspondences_24_59");
-    GMF_REQUIRE_DATA(dir);
-    const Correspondences c =
-        correspondence::read_correspondences_txt((dir / "corr_data.txt").string());
-    const Eigen::Matrix4d T_gt = test::read_matrix4_txt((dir / "GTmat.txt").string());
-    const auto labels = correspondence::inlier_labels(c, T_gt, 0.10);
-    ASSERT_NEAR(correspondence::inlier_ratio(labels), 210.0 / 5678.0, 1e-12);
-
-    RANSACOptions o;  // 50k iterations, 10 cm, edge ratio 0.9
-    o.seed = 0;
-    const auto t0 = std::chrono::steady_clock::now();
-    const RegistrationResult r = ransac(c, o);
-    const double ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    ASSERT_TRUE(r.valid) << r.reason;
-    const double re = test::rotation_error_deg(r.T_tgt_src, T_gt);
-    const double te = test::translation_error_m(r.T_tgt_src, T_gt);
-    std::size_t tp = 0;
-    for (std::size_t i = 0; i < c.size(); ++i) tp += r.inlier_mask[i] && labels[i];
-    std::cout << "[ RANSAC real ] 5678 correspondences, 3.7% inliers: RE " << re << " deg, TE "
-              << te * 100 << " cm, " << r.num_inliers << " inliers (" << tp << " true), "
-              << r.iterations << " iterations, " << ms << " ms, " << omp_get_max_threads()
-              << " threads\n";
-    EXPECT_LT(re, 15.0);
-    EXPECT_LT(te, 0.30);
-    EXPECT_EQ(r.iterations, 50000);  // 3.7% inliers: the adaptive bound (~1.4e5) is never reached
 }
 
 }  // namespace

@@ -52,6 +52,6 @@ inline PointCloud random_cloud(std::size_t n, std::uint64_t seed, bool colors = 
     return c;
 }
 
-inline Eigen::Vector3d as_float(const Eigen::Vector3d& v) { return v.cast<float>().cast<double>(); }
+inline Eigen::Vector3d as_float(const Eigen::Vector3d& v) { return gmf::rounded_to_float(v); }
 
 }  // namespace gmf::test

@@ -229,7 +229,7 @@ TEST(PlyReader, RejectsBadInputsWithNameAndReason) {
          "property float z\nproperty float red\nproperty float green\nproperty float blue\n"
          "end_header\n1 2 3 0 255 0\n",
          {"vertex 0, property green", "outside [0, 1]"}},
-        {truncated, {"bad.ply", "vertex 1, property z", "truncated"}},
+        {truncated, {"bad.ply", "declares 2 rows", "truncated"}},
         {trailing, {"bad.ply", "4 bytes after the last element"}},
         {inf, {"bad.ply", "vertex 1, property y", "non-finite value inf"}},
         {long_list, {"face 0, property vi", "truncated"}},

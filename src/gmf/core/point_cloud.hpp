@@ -31,6 +31,14 @@ struct PointCloud {
 // coordinate or an attribute array whose length differs from the number of points.
 void validate_point_cloud(const PointCloud& cloud, const std::string& what);
 
+// The point as a float32 file stores it. Written per scalar on purpose: g++ 12 -O3 folds Eigen's
+// v.cast<float>().cast<double>() into the identity in some contexts (seen in the io tests).
+inline Eigen::Vector3d rounded_to_float(const Eigen::Vector3d& v) {
+    volatile float x = static_cast<float>(v.x()), y = static_cast<float>(v.y()),
+                   z = static_cast<float>(v.z());
+    return {double(x), double(y), double(z)};
+}
+
 // Returns the cloud with every point mapped by T (4x4, rigid); normals are rotated.
 PointCloud transformed(const PointCloud& cloud, const Eigen::Matrix4d& T);
 

@@ -1,11 +1,11 @@
 // SPDX-License-Identifier: MIT
 #include "gmf/io/correspondence_file.hpp"
 
-#include <cstdio>
-#include <sstream>
+#include <cmath>
 
 #include "gmf/core/error.hpp"
 #include "gmf/io/atomic_file.hpp"
+#include "gmf/io/detail/text.hpp"
 
 namespace gmf::io {
 
@@ -15,48 +15,50 @@ Correspondences read_correspondences(const std::filesystem::path& path) {
 
 Correspondences parse_correspondences(std::string_view text, const std::string& name) {
     Correspondences c;
-    std::size_t line_no = 0, pos = 0;
+    detail::LineCursor cur(text);
+    std::string_view line;
     int columns = -1;
-    while (pos < text.size()) {
-        std::size_t end = text.find('\n', pos);
-        if (end == std::string_view::npos) end = text.size();
-        std::string line(text.substr(pos, end - pos));
-        pos = end + 1;
-        ++line_no;
-        if (const auto hash = line.find('#'); hash != std::string::npos) line.resize(hash);
-        std::istringstream ss(line);
-        double v[8];
-        int n = 0;
-        while (n < 8 && ss >> v[n]) ++n;
-        std::string rest;
-        if (n == 0 && !(ss.clear(), ss >> rest)) continue;  // blank line
-        ss.clear();
-        if ((n != 6 && n != 8) || (ss >> rest)) {
-            throw FormatError(name + ": line " + std::to_string(line_no) +
-                              ": expected 6 or 8 numbers (xs ys zs xt yt zt [src_index "
-                              "tgt_index])");
+    while (cur.next(&line)) {
+        const int ln = cur.line_number();
+        if (const auto hash = line.find('#'); hash != std::string_view::npos) {
+            line = line.substr(0, hash);
         }
+        const std::vector<std::string_view> tok = detail::split_fields(line);
+        if (tok.empty()) continue;
+        if (tok.size() != 6 && tok.size() != 8) {
+            detail::fail(name, ln,
+                         std::to_string(tok.size()) +
+                             " values; expected 6 or 8 (xs ys zs xt yt zt [src_index tgt_index])");
+        }
+        const int n = int(tok.size());
         if (columns < 0) columns = n;
         if (n != columns) {
-            throw FormatError(name + ": line " + std::to_string(line_no) + ": " +
-                              std::to_string(n) + " columns after " + std::to_string(columns) +
-                              "-column lines");
+            detail::fail(name, ln,
+                         std::to_string(n) + " values after " + std::to_string(columns) +
+                             "-value lines");
         }
-        const Eigen::Vector3d s(v[0], v[1], v[2]), t(v[3], v[4], v[5]);
-        if (!s.allFinite() || !t.allFinite()) {
-            throw FormatError(name + ": line " + std::to_string(line_no) +
-                              ": non-finite coordinate");
-        }
-        c.src.push_back(s);
-        c.tgt.push_back(t);
-        if (n == 8) {
-            if (v[6] < 0 || v[7] < 0 || v[6] != double(std::int64_t(v[6])) ||
-                v[7] != double(std::int64_t(v[7]))) {
-                throw FormatError(name + ": line " + std::to_string(line_no) +
-                                  ": indices must be non-negative integers");
+        double v[6];
+        for (int k = 0; k < 6; ++k) {
+            if (!detail::parse_double(tok[k], &v[k])) {
+                detail::fail(name, ln, "not a number: " + detail::quote(tok[k]));
             }
-            c.src_index.push_back(std::int64_t(v[6]));
-            c.tgt_index.push_back(std::int64_t(v[7]));
+            if (!std::isfinite(v[k])) {
+                detail::fail(name, ln, "non-finite coordinate " + detail::quote(tok[k]));
+            }
+        }
+        c.src.emplace_back(v[0], v[1], v[2]);
+        c.tgt.emplace_back(v[3], v[4], v[5]);
+        if (n == 8) {
+            std::int64_t idx[2];
+            for (int k = 0; k < 2; ++k) {
+                if (!detail::parse_int64(tok[6 + k], &idx[k]) || idx[k] < 0) {
+                    detail::fail(name, ln,
+                                 "index " + detail::quote(tok[6 + k]) +
+                                     " is not a non-negative integer");
+                }
+            }
+            c.src_index.push_back(idx[0]);
+            c.tgt_index.push_back(idx[1]);
         }
     }
     return c;
@@ -66,18 +68,14 @@ void write_correspondences(const std::filesystem::path& path, const Corresponden
     validate_correspondences(c, path.string().c_str());
     const bool idx = !c.src_index.empty() && !c.tgt_index.empty();
     std::string out = idx ? "# xs ys zs xt yt zt src_index tgt_index\n" : "# xs ys zs xt yt zt\n";
-    char buf[256];
     for (std::size_t i = 0; i < c.size(); ++i) {
-        // %.9g round-trips float32 exactly and keeps double clouds to ~1e-9 relative.
-        int n = std::snprintf(buf, sizeof buf, "%.9g %.9g %.9g %.9g %.9g %.9g", c.src[i].x(),
-                              c.src[i].y(), c.src[i].z(), c.tgt[i].x(), c.tgt[i].y(),
-                              c.tgt[i].z());
-        out.append(buf, std::size_t(n));
-        if (idx) {
-            n = std::snprintf(buf, sizeof buf, " %lld %lld", (long long)c.src_index[i],
-                              (long long)c.tgt_index[i]);
-            out.append(buf, std::size_t(n));
+        // Shortest round-trip text: what is read back is exactly what was written.
+        for (int k = 0; k < 3; ++k) out += detail::format_double(c.src[i][k]) + ' ';
+        for (int k = 0; k < 3; ++k) {
+            out += detail::format_double(c.tgt[i][k]);
+            if (k < 2 || idx) out += ' ';
         }
+        if (idx) out += std::to_string(c.src_index[i]) + ' ' + std::to_string(c.tgt_index[i]);
         out += '\n';
     }
     write_file_atomic(path, out);

@@ -282,8 +282,9 @@ void parse_binary(std::string_view body, const Header& h, const Plan& plan,
 
 void parse_ascii(std::string_view body, const Header& h, const Plan& plan,
                  const PcdOptions& options, const std::string& name, PointCloud* cloud) {
-    // Every value takes at least one character and one separator.
-    if (h.points > (body.size() + 1) / (2 * h.row_values)) {
+    // A row takes at least one byte. The bound only stops hostile counts from allocating; a merely
+    // truncated body is reported below, with the line and the count.
+    if (h.points > body.size()) {
         fail(name, h.data_line,
              "POINTS " + std::to_string(h.points) + " is more than the " +
                  std::to_string(body.size()) + " bytes of the body can hold (truncated?)");
@@ -332,6 +333,8 @@ void parse_ascii(std::string_view body, const Header& h, const Plan& plan,
                 if (!detail::parse_double(tok[t], &v)) {
                     fail(name, ln, "field " + fd.name + ": not a number: " + quote(tok[t]));
                 }
+                // A 4-byte F field holds a float, whatever digits the text spells.
+                if (fd.type == 'F' && fd.size == 4) v = double(static_cast<float>(v));
                 if (s >= 0) r.v[s] = v;
             }
         }

@@ -166,7 +166,7 @@ struct VertexPlan {
     std::vector<int> slot;  // per property
     bool has_color = false;
     bool has_normal = false;
-    double color_scale[3] = {1, 1, 1};
+    double color_divisor[3] = {1, 1, 1};  // integer channels: their full scale
 };
 
 VertexPlan plan_vertex(const Element& e, const std::string& name) {
@@ -183,9 +183,9 @@ VertexPlan plan_vertex(const Element& e, const std::string& name) {
             detail::fail(name, e.line, "vertex property " + quote(p.name) + " is a list");
         if (s >= kR && s <= kB) {
             if (p.type == ScalarType::kUInt8) {
-                plan.color_scale[s - kR] = 1.0 / 255.0;
+                plan.color_divisor[s - kR] = 255.0;
             } else if (p.type == ScalarType::kUInt16) {
-                plan.color_scale[s - kR] = 1.0 / 65535.0;
+                plan.color_divisor[s - kR] = 65535.0;
             } else if (!detail::is_float_type(p.type)) {
                 detail::fail(
                     name, e.line,
@@ -215,7 +215,11 @@ class BodyReader {
 
     // One scalar of `type` (for ascii: one number token).
     double scalar(ScalarType type, const Element& e, std::uint64_t row, const Property& p) {
-        if (format_ == PlyFormat::kAscii) return ascii_number(e, row, p);
+        if (format_ == PlyFormat::kAscii) {
+            // A float property holds a float, whatever digits the text spells.
+            const double v = ascii_number(e, row, p);
+            return type == ScalarType::kFloat32 ? double(static_cast<float>(v)) : v;
+        }
         const std::size_t size = detail::scalar_size(type);
         if (remaining() < size) truncated(e, row, p);
         const double v =
@@ -290,13 +294,14 @@ class BodyReader {
     int line_;
 };
 
-// The fewest bytes a row can take, so that counts can be checked against the file size.
+// The fewest bytes a row can take, so that counts can be checked against the file size before
+// anything is allocated. Ascii: one byte, since the bound only has to stop hostile counts; a merely
+// truncated body is reported by the parser with its row and property.
 std::uint64_t min_row_bytes(const Element& e, PlyFormat format) {
+    if (format == PlyFormat::kAscii) return 1;
     std::uint64_t n = 0;
     for (const Property& p : e.props) {
-        // An ascii value is at least one character and one separator.
-        n += format == PlyFormat::kAscii ? 2
-                                         : detail::scalar_size(p.is_list ? p.count_type : p.type);
+        n += detail::scalar_size(p.is_list ? p.count_type : p.type);
     }
     return n;
 }
@@ -345,7 +350,7 @@ PointCloud parse_ply(std::string_view bytes, const std::string& name) {
                     in.fail_here(e, row, p, "non-finite value " + detail::format_double(value));
                 }
                 if (s >= kR && s <= kB) {
-                    const double c = value * plan.color_scale[s - kR];
+                    const double c = value / plan.color_divisor[s - kR];
                     if (!(c >= 0.0 && c <= 1.0)) {
                         in.fail_here(e, row, p,
                                      "colour " + detail::format_double(value) + " outside [0, 1]");

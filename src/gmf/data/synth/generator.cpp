@@ -152,7 +152,7 @@ SceneStats make_scene(const fs::path& out, const SynthOptions& o, int index,
     std::vector<std::vector<int>> counts(n);
     for (int k = 0; k < n; ++k) {
         clouds[k] = fragments[k].cloud;
-        for (auto& p : clouds[k].points) p = p.cast<float>().cast<double>();
+        for (auto& p : clouds[k].points) p = rounded_to_float(p);
         trees[k] = std::make_unique<geometry::KDTree3>(clouds[k].points);
         counts[k] =
             synth::instance_counts(scene.repeated, clouds[k], fragments[k].pose, kInstanceMargin);
