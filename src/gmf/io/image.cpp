@@ -115,14 +115,19 @@ bool png_decode(Codec* c) {
             std::snprintf(c->error, sizeof c->error,
                           "expected a 16-bit greyscale depth PNG, got %d-bit %s", depth,
                           png_color_name(type));
-            png_longjmp(png, 1);
+            // Not png_longjmp: libpng's own jmp_buf is never set here (errors go through
+            // png_error_fn), and png_longjmp without one calls abort().
+            std::longjmp(c->jmp, 1);
         }
         bpp = 2;
     } else {
         if (type == PNG_COLOR_TYPE_PALETTE) png_set_palette_to_rgb(png);
         if (type == PNG_COLOR_TYPE_GRAY && depth < 8) png_set_expand_gray_1_2_4_to_8(png);
         if (depth == 16) png_set_strip_16(png);  // keeps the high byte: v >> 8
-        if (type & PNG_COLOR_MASK_ALPHA) png_set_strip_alpha(png);
+        // A palette with a tRNS chunk expands to RGBA, so transparency is stripped too.
+        if ((type & PNG_COLOR_MASK_ALPHA) || png_get_valid(png, info, PNG_INFO_tRNS)) {
+            png_set_strip_alpha(png);
+        }
         if (type == PNG_COLOR_TYPE_GRAY || type == PNG_COLOR_TYPE_GRAY_ALPHA) {
             png_set_gray_to_rgb(png);
         }
@@ -134,7 +139,7 @@ bool png_decode(Codec* c) {
         std::snprintf(c->error, sizeof c->error,
                       "header claims %ux%u pixels, more than the file can hold", unsigned(w),
                       unsigned(h));
-        png_longjmp(png, 1);
+        std::longjmp(c->jmp, 1);
     }
     c->width = static_cast<int>(w);
     c->height = static_cast<int>(h);

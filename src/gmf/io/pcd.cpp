@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "gmf/io/pcd.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -289,7 +290,9 @@ void parse_ascii(std::string_view body, const Header& h, const Plan& plan,
              "POINTS " + std::to_string(h.points) + " is more than the " +
                  std::to_string(body.size()) + " bytes of the body can hold (truncated?)");
     }
-    cloud->points.reserve(h.points);
+    // A row needs a token and a separator per value: more rows than that cannot be there, so they
+    // must not size the allocation (the truncation is reported where the body ends).
+    cloud->points.reserve(std::min<std::uint64_t>(h.points, (body.size() + 1) / (2 * h.row_values)));
     detail::LineCursor cur(body);
     std::string_view line;
     const int base = h.data_line;

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "gmf/io/ply.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -330,9 +331,17 @@ PointCloud parse_ply(std::string_view bytes, const std::string& name) {
         }
         const bool is_vertex = &e == vertex;
         if (is_vertex) {
-            cloud.points.reserve(e.count);
-            if (plan.has_color) cloud.colors.reserve(e.count);
-            if (plan.has_normal) cloud.normals.reserve(e.count);
+            // An ascii row needs a token and a separator per property, so a count beyond that
+            // bound is a truncated file (reported at the row where it ends) and must not size the
+            // allocation: that would be up to 72 bytes per byte of a hostile file.
+            const std::uint64_t reserve =
+                h.format == PlyFormat::kAscii
+                    ? std::min<std::uint64_t>(e.count,
+                                              (in.remaining() + 1) / (2 * e.props.size()))
+                    : e.count;
+            cloud.points.reserve(reserve);
+            if (plan.has_color) cloud.colors.reserve(reserve);
+            if (plan.has_normal) cloud.normals.reserve(reserve);
         }
         for (std::uint64_t row = 0; row < e.count; ++row) {
             double v[kNumSlots] = {};
@@ -391,8 +400,8 @@ std::string format_ply(const PointCloud& cloud, PlyFormat format, bool as_double
     out += "end_header\n";
 
     const bool big = format == PlyFormat::kBinaryBigEndian;
-    out.reserve(out.size() + cloud.size() * (as_double ? 24 : 12) + (normal ? 12 : 0) +
-                (color ? 3 : 0));
+    out.reserve(out.size() +
+                cloud.size() * ((as_double ? 24 : 12) + (normal ? 12 : 0) + (color ? 3 : 0)));
     for (std::size_t i = 0; i < cloud.size(); ++i) {
         const Eigen::Vector3d& p = cloud.points[i];
         if (format == PlyFormat::kAscii) {

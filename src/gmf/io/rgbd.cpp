@@ -2,6 +2,7 @@
 // The text files of the RGB-D layout (intrinsics, poses); image code stays in rgbd_frame.cpp.
 #include "gmf/io/rgbd.hpp"
 
+#include <Eigen/LU>  // determinant
 #include <cmath>
 #include <cstdio>
 
@@ -93,11 +94,24 @@ void write_intrinsics(const std::filesystem::path& path, const PinholeIntrinsics
     write_file_atomic(path, format_rows(K.K()));
 }
 
+// Real 7-Scenes poses are printed with 7-8 digits and drift from orthonormal by up to 2e-4; a
+// scaled, sheared or mirrored matrix is off by far more than this.
+constexpr double kRigidTol = 1e-2;
+
 Eigen::Matrix4d parse_pose(std::string_view text, const std::string& name) {
     const Eigen::Matrix4d T = parse_matrix<4, 4>(text, name, "4x4 pose");
     constexpr double kTol = 1e-6;
     if ((T.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > kTol) {
         detail::fail(name, 0, "the last row of the pose must be 0 0 0 1");
+    }
+    const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
+    const double ortho = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+    const double det = R.determinant();
+    if (ortho > kRigidTol || std::abs(det - 1.0) > kRigidTol) {
+        detail::fail(name, 0,
+                     "not a rigid pose: the rotation block has max |R^T R - I| = " +
+                         detail::format_double(ortho) + " and det " + detail::format_double(det) +
+                         " (expected an orthonormal R with det +1)");
     }
     return T;
 }

@@ -25,8 +25,9 @@ PinholeIntrinsics parse_intrinsics(std::string_view text, const std::string& nam
                                    int height = 480);
 void write_intrinsics(const std::filesystem::path& path, const PinholeIntrinsics& K);
 
-// A 4x4 matrix (4 lines of 4 numbers) whose last row is (0 0 0 1). Not re-orthonormalised (see
-// gmf::orthonormalized).
+// A 4x4 matrix (4 lines of 4 numbers) whose last row is (0 0 0 1) and whose rotation block is
+// orthonormal with det +1 within 1e-2 (FormatError naming the file otherwise: a scaled, sheared or
+// mirrored matrix is not a pose). Not re-orthonormalised (see gmf::orthonormalized).
 Eigen::Matrix4d read_pose(const std::filesystem::path& path);
 Eigen::Matrix4d parse_pose(std::string_view text, const std::string& name);
 void write_pose(const std::filesystem::path& path, const Eigen::Matrix4d& pose);
