@@ -15,6 +15,10 @@ target_include_directories(gmf_torch PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(gmf_torch PUBLIC gmf_core ${TORCH_LIBRARIES})
 # PRIVATE + REUSE_FROM builds one .gch (a PUBLIC PCH is rebuilt for every consumer).
 target_precompile_headers(gmf_torch PRIVATE <torch/torch.h>)
+# The torch headers, not our code, dominate each TU's cost, so the sources are compiled as unity
+# batches of 8: one concept per file stays, the compiler runs a few times. File-local helpers in
+# anonymous namespaces must therefore have names unique across src/gmf/models and training.
+set_target_properties(gmf_torch PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
 gmf_warnings(gmf_torch)
 
 # Links an executable against gmf_torch and tcmalloc (glibc's fresh mmap per big tensor costs

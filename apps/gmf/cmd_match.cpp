@@ -26,10 +26,13 @@ void add_match(CLI::App& app) {
     add_descriptor_flags(cmd, args->options);
     cmd->callback([args] {
         const auto t0 = std::chrono::steady_clock::now();
-        const auto src = geometry::fpfh_keypoints(io::read_point_cloud(args->src),
-                                                  args->options.fpfh);
-        const auto tgt = geometry::fpfh_keypoints(io::read_point_cloud(args->tgt),
-                                                  args->options.fpfh);
+        const PointCloud src_cloud = read_registration_cloud(args->src);
+        const PointCloud tgt_cloud = read_registration_cloud(args->tgt);
+        const auto& fpfh = args->options.fpfh;
+        const auto src = with_cloud_name(
+            args->src, [&] { return geometry::fpfh_keypoints(src_cloud, fpfh); });
+        const auto tgt = with_cloud_name(
+            args->tgt, [&] { return geometry::fpfh_keypoints(tgt_cloud, fpfh); });
         const auto c = pipeline::match_keypoints(src, tgt, args->options);
         io::write_correspondences(args->out, c);
         const double ms = std::chrono::duration<double, std::milli>(

@@ -52,8 +52,8 @@ void add_register(CLI::App& app) {
         if (!args->src_image.empty()) io::read_color_image(args->src_image);
         if (!args->tgt_image.empty()) io::read_color_image(args->tgt_image);
         const auto t0 = std::chrono::steady_clock::now();
-        const PointCloud src = io::read_point_cloud(args->src);
-        const PointCloud tgt = io::read_point_cloud(args->tgt);
+        const PointCloud src = read_registration_cloud(args->src);
+        const PointCloud tgt = read_registration_cloud(args->tgt);
         pipeline::PairRegistration reg;
         if (!args->corr.empty()) {
             reg.correspondences = io::read_correspondences(args->corr);
@@ -65,7 +65,9 @@ void add_register(CLI::App& app) {
             }
             reg.result = pipeline::estimate_transform(reg.correspondences, args->options);
         } else {
-            reg = pipeline::register_clouds(src, tgt, args->options);
+            reg = with_cloud_name(args->src + " -> " + args->tgt, [&] {
+                return pipeline::register_clouds(src, tgt, args->options);
+            });
         }
         const double ms = std::chrono::duration<double, std::milli>(
                               std::chrono::steady_clock::now() - t0)

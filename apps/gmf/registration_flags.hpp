@@ -5,6 +5,10 @@
 
 #include <CLI/CLI.hpp>
 
+#include <string>
+
+#include "gmf/core/error.hpp"
+#include "gmf/io/point_cloud_io.hpp"
 #include "gmf/pipeline/register_pair.hpp"
 
 namespace gmf::app {
@@ -35,6 +39,24 @@ inline void add_estimator_flags(CLI::App* cmd, pipeline::RegisterOptions& o) {
                     "inlier distance of the estimators [m]")
         ->capture_default_str();
     cmd->add_flag("--icp", o.icp, "refine with point-to-plane ICP on the full clouds");
+}
+
+// Reads a cloud for registration: an empty one is bad input, reported with its file name.
+inline PointCloud read_registration_cloud(const std::string& path) {
+    PointCloud c = io::read_point_cloud(path);
+    if (c.empty()) throw FormatError(path + ": the cloud has no points");
+    return c;
+}
+
+// Runs f, prefixing an error from deep in the pipeline with the cloud it concerns, so the one line
+// a user sees names the file.
+template <typename F>
+auto with_cloud_name(const std::string& path, F&& f) -> decltype(f()) {
+    try {
+        return f();
+    } catch (const InvalidArgument& e) {
+        throw InvalidArgument(path + ": " + e.what());
+    }
 }
 
 }  // namespace gmf::app

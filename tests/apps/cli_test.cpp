@@ -8,7 +8,9 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "gmf/correspondence/labels.hpp"
 #include "gmf/evaluation/metrics.hpp"
+#include "gmf/io/correspondence_file.hpp"
 #include "gmf/io/rgbd.hpp"
 #include "test_data.hpp"
 
@@ -66,6 +68,45 @@ TEST(Cli, RegisterRealPairWithFpfhRansac) {
     EXPECT_GT(j["time_ms"].get<double>(), 0.0);
 }
 
+TEST(Cli, MatchWritesCorrespondencesWithRealInlierRatio) {
+    const auto dir = gmf::test::real_data("3dmatch_fragments_redkitchen/geotransformer_demo_pair_0_6");
+    GMF_REQUIRE_DATA(dir);
+    const auto out = gmf::test::scratch_dir() / "corr.txt";
+    const auto r = run("match " + q(dir / "cloud_bin_6.ply") + " " + q(dir / "cloud_bin_0.ply") +
+                       " --out " + q(out));
+    ASSERT_EQ(r.code, 0) << r.output;
+    const gmf::Correspondences c = gmf::io::read_correspondences(out);
+    // NN matching on all keypoints (spec §6): one correspondence per source keypoint.
+    EXPECT_GT(c.size(), 3000u);
+    ASSERT_EQ(c.src_index.size(), c.size());
+    const Eigen::Matrix4d gt = gmf::io::read_pose(dir / "gt_T_0_6.txt");
+    const double ratio = gmf::correspondence::inlier_ratio(gmf::correspondence::inlier_labels(c, gt, 0.10));
+    // 3DMatch FPFH inlier ratios are a few percent (spec §1); this pair gives about 8%.
+    EXPECT_GT(ratio, 0.03);
+    EXPECT_LT(ratio, 0.20);
+}
+
+TEST(Cli, SynthThenEvaluatePrintsTableAndJson) {
+    const auto dir = gmf::test::scratch_dir() / "synth";
+    auto r = run("synth --out " + q(dir) +
+                 " --scenes 3 --fragments 4 --frames 2 --width 160 --height 120 --seed 7 --quiet");
+    ASSERT_EQ(r.code, 0) << r.output;
+    ASSERT_TRUE(std::filesystem::exists(dir / "dataset.json"));
+    const auto json = dir / "eval.json";
+    r = run("evaluate --dataset " + q(dir) + " --split train --benchmark all --method ransac " +
+            "--iterations 5000 --quiet --json " + q(json));
+    ASSERT_EQ(r.code, 0) << r.output;
+    EXPECT_NE(r.output.find("| method | pairs | RR (%)"), std::string::npos) << r.output;
+    std::ifstream in(json);
+    const auto j = nlohmann::json::parse(in);
+    for (const char* key : {"RR", "RE", "TE", "IP", "IR", "F1", "pairs"}) {
+        EXPECT_TRUE(j.contains(key)) << key << " in " << j.dump();
+    }
+    EXPECT_GT(j["pairs"].get<int>(), 0);
+    EXPECT_GE(j["RR"].get<double>(), 0.0);
+    EXPECT_LE(j["RR"].get<double>(), 100.0);
+}
+
 TEST(Cli, RegisterFromCorrespondenceFileWithGroundTruth) {
     const auto dir = gmf::test::real_data("3dmatch_fragments_redkitchen/mac_fpfh_correspondences_24_59");
     GMF_REQUIRE_DATA(dir);
@@ -85,6 +126,12 @@ TEST(Cli, BadInputsGiveOneLineAndNonZeroExit) {
         std::ofstream(dir / "two.txt") << "0 0 0 0 0 0\n1 0 0 1 0 0\n";
         std::ofstream(dir / "ok.ply") << "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
                                          "property float y\nproperty float z\nend_header\n0 0 0\n";
+        std::ofstream(dir / "nan.ply") << "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\n"
+                                          "property float y\nproperty float z\nend_header\n0 0 0\n"
+                                          "1 nan 2\n";
+        std::ofstream(dir / "empty.ply") << "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\n"
+                                            "property float y\nproperty float z\nend_header\n";
+        std::ofstream(dir / "bad.png") << "not a png";
     }
     struct Case {
         std::string args, expect;
@@ -96,6 +143,15 @@ TEST(Cli, BadInputsGiveOneLineAndNonZeroExit) {
              " --method svd",
          "correspondences"},
         {"evaluate --dataset " + q(dir / "nowhere"), "nowhere"},
+        {"register " + q(dir / "nan.ply") + " " + q(dir / "ok.ply"), "nan.ply"},
+        {"register " + q(dir / "empty.ply") + " " + q(dir / "ok.ply"), "empty.ply"},
+        {"register " + q(dir / "ok.ply") + " " + q(dir / "ok.ply") + " --src-image " +
+             q(dir / "bad.png"),
+         "bad.png"},
+        {"match " + q(dir / "ok.ply") + " " + q(dir / "missing.pcd") + " --out " +
+             q(dir / "c.txt"),
+         "missing.pcd"},
+        {"synth --out " + q(dir / "s") + " --scenes 0", "scenes"},
     };
     for (const auto& c : cases) {
         const auto r = run(c.args);

@@ -124,5 +124,59 @@ TEST(KittiPoses, ParseWriteAndErrors) {
         {"line 1", "non-finite value 'inf'"})));
 }
 
+TEST(KittiCalib, MoreErrorsAndTheObjectBenchmarkSpelling) {
+    const std::string p = "0 1 2 3 4 5 6 7 8 9 10 11";
+    const KittiCalib c =
+        parse_kitti_calib("R0_rect: 1 0 0\r\nTr_velo_to_cam: " + p + "\r\nP1:" + p + "\r\n", "c.txt");
+    ASSERT_TRUE(c.has_Tr);
+    EXPECT_TRUE(c.has_P[1]);
+    EXPECT_FALSE(c.has_P[0] || c.has_P[2] || c.has_P[3]);
+    EXPECT_EQ(c.Tr_velo_to_cam(1, 2), 6.0);
+    EXPECT_EQ(c.Tr_velo_to_cam.row(3), Eigen::RowVector4d(0, 0, 0, 1));
+    EXPECT_EQ(c.P[1](2, 3), 11.0);
+    EXPECT_EQ(c.P[0], (Eigen::Matrix<double, 3, 4>::Zero()));  // absent
+    struct Case {
+        std::string text;
+        std::vector<std::string> parts;
+    };
+    const std::vector<Case> cases = {
+        {"P2: 1 2 3 4 5 6 7 8 9 10 11 nan\n", {"c.txt", "line 1", "non-finite value 'nan'"}},
+        {"P2: " + p + "\nP2: " + p + "\n", {"c.txt", "line 2", "second P2 line"}},
+        {"Tr: " + p + "\nTr_velo_to_cam: " + p + "\n", {"line 2", "second Tr"}},
+        {"P0: " + p + " 12\n", {"line 1", "expected 12 numbers", "got 13"}},
+        {"P3: 1 2 3 4 5 6 7 8 9 10 11 1O\n", {"line 1", "not a number: '1O'"}},
+        {"", {"c.txt", "no P0..P3 or Tr line"}},
+        // P4 is not a camera of the odometry benchmark: ignored, so nothing is left.
+        {"P4: " + p + "\n", {"no P0..P3 or Tr line"}},
+    };
+    for (const Case& k : cases) {
+        EXPECT_TRUE(throws_with<FormatError>([&] { parse_kitti_calib(k.text, "c.txt"); }, k.parts))
+            << k.text;
+    }
+    EXPECT_TRUE((throws_with<IoError>(
+        [&] { read_kitti_calib(gmf::test::scratch_dir() / "calib.txt"); }, {"calib.txt"})));
+}
+
+TEST(KittiPoses, MoreErrors) {
+    EXPECT_TRUE(parse_kitti_poses("", "00.txt").empty());
+    EXPECT_TRUE(parse_kitti_poses("\n \r\n", "00.txt").empty());
+    EXPECT_TRUE((throws_with<FormatError>(
+        [&] { parse_kitti_poses("1 0 0 0 0 1 0 0 0 0 1 0 0\n", "00.txt"); },
+        {"00.txt", "line 1", "expected 12 numbers (pose 0", "got 13"})));
+    EXPECT_TRUE((throws_with<FormatError>(
+        [&] { parse_kitti_poses("\n\n1 0 0 0 0 1 0 0 0 0 1 --1\n", "00.txt"); },
+        {"00.txt", "line 3", "not a number: '--1'"})));
+    EXPECT_TRUE((throws_with<FormatError>(
+        [&] { parse_kitti_poses("1,0,0,0,0,1,0,0,0,0,1,0\n", "00.txt"); },
+        {"line 1", "got 1"})));
+    EXPECT_TRUE((throws_with<IoError>(
+        [&] { read_kitti_poses(gmf::test::scratch_dir() / "07.txt"); }, {"07.txt", "cannot open"})));
+    std::vector<Eigen::Matrix4d> bad(1, Eigen::Matrix4d::Identity());
+    bad[0](0, 3) = std::numeric_limits<double>::infinity();
+    EXPECT_TRUE((throws_with<InvalidArgument>(
+        [&] { write_kitti_poses(gmf::test::scratch_dir() / "w.txt", bad); },
+        {"w.txt", "pose 0 is not finite"})));
+}
+
 }  // namespace
 }  // namespace gmf::io

@@ -71,9 +71,13 @@ void Progress::draw(bool final_line) {
                      bar.c_str(), stats, note_.c_str());
         if (final_line) std::fputc('\n', stderr);
     } else {
+        // A log already has the line that reached 100%; the final one would repeat it.
+        if (final_line && drawn_done_ == done_ && drawn_any_) return;
         std::fprintf(stderr, "[%s] %3d%% %s %s\n", label_.c_str(), int(frac * 100), stats,
                      note_.c_str());
     }
+    drawn_any_ = true;
+    drawn_done_ = done_;
     std::fflush(stderr);
 }
 

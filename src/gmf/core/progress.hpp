@@ -29,6 +29,8 @@ private:
     bool enabled_;
     bool tty_;
     bool finished_ = false;
+    bool drawn_any_ = false;    // a line was written
+    std::size_t drawn_done_ = 0;  // the count it showed
     std::string note_;
     std::chrono::steady_clock::time_point start_;
     std::chrono::steady_clock::time_point last_draw_;

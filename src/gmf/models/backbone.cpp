@@ -12,29 +12,29 @@ namespace gmf::models {
 
 namespace {
 
-std::string shape_string(const torch::Tensor& t) {
+std::string input_shape(const torch::Tensor& t) {
     std::ostringstream s;
     s << t.sizes();
     return s.str();
 }
 
-void require(bool ok, const std::string& field, const std::string& what) {
+void require_input(bool ok, const std::string& field, const std::string& what) {
     if (!ok) throw InvalidArgument("BackboneInput." + field + ": " + what);
 }
 
 void check_points(const torch::Tensor& t, const std::string& field, int64_t b, int64_t n,
                   int64_t width, const torch::Tensor& ref) {
-    require(t.defined(), field, "undefined");
-    require(t.dim() == 3 && t.size(0) == b && t.size(1) == n && (width < 0 || t.size(2) == width),
+    require_input(t.defined(), field, "undefined");
+    require_input(t.dim() == 3 && t.size(0) == b && t.size(1) == n && (width < 0 || t.size(2) == width),
             field,
-            "shape " + shape_string(t) + ", expected [" + std::to_string(b) + ", " +
+            "shape " + input_shape(t) + ", expected [" + std::to_string(b) + ", " +
                 std::to_string(n) + ", " + (width < 0 ? std::string("D") : std::to_string(width)) +
                 "]");
-    require(t.scalar_type() == torch::kFloat32, field,
+    require_input(t.scalar_type() == torch::kFloat32, field,
             std::string("dtype ") + c10::toString(t.scalar_type()) + ", expected float32");
-    require(t.device() == ref.device(), field, "on " + t.device().str() + ", src on " +
+    require_input(t.device() == ref.device(), field, "on " + t.device().str() + ", src on " +
                                                    ref.device().str());
-    require(torch::isfinite(t).all().item<bool>(), field, "contains NaN or Inf");
+    require_input(torch::isfinite(t).all().item<bool>(), field, "contains NaN or Inf");
 }
 
 // Built-ins; later backbones (pointcn, 3dregnet, dgr) add a line here.
@@ -58,10 +58,10 @@ BackboneInput BackboneInput::from_points(const torch::Tensor& src, const torch::
     BackboneInput in;
     in.src = src.to(torch::kFloat32);
     in.tgt = tgt.to(torch::kFloat32);
-    require(in.src.dim() == 3 && in.src.size(2) == 3, "src",
-            "shape " + shape_string(in.src) + ", expected [B, N, 3]");
-    require(in.tgt.sizes() == in.src.sizes(), "tgt",
-            "shape " + shape_string(in.tgt) + ", src is " + shape_string(in.src));
+    require_input(in.src.dim() == 3 && in.src.size(2) == 3, "src",
+            "shape " + input_shape(in.src) + ", expected [B, N, 3]");
+    require_input(in.tgt.sizes() == in.src.sizes(), "tgt",
+            "shape " + input_shape(in.tgt) + ", src is " + input_shape(in.src));
     const torch::Tensor both = torch::cat({in.src, in.tgt}, -1);
     in.corr = both - both.mean(1, /*keepdim=*/true);
     return in;
@@ -84,11 +84,11 @@ BackboneInput BackboneInput::from_correspondences(const Correspondences& c, torc
 }
 
 void BackboneInput::validate(int64_t corr_dim) const {
-    require(src.defined() && src.dim() == 3 && src.size(2) == 3, "src",
-            src.defined() ? "shape " + shape_string(src) + ", expected [B, N, 3]" : "undefined");
+    require_input(src.defined() && src.dim() == 3 && src.size(2) == 3, "src",
+            src.defined() ? "shape " + input_shape(src) + ", expected [B, N, 3]" : "undefined");
     const int64_t b = src.size(0);
     const int64_t n = src.size(1);
-    require(b > 0 && n > 0, "src", "empty batch " + shape_string(src));
+    require_input(b > 0 && n > 0, "src", "empty batch " + input_shape(src));
     check_points(src, "src", b, n, 3, src);
     check_points(tgt, "tgt", b, n, 3, src);
     check_points(corr, "corr", b, n, corr_dim, src);

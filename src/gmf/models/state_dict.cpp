@@ -15,7 +15,7 @@ std::string join_key(const std::string& prefix, const std::string& name) {
     return prefix.empty() ? name : prefix + "." + name;
 }
 
-std::string shape_string(c10::IntArrayRef sizes) {
+std::string sizes_string(c10::IntArrayRef sizes) {
     std::ostringstream s;
     s << sizes;
     return s.str();
@@ -139,8 +139,8 @@ void load_state_dict(torch::nn::Module& module, const TensorDict& dict,
         const torch::Tensor& value = *given.at(key);
         if (value.sizes() != target.sizes()) {
             throw FormatError(source + ": key '" + key + "': shape " +
-                              shape_string(value.sizes()) + " in the file, " +
-                              shape_string(target.sizes()) + " in the model");
+                              sizes_string(value.sizes()) + " in the file, " +
+                              sizes_string(target.sizes()) + " in the model");
         }
         if (value.is_floating_point() != target.is_floating_point()) {
             throw FormatError(source + ": key '" + key + "': dtype " +

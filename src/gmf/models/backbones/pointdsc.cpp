@@ -29,8 +29,8 @@ void NonLocalNetImpl::reset() {
         pointcn.emplace_back(nn::Conv1d(nn::Conv1dOptions(c, c, 1)), nn::BatchNorm1d(c),
                              nn::ReLU());
         nonlocal.emplace_back(NonLocalBlockOptions(c));
-        blocks->insert("PointCN_layer_" + std::to_string(i), pointcn.back().ptr());
-        blocks->insert("NonLocal_layer_" + std::to_string(i), nonlocal.back().ptr());
+        blocks->update({{"PointCN_layer_" + std::to_string(i), pointcn.back().ptr()},
+                        {"NonLocal_layer_" + std::to_string(i), nonlocal.back().ptr()}});
     }
 }
 
