@@ -71,7 +71,7 @@ std::string png_bytes(int w, int h, int depth, int type, bool interlace,
     if (trns > 0) png_set_tRNS(png, info, alpha.data(), trns, nullptr);
     png_write_info(png, info);
     const std::size_t stride = rows.size() / std::size_t(h);
-    std::vector<png_bytep> ptrs(std::size_t(h));
+    std::vector<png_bytep> ptrs(static_cast<std::size_t>(h));
     for (int y = 0; y < h; ++y) ptrs[y] = const_cast<png_bytep>(rows.data() + y * stride);
     png_write_image(png, ptrs.data());
     png_write_end(png, nullptr);

@@ -50,6 +50,29 @@ void add_synth(CLI::App& app) {
     cmd->add_option("--depth-noise", o.sensor.noise_scale,
                     "multiplier of the Kinect axial depth-noise model")
         ->capture_default_str();
+    cmd->add_option("--frame-step", o.frame_step_deg,
+                    "camera-path angle between the frames fused into one fragment, degrees")
+        ->capture_default_str();
+    cmd->add_option("--extent", o.fragment_extent, "fragment crop volume, metres")
+        ->capture_default_str();
+    cmd->add_option("--pose-jitter-m", o.pose_jitter_m,
+                    "fusion drift: translation sigma per fused frame, metres")
+        ->capture_default_str();
+    cmd->add_option("--pose-jitter-deg", o.pose_jitter_deg,
+                    "fusion drift: rotation sigma per fused frame, degrees")
+        ->capture_default_str();
+    cmd->add_option("--disparity-step", o.sensor.disparity_step,
+                    "disparity quantisation in pixels at 640 px (Kinect: 0.125; 0 = off)")
+        ->capture_default_str();
+    cmd->add_option("--pixel-dropout", o.sensor.pixel_dropout, "probability of losing a pixel")
+        ->capture_default_str();
+    cmd->add_option("--hole-rate", o.sensor.hole_rate, "mean number of depth holes per frame")
+        ->capture_default_str();
+    cmd->add_option("--edge-dropout", o.sensor.edge_dropout,
+                    "probability of losing a pixel beside a depth jump")
+        ->capture_default_str();
+    cmd->add_option("--max-depth", o.sensor.max_depth, "farthest valid depth, metres")
+        ->capture_default_str();
     cmd->add_option("--threads", o.threads, "worker threads over scenes (0 = OpenMP default)")
         ->capture_default_str();
     cmd->add_flag("--quiet", args->quiet, "no progress output");

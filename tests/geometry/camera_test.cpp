@@ -187,6 +187,12 @@ double median_nn_distance(const PointCloud& from, const PointCloud& to) {
 // frame 0's depth (millimetres, 585/320/240) back-projected with no transform must lie on
 // cloud_bin_0. This ties together the depth scale, the intrinsics reader, the pixel-centre
 // convention and the PLY/PCD readers.
+//
+// GeoTransformer's cloud_bin_0.ply is voxel-downsampled (~2.5 cm), so the distance from a dense
+// back-projected point to its nearest fragment point is bounded below by the sample spacing
+// (10.7 mm median, measured): the check measures the other way, each fragment point against the
+// dense back-projection (7.7 mm). The full-resolution fragment (MAC's cloud_bin_0.pcd) is dense
+// enough for the forward direction (3.8 mm, as SOURCES.md says).
 TEST(BackProject, RealFrameZeroLandsOnFragmentZero) {
     const auto frames = gmf::test::real_data("3dmatch_rgbd_7scenes_redkitchen/rgbd-frames");
     const auto frag = gmf::test::real_data(
@@ -195,28 +201,29 @@ TEST(BackProject, RealFrameZeroLandsOnFragmentZero) {
     GMF_REQUIRE_DATA(frag);
     const PinholeIntrinsics K = io::read_intrinsics(frames / "camera-intrinsics.txt");
     const DepthImage depth = io::read_depth_png(frames / "frame-000000.depth.png");
-    const PointCloud cloud = back_project(depth, K, nullptr, 2);
-    ASSERT_GT(cloud.size(), 60000u);
-    const PointCloud bin0 = io::read_ply(frag);  // ~2.5 cm voxel grid
-    const double median = median_nn_distance(cloud, bin0);
+    const PointCloud cloud = back_project(depth, K);
+    ASSERT_GT(cloud.size(), 270000u);  // 640 x 480 minus 33257 invalid pixels
+    const PointCloud bin0 = io::read_ply(frag);
+    const double median = median_nn_distance(bin0, cloud);
     EXPECT_LT(median, 0.01) << "median NN distance " << median << " m";
 
-    // A wrong convention must fail the same check: a pixel shift of 20 px, or depth read as 1/5000.
+    // The check fails for a wrong convention or input: a 10-pixel shift of the principal point
+    // (17.5 mm measured), depth read at scale 1100 instead of 1000 (128 mm), or the depth of
+    // frame 300, which is cloud_bin_6's view (249 mm).
     PinholeIntrinsics shifted = K;
-    shifted.cx += 20;
-    EXPECT_GT(median_nn_distance(back_project(depth, shifted, nullptr, 2), bin0), 0.02);
-    EXPECT_GT(median_nn_distance(back_project(io::read_depth_png(frames / "frame-000000.depth.png",
-                                                                 5000.0),
-                                              K, nullptr, 2),
-                                 bin0),
-              0.1);
+    shifted.cx += 10;
+    EXPECT_GT(median_nn_distance(bin0, back_project(depth, shifted)), 0.012);
+    const DepthImage scaled = io::read_depth_png(frames / "frame-000000.depth.png", 1100.0);
+    EXPECT_GT(median_nn_distance(bin0, back_project(scaled, K)), 0.05);
+    const DepthImage other = io::read_depth_png(frames / "frame-000300.depth.png");
+    EXPECT_GT(median_nn_distance(bin0, back_project(other, K)), 0.1);
 
-    // The full-resolution fragment (MAC's copy) gives a tighter fit (SOURCES.md: 3.8 mm).
     const auto full =
         gmf::test::real_data("3dmatch_fragments_redkitchen/mac_demo_pair_0_7/cloud_bin_0.pcd");
     GMF_REQUIRE_DATA(full);
-    const double median_full = median_nn_distance(cloud, io::read_pcd(full));
-    EXPECT_LT(median_full, 0.006) << "median NN distance " << median_full << " m";
+    const double median_full = median_nn_distance(back_project(depth, K, nullptr, 2),
+                                                  io::read_pcd(full));
+    EXPECT_LT(median_full, 0.005) << "median NN distance " << median_full << " m";
 }
 
 }  // namespace

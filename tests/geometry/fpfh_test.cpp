@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "estimators/test_scene.hpp"
@@ -38,14 +39,19 @@ TEST(FPFH, KeypointsShapeAndNormalisation) {
         towards += kp.cloud.normals[i].dot(-kp.cloud.points[i]) >= 0.0;
     }
     EXPECT_EQ(towards, kp.cloud.size());
-    // Without normalisation each of the 3 sub-histograms sums to 100 (Open3D's FPFH).
+    // Without normalisation each of the 3 sub-histograms sums to 200: Open3D's FPFH is the point's
+    // own SPFH (each part sums to 100) plus the 1/d^2-weighted mean of its neighbours' SPFHs
+    // (rescaled to sum 100 per part). spec §6's L2 normalisation is then over the whole 33-d row.
     FPFHOptions raw_hist;
     raw_hist.l2_normalize = false;
     const Descriptors h = compute_fpfh(kp.cloud, raw_hist);
+    ASSERT_EQ(h.rows(), kp.features.rows());
     for (Eigen::Index i = 0; i < std::min<Eigen::Index>(h.rows(), 200); ++i) {
         for (int part = 0; part < 3; ++part) {
-            EXPECT_NEAR(h.row(i).segment(part * 11, 11).sum(), 100.0f, 1e-3f);
+            EXPECT_NEAR(h.row(i).segment(part * 11, 11).sum(), 200.0f, 1e-3f) << i;
         }
+        const Eigen::RowVectorXf unit = h.row(i) / h.row(i).norm();
+        EXPECT_LT((kp.features.row(i) - unit).cwiseAbs().maxCoeff(), 1e-6f) << i;
     }
 }
 
@@ -65,8 +71,25 @@ TEST(FPFH, InvariantToRigidMotion) {
 
     const Descriptors fa = compute_fpfh(a), fb = compute_fpfh(b);
     ASSERT_EQ(fa.rows(), fb.rows());
-    const float worst = (fa - fb).cwiseAbs().maxCoeff();
-    EXPECT_LT(worst, 1e-4f);
+    // The normals agree to round-off (~1e-11), but the descriptor is a histogram: a pair feature
+    // that lies within round-off of a bin edge can land in the neighbouring bin after the motion.
+    // One such move shifts 100 / n_neighbours (~1.3 of a raw row norm of ~350) between two bins
+    // of that point's SPFH, and spreads less to its neighbours' FPFH. Measured here: 111 of 8438
+    // rows differ by more than 1e-4, the worst by 0.008 (the 1.3 move). So: almost every row is
+    // equal, none moves by more than a few such steps, and matching is unaffected.
+    std::size_t equal = 0, matched = 0;
+    float worst = 0.0f;
+    const FeatureKDTree tree_b(fb);
+    for (Eigen::Index i = 0; i < fa.rows(); ++i) {
+        const float d = (fa.row(i) - fb.row(i)).cwiseAbs().maxCoeff();
+        worst = std::max(worst, d);
+        equal += d < 1e-4f;
+        matched += tree_b.nearest(fa.row(i).data()) == i;
+    }
+    const double n = double(fa.rows());
+    EXPECT_GT(double(equal) / n, 0.97);
+    EXPECT_LT(worst, 0.03f);
+    EXPECT_GT(double(matched) / n, 0.99);
     // And the features do discriminate: distinct points have distinct descriptors.
     EXPECT_GT((fa.row(0) - fa.row(fa.rows() / 2)).norm(), 1e-2f);
 }

@@ -254,5 +254,36 @@ TEST(PlyReader, FileNameAppearsForReadPly) {
                                           {"broken_file.ply", "declares 2 rows"})));
 }
 
+TEST(PlyReader, AsciiFloatPropertiesRoundToFloat32AtTheRangeEdge) {
+    const std::string head =
+        "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+        "property double z\nend_header\n";
+    // FLT_MAX's shortest text is slightly above FLT_MAX yet rounds to it; a double property
+    // keeps what the text says.
+    const PointCloud c = parse_ply(head + "3.4028235e+38 -0.1 0.1\n", "edge.ply");
+    ASSERT_EQ(c.size(), 1u);
+    EXPECT_EQ(c.points[0].x(), double(std::numeric_limits<float>::max()));
+    EXPECT_EQ(c.points[0].y(), double(-0.1f));
+    EXPECT_EQ(c.points[0].z(), 0.1);
+    // Beyond float range: the float is infinite, which is an error, not undefined behaviour.
+    EXPECT_TRUE((throws_with<FormatError>([&] { parse_ply(head + "3.5e38 0 0\n", "edge.ply"); },
+                                          {"edge.ply", "vertex 0, property x", "non-finite"})));
+    EXPECT_TRUE((throws_with<FormatError>([&] { parse_ply(head + "0 -1e300 0\n", "edge.ply"); },
+                                          {"vertex 0, property y", "non-finite value -inf"})));
+    EXPECT_EQ(parse_ply(head + "0 0 1e300\n", "edge.ply").points[0].z(), 1e300);
+}
+
+TEST(PlyReader, AsciiCountBeyondTheBodyIsReportedWhereTheBodyEnds) {
+    // 10^6 rows announced, 166667 present: the count passes the 1-byte-per-row bound, so the
+    // reader reports the row where the body ends (and reserves only what the body can hold).
+    std::string text =
+        "ply\nformat ascii 1.0\nelement vertex 1000000\nproperty float x\nproperty float y\n"
+        "property float z\nend_header\n";
+    std::string body;
+    while (body.size() < 1000000) body += "1 2 3\n";
+    EXPECT_TRUE((throws_with<FormatError>([&] { parse_ply(text + body, "big.ply"); },
+                                          {"big.ply", "vertex 166667, property x", "truncated"})));
+}
+
 }  // namespace
 }  // namespace gmf::io

@@ -17,12 +17,12 @@ namespace {
 torch::Tensor rotation(std::vector<double> axis, double angle) {
     const double n = std::sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]);
     for (double& a : axis) a /= n;
-    const torch::Tensor k = torch::tensor({0.0, -axis[2], axis[1], axis[2], 0.0, -axis[0],
-                                           -axis[1], axis[0], 0.0},
-                                          torch::kFloat64)
-                                .view({3, 3});
-    const torch::Tensor R = torch::eye(3, torch::kFloat64) + std::sin(angle) * k +
-                            (1 - std::cos(angle)) * k.matmul(k);
+    const torch::Tensor k =
+        torch::tensor({0.0, -axis[2], axis[1], axis[2], 0.0, -axis[0], -axis[1], axis[0], 0.0},
+                      torch::kFloat64)
+            .view({3, 3});
+    const torch::Tensor R =
+        torch::eye(3, torch::kFloat64) + std::sin(angle) * k + (1 - std::cos(angle)) * k.matmul(k);
     return R.to(torch::kFloat32);
 }
 
@@ -62,8 +62,10 @@ TEST(TensorGeometry, WeightedProcrustesRecoversRigidTransforms) {
 TEST(TensorGeometry, SpatialCompatibilityMatchesTheFormula) {
     // src pair 1.0 m apart, tgt pair 1.05 m apart: β = 1 − 0.05²/0.1² = 0.75; a third target
     // point moved 0.2 m: β = 0 with the others (clamped) while src/tgt distances differ by 0.2.
-    const torch::Tensor src = torch::tensor({0.0f, 0, 0, 1, 0, 0, 0, 1, 0}).view({1, 3, 3});
-    const torch::Tensor tgt = torch::tensor({0.0f, 0, 0, 1.05f, 0, 0, 0, 1.2f, 0}).view({1, 3, 3});
+    const torch::Tensor src =
+        torch::tensor({0.0f, 0.0f, 0.0f, 1.0f, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f}).view({1, 3, 3});
+    const torch::Tensor tgt =
+        torch::tensor({0.0f, 0.0f, 0.0f, 1.05f, 0.0f, 0.0f, 0.0f, 1.2f, 0.0f}).view({1, 3, 3});
     const torch::Tensor beta = spatial_compatibility(pairwise_distance(src), pairwise_distance(tgt),
                                                      torch::tensor({0.1f}));
     EXPECT_NEAR(beta[0][0][1].item<float>(), 0.75f, 1e-5);
@@ -90,14 +92,15 @@ TEST(TensorGeometry, TransformPointsAppliesRThenT) {
 
 TEST(PointDSCSolver, PickSeedsSuppressesWeakerNeighboursAndRanksScores) {
     // x = 0, 0.05 (scores 1, 2): only the 2 survives; x = 0.5, 0.55 (3, 0.5): only the 3.
-    const torch::Tensor x = torch::tensor({0.0f, 0, 0, 0.05f, 0, 0, 0.5f, 0, 0, 0.55f, 0, 0});
+    const torch::Tensor x =
+        torch::tensor({0.0f, 0.0f, 0.0f, 0.05f, 0.0f, 0.0f, 0.5f, 0.0f, 0.0f, 0.55f, 0.0f, 0.0f});
     const torch::Tensor dist = pairwise_distance(x.view({1, 4, 3}))[0];
     const torch::Tensor seeds = pick_seeds(dist, torch::tensor({1.0f, 2.0f, 3.0f, 0.5f}), 0.1, 2);
     EXPECT_THAT(std::vector<int64_t>(seeds.data_ptr<int64_t>(), seeds.data_ptr<int64_t>() + 2),
                 ::testing::ElementsAre(2, 1));
 
     // A suppressed entry scores 0 and so ranks above an isolated negative logit.
-    const torch::Tensor y = torch::tensor({0.0f, 0, 0, 1.0f, 0, 0, 1.05f, 0, 0});
+    const torch::Tensor y = torch::tensor({0.0f, 0.0f, 0.0f, 1.0f, 0.0f, 0.0f, 1.05f, 0.0f, 0.0f});
     const torch::Tensor d2 = pairwise_distance(y.view({1, 3, 3}))[0];
     const torch::Tensor s2 = pick_seeds(d2, torch::tensor({-1.0f, 0.5f, 0.9f}), 0.1, 10);
     ASSERT_EQ(s2.size(0), 3);
@@ -107,16 +110,17 @@ TEST(PointDSCSolver, PickSeedsSuppressesWeakerNeighboursAndRanksScores) {
 
 TEST(PointDSCSolver, FeatureKnnReturnsNearestOthersInOrder) {
     std::vector<float> v;
-    for (int i = 0; i < 6; ++i) {
+    for (int i = 0; i < 5; ++i) {
         v.push_back(std::cos(0.3f * static_cast<float>(i * i)));
         v.push_back(std::sin(0.3f * static_cast<float>(i * i)));
     }
-    const torch::Tensor f = torch::tensor(v).view({6, 2});  // unit vectors at 0, .3, 1.2, 2.7 ...
+    // Unit vectors at 0, 0.3, 1.2, 2.7 and 4.8 (≡ −1.48) rad.
+    const torch::Tensor f = torch::tensor(v).view({5, 2});
     const torch::Tensor idx = feature_knn(f, torch::tensor({0, 2}, torch::kInt64), 2);
     EXPECT_EQ(idx[0][0].item<int64_t>(), 1);  // 0.3 rad away
-    EXPECT_EQ(idx[0][1].item<int64_t>(), 2);  // 1.2 rad
+    EXPECT_EQ(idx[0][1].item<int64_t>(), 2);  // 1.2 rad (4 is 1.48 away)
     EXPECT_EQ(idx[1][0].item<int64_t>(), 1);  // 0.9 rad from 1.2
-    EXPECT_EQ(idx[1][1].item<int64_t>(), 0);  // 1.2 rad
+    EXPECT_EQ(idx[1][1].item<int64_t>(), 0);  // 1.2 rad (3 is 1.5 away)
 }
 
 TEST(PointDSCSolver, LeadingEigenvectorMatchesEigh) {
@@ -163,8 +167,9 @@ TEST(PointDSCSolver, SolvesAStructuredSetAndFindsItsInliers) {
     logits.narrow(0, 0, 60).fill_(1.0);
 
     SeedSolverOptions options;
-    const SeedSolution s = solve_seeds(logits, features, src, tgt, pairwise_distance(src.unsqueeze(0))[0],
-                                       torch::tensor({1.0f}), torch::tensor({0.1f}), options);
+    const SeedSolution s =
+        solve_seeds(logits, features, src, tgt, pairwise_distance(src.unsqueeze(0))[0],
+                    torch::tensor({1.0f}), torch::tensor({0.1f}), options);
     ASSERT_TRUE(s.valid) << s.reason;
     EXPECT_EQ(s.seeds.size(0), 30);  // int(0.1 · 300)
     EXPECT_EQ(s.knn_idx.size(1), 40);

@@ -10,18 +10,32 @@
 
 #include "gmf/core/error.hpp"
 #include "gmf/models/backbones/pointdsc.hpp"
+#include "models/torch_save_bytes.hpp"
 #include "test_data.hpp"
 
 namespace gmf::models {
 namespace {
 
+using test::TorchSavePickle;
+using test::write_torch_save;
 using ::testing::HasSubstr;
+
+// The FormatError message of read_tensor_dict(path).
+std::string read_error(const std::filesystem::path& path) {
+    try {
+        read_tensor_dict(path);
+    } catch (const FormatError& e) {
+        return e.what();
+    }
+    ADD_FAILURE() << "expected a FormatError reading " << path;
+    return {};
+}
 
 struct TinyImpl : torch::nn::Module {
     TinyImpl() {
         scale = register_parameter("scale", torch::ones({1}));
-        body = register_module("body", torch::nn::Sequential(torch::nn::Linear(3, 2),
-                                                            torch::nn::BatchNorm1d(2)));
+        body = register_module(
+            "body", torch::nn::Sequential(torch::nn::Linear(3, 2), torch::nn::BatchNorm1d(2)));
     }
     torch::Tensor scale;
     torch::nn::Sequential body{nullptr};
@@ -34,8 +48,7 @@ std::vector<std::string> keys_of(const TensorDict& d) {
 }
 
 bool have_python_torch() {
-    static const bool ok =
-        std::system("/usr/bin/python3 -c 'import torch' >/dev/null 2>&1") == 0;
+    static const bool ok = std::system("/usr/bin/python3 -c 'import torch' >/dev/null 2>&1") == 0;
     return ok;
 }
 
@@ -46,12 +59,12 @@ int run_python(const std::filesystem::path& dir, const std::string& code) {
     return std::system(("/usr/bin/python3 " + script.string() + " >/dev/null 2>&1").c_str());
 }
 
-#define GMF_REQUIRE_PYTHON_TORCH()                                                           \
-    do {                                                                                     \
-        if (!have_python_torch()) {                                                          \
-            GTEST_SKIP() << "/usr/bin/python3 with torch not found (apt-get install "        \
-                            "python3-torch); the Python interoperability is untested here";  \
-        }                                                                                    \
+#define GMF_REQUIRE_PYTHON_TORCH()                                                          \
+    do {                                                                                    \
+        if (!have_python_torch()) {                                                         \
+            GTEST_SKIP() << "/usr/bin/python3 with torch not found (apt-get install "       \
+                            "python3-torch); the Python interoperability is untested here"; \
+        }                                                                                   \
     } while (0)
 
 TEST(StateDict, KeysFollowPyTorchOrder) {
@@ -144,8 +157,8 @@ TEST(StateDict, UnreadableOrForeignFilesAreClearErrors) {
     c10::Dict<std::string, int64_t> ints;
     ints.insert("epoch", 3);
     const std::vector<char> bytes = torch::pickle_save(torch::IValue(ints));
-    std::ofstream(dir / "ints.pt", std::ios::binary).write(bytes.data(),
-                                                           static_cast<long>(bytes.size()));
+    std::ofstream(dir / "ints.pt", std::ios::binary)
+        .write(bytes.data(), static_cast<long>(bytes.size()));
     try {
         read_tensor_dict(dir / "ints.pt");
         FAIL() << "expected FormatError";
@@ -154,13 +167,88 @@ TEST(StateDict, UnreadableOrForeignFilesAreClearErrors) {
     }
 }
 
+TEST(StateDict, ReadsTheTorchSaveLayoutOfAPlainDict) {
+    const auto dir = test::scratch_dir();
+    write_torch_save(
+        dir / "plain.pt",
+        TorchSavePickle().dict().str("w").tensor("0", 3).str("b").tensor("1", 2).end_items().done(),
+        {{"0", {0.5f, 1.0f, 2.0f}}, {"1", {3.0f, 4.0f}}});
+    const TensorDict d = read_tensor_dict(dir / "plain.pt");
+    ASSERT_EQ(d.size(), 2u);
+    EXPECT_EQ(d[0].first, "w");
+    EXPECT_TRUE(torch::equal(d[0].second, torch::tensor({0.5f, 1.0f, 2.0f})));
+    EXPECT_EQ(d[1].first, "b");
+    EXPECT_TRUE(torch::equal(d[1].second, torch::tensor({3.0f, 4.0f})));
+}
+
+// model_best.pkl of the reference project: torch.save(model.state_dict()).
+TEST(StateDict, AReferenceCheckpointSaysOrderedDictAndPrintsItsConversion) {
+    const auto dir = test::scratch_dir();
+    const auto path = dir / "model_best.pkl";
+    write_torch_save(path,
+                     TorchSavePickle().ordered_dict().str("w").tensor("0", 3).end_items().done(),
+                     {{"0", {1.0f, 2.0f, 3.0f}}});
+    const std::string message = read_error(path);
+    EXPECT_THAT(message, HasSubstr(path.string() + ": holds an OrderedDict (what "
+                                                   "torch.save(model.state_dict()) writes)"));
+    EXPECT_THAT(message, HasSubstr("LibTorch 1.13 cannot unpickle"));
+    EXPECT_THAT(message,
+                HasSubstr("with: /usr/bin/python3 -c \"import torch; torch.save(dict(torch.load('" +
+                          path.string() + "', map_location='cpu')), '" +
+                          (dir / "model_best_plain.pt").string() + "')\""));
+
+    // An empty OrderedDict unpickles to None instead of failing: the same diagnosis.
+    write_torch_save(dir / "empty.pkl", TorchSavePickle().ordered_dict().raw("u").done(), {});
+    EXPECT_THAT(read_error(dir / "empty.pkl"), HasSubstr("holds an OrderedDict"));
+}
+
+TEST(StateDict, NestedCheckpointsGetTheConversionForTheirNesting) {
+    const auto dir = test::scratch_dir();
+    // {'epoch': 7, 'state_dict': OrderedDict(w=tensor)}
+    write_torch_save(dir / "ckpt.pth",
+                     TorchSavePickle()
+                         .dict()
+                         .str("epoch")
+                         .small_int(7)
+                         .str("state_dict")
+                         .ordered_dict()
+                         .str("w")
+                         .tensor("0", 3)
+                         .end_items()
+                         .end_items()
+                         .done(),
+                     {{"0", {1.0f, 2.0f, 3.0f}}});
+    const std::string nested = read_error(dir / "ckpt.pth");
+    EXPECT_THAT(nested, HasSubstr("holds an OrderedDict under ['state_dict']"));
+    EXPECT_THAT(nested, HasSubstr("torch.save(dict(torch.load('" + (dir / "ckpt.pth").string() +
+                                  "', map_location='cpu')['state_dict']), '"));
+
+    // {'model': {'w': tensor}}: a plain dict, nested.
+    write_torch_save(dir / "wrapped.pt",
+                     TorchSavePickle()
+                         .dict()
+                         .str("model")
+                         .dict()
+                         .str("w")
+                         .tensor("0", 3)
+                         .end_items()
+                         .end_items()
+                         .done(),
+                     {{"0", {1.0f, 2.0f, 3.0f}}});
+    const std::string wrapped = read_error(dir / "wrapped.pt");
+    EXPECT_THAT(wrapped, HasSubstr("keeps its tensors under ['model']"));
+    EXPECT_THAT(wrapped, HasSubstr("torch.save(torch.load('" + (dir / "wrapped.pt").string() +
+                                   "', map_location='cpu')['model'], '"));
+}
+
 TEST(StateDict, ReadsAPlainDictSavedByPython) {
     GMF_REQUIRE_PYTHON_TORCH();
     const auto dir = test::scratch_dir();
-    ASSERT_EQ(run_python(dir, "import torch\n"
-                              "torch.save({'w': torch.arange(6.).reshape(2, 3) / 4, "
-                              "'n': torch.tensor(7)}, '" +
-                                  (dir / "plain.pt").string() + "')\n"),
+    ASSERT_EQ(run_python(dir,
+                         "import torch\n"
+                         "torch.save({'w': torch.arange(6.).reshape(2, 3) / 4, "
+                         "'n': torch.tensor(7)}, '" +
+                             (dir / "plain.pt").string() + "')\n"),
               0);
     const TensorDict d = read_tensor_dict(dir / "plain.pt");
     ASSERT_EQ(d.size(), 2u);
@@ -174,14 +262,15 @@ TEST(StateDict, OrderedDictSaysSoAndItsConversionCommandWorks) {
     GMF_REQUIRE_PYTHON_TORCH();
     const auto dir = test::scratch_dir();
     // What the reference project's model_best.pkl is: torch.save(model.state_dict()).
-    ASSERT_EQ(run_python(dir, "import torch\n"
-                              "torch.manual_seed(0)\n"
-                              "m = torch.nn.Linear(3, 2)\n"
-                              "torch.save(m.state_dict(), '" +
-                                  (dir / "model_best.pkl").string() +
-                                  "')\n"
-                                  "torch.save(dict(m.state_dict()), '" +
-                                  (dir / "expected.pt").string() + "')\n"),
+    ASSERT_EQ(run_python(dir,
+                         "import torch\n"
+                         "torch.manual_seed(0)\n"
+                         "m = torch.nn.Linear(3, 2)\n"
+                         "torch.save(m.state_dict(), '" +
+                             (dir / "model_best.pkl").string() +
+                             "')\n"
+                             "torch.save(dict(m.state_dict()), '" +
+                             (dir / "expected.pt").string() + "')\n"),
               0);
     std::string message;
     try {

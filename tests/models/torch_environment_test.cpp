@@ -18,7 +18,7 @@ int wanted_threads() {
 }
 
 class TorchThreads : public ::testing::Environment {
-public:
+   public:
     void SetUp() override { at::set_num_threads(wanted_threads()); }
 };
 

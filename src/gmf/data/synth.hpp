@@ -6,6 +6,7 @@
 #include "gmf/data/synth/fusion.hpp"
 #include "gmf/data/synth/generator.hpp"
 #include "gmf/data/synth/mesh.hpp"
+#include "gmf/data/synth/neighbour_grid.hpp"
 #include "gmf/data/synth/overlap.hpp"
 #include "gmf/data/synth/raster.hpp"
 #include "gmf/data/synth/scene.hpp"

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// FPFH descriptors (Rusu et al. 2009) via Open3D's ComputeFPFHFeature, with the 3DMatch settings of
+// FPFH descriptors (Rusu et al. 2009) as Open3D defines them, with the 3DMatch settings of
 // spec §6: voxel 0.05 m, normals r 0.10 m / 30 nn, feature r 0.25 m / 100 nn, L2-normalised rows.
 #pragma once
 
@@ -33,7 +33,23 @@ struct Keypoints {
 // FPFH of every point of a cloud that already has normals (N x 33, float). Only the feature_*
 // and l2_normalize fields are used. No normals, a non-finite point or an empty cloud throw
 // InvalidArgument.
+//
+// Open3D's definition (ComputeFPFHFeature), computed by our own code: the neighbourhood of a point
+// is the up to feature_max_nn nearest points closer than feature_radius; its SPFH holds the
+// (theta, alpha, phi) Darboux-frame angles to each neighbour in 3 x 11 bins, each part summing to
+// 100; its FPFH is its own SPFH plus the 1/d^2-weighted mean of its neighbours' SPFHs (rescaled to
+// sum 100 per part), so each raw part sums to 200. A point without neighbours gets a zero row.
+// One neighbour search per point (Open3D does two), in parallel; the result does not depend on the
+// thread count. It equals Open3D's up to round-off, except where a pair angle lies within
+// round-off of a bin edge (a few rows in ten thousand; tests/geometry/fpfh_test.cpp).
 Descriptors compute_fpfh(const PointCloud& cloud_with_normals, const FPFHOptions& options = {});
+
+namespace detail {
+// compute_fpfh through Open3D's ComputeFPFHFeature: the reference of the tests and the baseline of
+// bench/gmf_bench.cpp. Same arguments, checks and normalisation.
+Descriptors compute_fpfh_open3d(const PointCloud& cloud_with_normals,
+                                const FPFHOptions& options = {});
+}  // namespace detail
 
 // The full spec §6 recipe on a raw cloud: voxel downsampling -> normals (oriented towards the
 // origin, the sensor of a 3DMatch fragment) -> FPFH. Colours survive as voxel averages. Throws

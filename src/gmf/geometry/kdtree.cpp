@@ -113,6 +113,29 @@ void KDTree3::radius(const Eigen::Vector3d& q, double r, std::vector<std::int64_
     }
 }
 
+std::size_t KDTree3::hybrid(const Eigen::Vector3d& q, double r, int max_nn,
+                            std::vector<std::uint32_t>* idx, std::vector<double>* d2) const {
+    check_k(max_nn, "KDTree3::hybrid");
+    if (!(r >= 0.0) || !std::isfinite(r)) {
+        throw InvalidArgument("KDTree3::hybrid: r = " + std::to_string(r) +
+                              ": must be finite and >= 0");
+    }
+    const std::size_t kk = std::min<std::size_t>(std::size_t(max_nn), size());
+    idx->resize(kk);
+    d2->resize(kk);
+    if (kk == 0) return 0;
+    nanoflann::KNNResultSet<double, Id> result(kk);
+    result.init(idx->data(), d2->data());
+    // Seeding the worst slot with r^2 turns the k-NN search into "k-NN within r": the tree only
+    // descends where a point closer than r can be, and farther points are never inserted.
+    (*d2)[kk - 1] = r * r;
+    impl_->tree.findNeighbors(result, q.data(), nanoflann::SearchParams(32, 0.0f, true));
+    const std::size_t found = result.size();
+    idx->resize(found);
+    d2->resize(found);
+    return found;
+}
+
 struct FeatureKDTree::Impl {
     FeatureAdaptor adaptor;
     TreeF tree;

@@ -39,6 +39,13 @@ class KDTree3 {
     void radius(const Eigen::Vector3d& q, double r, std::vector<std::int64_t>* idx,
                 std::vector<double>* d2) const;
 
+    // The min(max_nn, #points with ||p - q|| < r) nearest points, sorted ascending: the
+    // neighbourhood of Open3D's KDTreeSearchParamHybrid(r, max_nn) (normals and FPFH, spec §6).
+    // Returns their number; idx/d2 are resized to it, so buffers reused across calls do not
+    // reallocate. r must be finite and >= 0 and max_nn >= 1, else InvalidArgument.
+    std::size_t hybrid(const Eigen::Vector3d& q, double r, int max_nn,
+                       std::vector<std::uint32_t>* idx, std::vector<double>* d2) const;
+
    private:
     struct Impl;
     std::unique_ptr<Impl> impl_;

@@ -302,10 +302,10 @@ void parse_ascii(std::string_view body, const Header& h, const Plan& plan,
     }
     for (std::uint64_t i = 0; i < h.points; ++i) {
         if (!cur.next_nonblank(&line)) {
-            fail(name, base + cur.line_number(),
+            fail(name, detail::add_lines(base, cur.line_number()),
                  "truncated: " + std::to_string(i) + " of " + std::to_string(h.points) + " points");
         }
-        const int ln = base + cur.line_number();
+        const int ln = detail::add_lines(base, cur.line_number());
         const auto tok = detail::split_fields(line);
         if (tok.size() != h.row_values) {
             fail(name, ln,
@@ -337,14 +337,15 @@ void parse_ascii(std::string_view body, const Header& h, const Plan& plan,
                     fail(name, ln, "field " + fd.name + ": not a number: " + quote(tok[t]));
                 }
                 // A 4-byte F field holds a float, whatever digits the text spells.
-                if (fd.type == 'F' && fd.size == 4) v = double(static_cast<float>(v));
+                if (fd.type == 'F' && fd.size == 4) v = detail::round_to_float32(v);
                 if (s >= 0) r.v[s] = v;
             }
         }
         add_point(r, plan, options, i, name, ln, cloud);
     }
     if (cur.next_nonblank(&line)) {
-        fail(name, base + cur.line_number(), "more rows than POINTS " + std::to_string(h.points));
+        fail(name, detail::add_lines(base, cur.line_number()),
+             "more rows than POINTS " + std::to_string(h.points));
     }
 }
 

@@ -219,7 +219,7 @@ class BodyReader {
         if (format_ == PlyFormat::kAscii) {
             // A float property holds a float, whatever digits the text spells.
             const double v = ascii_number(e, row, p);
-            return type == ScalarType::kFloat32 ? double(static_cast<float>(v)) : v;
+            return type == ScalarType::kFloat32 ? detail::round_to_float32(v) : v;
         }
         const std::size_t size = detail::scalar_size(type);
         if (remaining() < size) truncated(e, row, p);
@@ -269,7 +269,7 @@ class BodyReader {
 
     bool next_token(std::string_view* tok) {
         while (pos_ < body_.size() && detail::is_space(body_[pos_])) {
-            if (body_[pos_] == '\n') ++line_;
+            if (body_[pos_] == '\n') line_ = detail::add_lines(line_, 1);
             ++pos_;
         }
         if (pos_ >= body_.size()) return false;
@@ -318,7 +318,7 @@ PointCloud parse_ply(std::string_view bytes, const std::string& name) {
     if (!vertex) detail::fail(name, 0, "no 'vertex' element in the header");
     const VertexPlan plan = plan_vertex(*vertex, name);
 
-    BodyReader in(bytes.substr(h.body_offset), h.format, name, h.end_line + 1);
+    BodyReader in(bytes.substr(h.body_offset), h.format, name, detail::add_lines(h.end_line, 1));
     PointCloud cloud;
     for (const Element& e : h.elements) {
         // +1: the last ascii value needs no separator.

@@ -25,22 +25,23 @@ void require_input(bool ok, const std::string& field, const std::string& what) {
 void check_points(const torch::Tensor& t, const std::string& field, int64_t b, int64_t n,
                   int64_t width, const torch::Tensor& ref) {
     require_input(t.defined(), field, "undefined");
-    require_input(t.dim() == 3 && t.size(0) == b && t.size(1) == n && (width < 0 || t.size(2) == width),
-            field,
-            "shape " + input_shape(t) + ", expected [" + std::to_string(b) + ", " +
-                std::to_string(n) + ", " + (width < 0 ? std::string("D") : std::to_string(width)) +
-                "]");
+    require_input(
+        t.dim() == 3 && t.size(0) == b && t.size(1) == n && (width < 0 || t.size(2) == width),
+        field,
+        "shape " + input_shape(t) + ", expected [" + std::to_string(b) + ", " + std::to_string(n) +
+            ", " + (width < 0 ? std::string("D") : std::to_string(width)) + "]");
     require_input(t.scalar_type() == torch::kFloat32, field,
-            std::string("dtype ") + c10::toString(t.scalar_type()) + ", expected float32");
-    require_input(t.device() == ref.device(), field, "on " + t.device().str() + ", src on " +
-                                                   ref.device().str());
+                  std::string("dtype ") + c10::toString(t.scalar_type()) + ", expected float32");
+    require_input(t.device() == ref.device(), field,
+                  "on " + t.device().str() + ", src on " + ref.device().str());
     require_input(torch::isfinite(t).all().item<bool>(), field, "contains NaN or Inf");
 }
 
 // Built-ins; later backbones (pointcn, 3dregnet, dgr) add a line here.
 std::map<std::string, BackboneFactory>& registry() {
     static std::map<std::string, BackboneFactory> r = {
-        {"pointdsc", [](const BackboneConfig& c) -> std::shared_ptr<Backbone> {
+        {"pointdsc",
+         [](const BackboneConfig& c) -> std::shared_ptr<Backbone> {
              return std::make_shared<PointDSCImpl>(PointDSCOptions::from_config(c));
          }},
     };
@@ -59,11 +60,15 @@ BackboneInput BackboneInput::from_points(const torch::Tensor& src, const torch::
     in.src = src.to(torch::kFloat32);
     in.tgt = tgt.to(torch::kFloat32);
     require_input(in.src.dim() == 3 && in.src.size(2) == 3, "src",
-            "shape " + input_shape(in.src) + ", expected [B, N, 3]");
+                  "shape " + input_shape(in.src) + ", expected [B, N, 3]");
     require_input(in.tgt.sizes() == in.src.sizes(), "tgt",
-            "shape " + input_shape(in.tgt) + ", src is " + input_shape(in.src));
+                  "shape " + input_shape(in.tgt) + ", src is " + input_shape(in.src));
     const torch::Tensor both = torch::cat({in.src, in.tgt}, -1);
-    in.corr = both - both.mean(1, /*keepdim=*/true);
+    // The mean in float64, rounded once: a float32 sum over N drifts (numpy's, which made the
+    // reference fixture's input, is off by ~2e-6 at N = 1000), and centring should not depend
+    // on the reduction order.
+    const torch::Tensor mean = both.to(torch::kFloat64).mean(1, /*keepdim=*/true);
+    in.corr = both - mean.to(torch::kFloat32);
     return in;
 }
 
@@ -84,8 +89,9 @@ BackboneInput BackboneInput::from_correspondences(const Correspondences& c, torc
 }
 
 void BackboneInput::validate(int64_t corr_dim) const {
-    require_input(src.defined() && src.dim() == 3 && src.size(2) == 3, "src",
-            src.defined() ? "shape " + input_shape(src) + ", expected [B, N, 3]" : "undefined");
+    require_input(
+        src.defined() && src.dim() == 3 && src.size(2) == 3, "src",
+        src.defined() ? "shape " + input_shape(src) + ", expected [B, N, 3]" : "undefined");
     const int64_t b = src.size(0);
     const int64_t n = src.size(1);
     require_input(b > 0 && n > 0, "src", "empty batch " + input_shape(src));

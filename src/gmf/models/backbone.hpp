@@ -16,9 +16,9 @@
 namespace gmf::models {
 
 struct BackboneInput {
-    torch::Tensor corr;         // [B, N, 6] src xyz ‖ tgt xyz, centred by the pair mean (spec §4)
-    torch::Tensor src;          // [B, N, 3] source end points p_i, m
-    torch::Tensor tgt;          // [B, N, 3] target end points q_i, m
+    torch::Tensor corr;  // [B, N, 6] src xyz ‖ tgt xyz, centred by the pair mean (spec §4)
+    torch::Tensor src;   // [B, N, 3] source end points p_i, m
+    torch::Tensor tgt;   // [B, N, 3] target end points q_i, m
     torch::Tensor descriptors;  // optional [B, N, D]; undefined when unused
 
     // corr = (src ‖ tgt) − its mean over N, as the reference data loaders centre it. float32.
@@ -44,14 +44,17 @@ struct SolverStatus {
 struct BackboneOutput {
     torch::Tensor features;  // F_p [B, C, N], the per-correspondence features (spec §4)
     torch::Tensor logits;    // [B, N] inlier logits, before any sigmoid
+    // Backbones trained with the spectral-matching loss (spec §5) fill this in training mode:
+    // [B, N, N] feature similarity M (PointDSC). Undefined otherwise.
+    torch::Tensor similarity;
     // Filled by infer() only (undefined after forward()):
-    torch::Tensor T_tgt_src;            // [B, 4, 4] the solver's transform, q ≈ R p + t
-    torch::Tensor inlier_mask;          // [B, N] bool, the solver's inlier labels
-    std::vector<SolverStatus> status;   // per set; an invalid set has T = identity
+    torch::Tensor T_tgt_src;           // [B, 4, 4] the solver's transform, q ≈ R p + t
+    torch::Tensor inlier_mask;         // [B, N] bool, the solver's inlier labels
+    std::vector<SolverStatus> status;  // per set; an invalid set has T = identity
 };
 
 class Backbone {
-public:
+   public:
     virtual ~Backbone() = default;
     // The network: features and logits (training and GMF use this).
     virtual BackboneOutput forward(const BackboneInput& input) = 0;

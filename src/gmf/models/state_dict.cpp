@@ -6,6 +6,7 @@
 
 #include "gmf/core/error.hpp"
 #include "gmf/io/atomic_file.hpp"
+#include "gmf/models/detail/checkpoint_outline.hpp"
 
 namespace gmf::models {
 
@@ -28,11 +29,42 @@ std::string first_line(const c10::Error& e) {
     return end == std::string::npos ? msg : msg.substr(0, end);
 }
 
-std::string conversion_hint(const std::filesystem::path& path) {
+std::filesystem::path plain_name(const std::filesystem::path& path) {
     std::filesystem::path plain = path;
     plain.replace_filename(path.stem().string() + "_plain.pt");
-    return "/usr/bin/python3 -c \"import torch; torch.save(dict(torch.load('" + path.string() +
-           "', map_location='cpu')), '" + plain.string() + "')\"";
+    return plain;
+}
+
+// The file could not be read as a plain dict of tensors: say why, and when the weights can be
+// found in it (an OrderedDict, a nested dict, the pre-1.6 format), the one line that fixes it.
+[[noreturn]] void throw_unreadable(const std::filesystem::path& path, const std::string& bytes,
+                                   const std::string& why) {
+    const auto where = detail::locate_weights(bytes);
+    const bool legacy = detail::is_legacy_torch_save(bytes);
+    const bool nothing_to_convert =
+        !where || (!where->ordered_dict && where->keys.empty() && !legacy);
+    if (nothing_to_convert) {
+        throw FormatError(path.string() + ": not a torch.save'd dict of tensors: " + why +
+                          (legacy ? " (the pre-1.6 torch.save format, which LibTorch cannot "
+                                    "read: re-save it with Python's torch.save)"
+                                  : ""));
+    }
+    std::string what;
+    if (where->ordered_dict) {
+        what = "holds an OrderedDict";
+        if (!where->keys.empty()) what += " under " + detail::keys_string(where->keys);
+        what +=
+            " (what torch.save(model.state_dict()) writes), which LibTorch 1.13 cannot "
+            "unpickle (pytorch#37213)";
+    } else if (!where->keys.empty()) {
+        what = "keeps its tensors under " + detail::keys_string(where->keys);
+    } else {
+        what = "is a dict of tensors";
+    }
+    if (legacy) what += ", in the pre-1.6 torch.save format, which LibTorch cannot read";
+    throw FormatError(path.string() + ": " + what +
+                      "; convert it once to a plain dict of tensors with: " +
+                      detail::conversion_command(path.string(), plain_name(path).string(), *where));
 }
 
 }  // namespace
@@ -62,20 +94,13 @@ TensorDict read_tensor_dict(const std::filesystem::path& path) {
     try {
         value = torch::pickle_load(data);
     } catch (const c10::Error& e) {
-        const std::string msg = first_line(e);
-        // LibTorch 1.13's unpickler builds an OrderedDict as None and then asserts on it.
-        if (msg.find("GenericDict") != std::string::npos) {
-            throw FormatError(path.string() +
-                              ": holds an OrderedDict (what torch.save(model.state_dict()) "
-                              "writes), which LibTorch 1.13 cannot unpickle; convert it once to "
-                              "a plain dict with: " +
-                              conversion_hint(path));
-        }
-        throw FormatError(path.string() + ": not a torch.save'd dict of tensors: " + msg);
+        // An OrderedDict with items: the unpickler builds it as None, then asserts on SETITEMS.
+        throw_unreadable(path, bytes, first_line(e));
     }
     if (!value.isGenericDict()) {
-        throw FormatError(path.string() + ": expected a dict of tensors, got " +
-                          value.tagKind());
+        // An empty OrderedDict comes back as None.
+        throw_unreadable(path, bytes,
+                         std::string("expected a dict of tensors, got ") + value.tagKind());
     }
     TensorDict out;
     for (const auto& entry : value.toGenericDict()) {
@@ -84,6 +109,9 @@ TensorDict read_tensor_dict(const std::filesystem::path& path) {
                               ", expected str");
         }
         const std::string key = entry.key().toStringRef();
+        if (entry.value().isGenericDict()) {
+            throw_unreadable(path, bytes, "key '" + key + "' holds a dict, expected a tensor");
+        }
         if (!entry.value().isTensor()) {
             throw FormatError(path.string() + ": key '" + key + "' holds a " +
                               entry.value().tagKind() + ", expected a tensor");
@@ -100,8 +128,7 @@ void write_tensor_dict(const std::filesystem::path& path, const TensorDict& dict
     io::write_file_atomic(path, std::string_view(bytes.data(), bytes.size()));
 }
 
-void load_state_dict(torch::nn::Module& module, const TensorDict& dict,
-                     const std::string& source) {
+void load_state_dict(torch::nn::Module& module, const TensorDict& dict, const std::string& source) {
     std::map<std::string, const torch::Tensor*> given;
     for (const auto& [key, tensor] : dict) {
         if (!given.emplace(key, &tensor).second) {
@@ -138,16 +165,13 @@ void load_state_dict(torch::nn::Module& module, const TensorDict& dict,
     for (const auto& [key, target] : expected) {
         const torch::Tensor& value = *given.at(key);
         if (value.sizes() != target.sizes()) {
-            throw FormatError(source + ": key '" + key + "': shape " +
-                              sizes_string(value.sizes()) + " in the file, " +
-                              sizes_string(target.sizes()) + " in the model");
+            throw FormatError(source + ": key '" + key + "': shape " + sizes_string(value.sizes()) +
+                              " in the file, " + sizes_string(target.sizes()) + " in the model");
         }
         if (value.is_floating_point() != target.is_floating_point()) {
             throw FormatError(source + ": key '" + key + "': dtype " +
-                              std::string(c10::toString(value.scalar_type())) +
-                              " in the file, " +
-                              std::string(c10::toString(target.scalar_type())) +
-                              " in the model");
+                              std::string(c10::toString(value.scalar_type())) + " in the file, " +
+                              std::string(c10::toString(target.scalar_type())) + " in the model");
         }
     }
     torch::NoGradGuard no_grad;

@@ -21,9 +21,11 @@ using TensorDict = std::vector<std::pair<std::string, torch::Tensor>>;
 TensorDict state_dict(const torch::nn::Module& module);
 
 // Reads a torch.save'd plain dict of tensors (CPU tensors). Throws IoError when the file cannot
-// be read, and FormatError naming the file when it is not a dict of str -> tensor. An OrderedDict
-// (what `torch.save(model.state_dict())` writes) gives a FormatError that says so and prints the
-// one-line conversion with Debian's python3-torch.
+// be read, and FormatError naming the file when it is not a dict of str -> tensor. A file whose
+// weights sit in an OrderedDict (what `torch.save(model.state_dict())` writes, e.g. the reference
+// projects' model_best.pkl), under a key of an outer dict, or in the pre-1.6 format gives a
+// FormatError that says so and ends with the one-line python3 command that converts it for the
+// file's nesting, e.g. `torch.save(dict(torch.load(p, map_location='cpu')), q)`.
 TensorDict read_tensor_dict(const std::filesystem::path& path);
 
 // Writes `dict` as a plain dict that Python's torch.load and read_tensor_dict both read; the write

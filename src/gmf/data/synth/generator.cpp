@@ -20,7 +20,7 @@
 #include "gmf/data/synth/fragment.hpp"
 #include "gmf/data/synth/overlap.hpp"
 #include "gmf/data/synth/trajectory.hpp"
-#include "gmf/geometry/kdtree.hpp"
+#include "gmf/data/synth/neighbour_grid.hpp"
 #include "gmf/io/atomic_file.hpp"
 #include "gmf/io/image.hpp"
 #include "gmf/io/ply.hpp"
@@ -148,12 +148,12 @@ SceneStats make_scene(const fs::path& out, const SynthOptions& o, int index,
     // Pairs: every i < j; the fragment clouds are converted to float32 by the PLY writer, so the
     // ground truth is computed on the values a reader will see.
     std::vector<PointCloud> clouds(n);
-    std::vector<std::unique_ptr<geometry::KDTree3>> trees(n);
+    std::vector<std::unique_ptr<synth::NeighbourGrid>> grids(n);
     std::vector<std::vector<int>> counts(n);
     for (int k = 0; k < n; ++k) {
         clouds[k] = fragments[k].cloud;
         for (auto& p : clouds[k].points) p = rounded_to_float(p);
-        trees[k] = std::make_unique<geometry::KDTree3>(clouds[k].points);
+        grids[k] = std::make_unique<synth::NeighbourGrid>(clouds[k].points, o.overlap_radius);
         counts[k] =
             synth::instance_counts(scene.repeated, clouds[k], fragments[k].pose, kInstanceMargin);
     }
@@ -163,8 +163,8 @@ SceneStats make_scene(const fs::path& out, const SynthOptions& o, int index,
     for (int i = 0; i < n; ++i) {
         for (int j = i + 1; j < n; ++j) {
             const Eigen::Matrix4d T = inverse_rigid(fragments[i].pose) * fragments[j].pose;
-            const synth::PairOverlap ov = synth::compute_overlap(clouds[i], *trees[i], clouds[j],
-                                                                 *trees[j], T, o.overlap_radius);
+            const synth::PairOverlap ov =
+                synth::compute_overlap(clouds[i], *grids[i], clouds[j], *grids[j], T);
             overlaps.push_back({i, j, std::round(ov.overlap * 1e6) / 1e6});
             if (ov.overlap <= kLoMatchMin) continue;
             std::vector<Eigen::Vector3d> pts;

@@ -2,7 +2,9 @@
 #include "gmf/data/synth/overlap.hpp"
 
 #include <algorithm>
+#include <string>
 
+#include "gmf/core/error.hpp"
 #include "gmf/core/transform.hpp"
 
 namespace gmf::data::synth {
@@ -11,15 +13,12 @@ namespace {
 
 // Fraction of `from` points (mapped by T) with a `to` point within radius; the indices of those
 // points when `hits` is non-null.
-double covered(const PointCloud& from, const geometry::KDTree3& to, const Eigen::Matrix4d& T,
-               double radius, std::vector<std::size_t>* hits) {
+double covered(const PointCloud& from, const NeighbourGrid& to, const Eigen::Matrix4d& T,
+               std::vector<std::size_t>* hits) {
     if (from.empty() || to.size() == 0) return 0.0;
-    const double r2 = radius * radius;
     std::size_t n = 0;
     for (std::size_t k = 0; k < from.size(); ++k) {
-        double d2 = 0.0;
-        to.nearest(apply(T, from.points[k]), &d2);
-        if (d2 <= r2) {
+        if (to.has_neighbour(apply(T, from.points[k]))) {
             ++n;
             if (hits) hits->push_back(k);
         }
@@ -29,12 +28,16 @@ double covered(const PointCloud& from, const geometry::KDTree3& to, const Eigen:
 
 }  // namespace
 
-PairOverlap compute_overlap(const PointCloud& cloud_i, const geometry::KDTree3& tree_i,
-                            const PointCloud& cloud_j, const geometry::KDTree3& tree_j,
-                            const Eigen::Matrix4d& T_i_j, double radius) {
+PairOverlap compute_overlap(const PointCloud& cloud_i, const NeighbourGrid& grid_i,
+                            const PointCloud& cloud_j, const NeighbourGrid& grid_j,
+                            const Eigen::Matrix4d& T_i_j) {
+    if (grid_i.radius() != grid_j.radius())
+        throw InvalidArgument("compute_overlap: the grids' radii differ (" +
+                              std::to_string(grid_i.radius()) + " vs " +
+                              std::to_string(grid_j.radius()) + " m)");
     PairOverlap o;
-    o.ratio_j = covered(cloud_j, tree_i, T_i_j, radius, nullptr);
-    o.ratio_i = covered(cloud_i, tree_j, inverse_rigid(T_i_j), radius, &o.overlap_i);
+    o.ratio_j = covered(cloud_j, grid_i, T_i_j, nullptr);
+    o.ratio_i = covered(cloud_i, grid_j, inverse_rigid(T_i_j), &o.overlap_i);
     o.overlap = std::min(o.ratio_i, o.ratio_j);
     return o;
 }

@@ -12,7 +12,7 @@
 
 #include "gmf/core/point_cloud.hpp"
 #include "gmf/data/synth/scene.hpp"
-#include "gmf/geometry/kdtree.hpp"
+#include "gmf/data/synth/neighbour_grid.hpp"
 
 namespace gmf::data::synth {
 
@@ -25,10 +25,11 @@ struct PairOverlap {
     std::vector<std::size_t> overlap_i;  // indices of the bin-i points with a bin-j neighbour
 };
 
-// tree_i/tree_j are k-d trees over cloud_i/cloud_j's points; T_i_j maps bin j into bin i.
-PairOverlap compute_overlap(const PointCloud& cloud_i, const geometry::KDTree3& tree_i,
-                            const PointCloud& cloud_j, const geometry::KDTree3& tree_j,
-                            const Eigen::Matrix4d& T_i_j, double radius);
+// grid_i/grid_j hold cloud_i/cloud_j's points with the overlap radius (the same for both, else
+// InvalidArgument); T_i_j maps bin j into bin i.
+PairOverlap compute_overlap(const PointCloud& cloud_i, const NeighbourGrid& grid_i,
+                            const PointCloud& cloud_j, const NeighbourGrid& grid_j,
+                            const Eigen::Matrix4d& T_i_j);
 
 // The 3DMatch toolbox's information matrix (ElasticReconstruction's ComputeInfo): for each point
 // p (bin i frame) sum J^T J with J = [I3 | -2 [p]x], the Jacobian of T p with respect to

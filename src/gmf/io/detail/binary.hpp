@@ -4,6 +4,7 @@
 // UBSan).
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -119,6 +120,15 @@ inline double load_scalar(const char* p, ScalarType t, bool big_endian) {
         }
     }
     return 0.0;
+}
+
+// The float32 nearest to v, as a text reader stores a float property. Values that round beyond
+// FLT_MAX become +-inf, as IEEE rounding gives (the C++ conversion itself would be undefined), and
+// NaN stays NaN, so the callers' finiteness checks see them. 2^128 - 2^103 is FLT_MAX plus half an
+// ulp: from there on (ties to even) the nearest float is infinity.
+inline double round_to_float32(double v) {
+    if (std::abs(v) >= 0x1.ffffffp127) return std::copysign(HUGE_VAL, v);
+    return static_cast<float>(v);
 }
 
 // Appends the bytes of a host-order value in the requested byte order.

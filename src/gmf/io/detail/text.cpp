@@ -17,7 +17,7 @@ bool LineCursor::next(std::string_view* line) {
     std::string_view l = text_.substr(pos_, end - pos_);
     if (!l.empty() && l.back() == '\r') l.remove_suffix(1);
     pos_ = nl == std::string_view::npos ? text_.size() : nl + 1;
-    ++line_;
+    line_ = add_lines(line_, 1);
     *line = l;
     return true;
 }

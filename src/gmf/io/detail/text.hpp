@@ -3,6 +3,7 @@
 // locale-independent number parsing, and error messages of the form "name: line 7: problem".
 #pragma once
 
+#include <climits>
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -30,6 +31,10 @@ class LineCursor {
     std::size_t pos_ = 0;
     int line_ = 0;
 };
+
+// a + b for non-negative line numbers, saturating at INT_MAX: a file of 2^31 newlines is 2 GB,
+// but signed overflow is undefined whatever the size.
+inline int add_lines(int a, int b) { return b > INT_MAX - a ? INT_MAX : a + b; }
 
 bool is_space(char c);
 bool is_blank(std::string_view s);

@@ -18,8 +18,8 @@ void NonLocalNetImpl::reset() {
     const int64_t c = options.num_channels();
     TORCH_CHECK(options.in_dim() > 0, "NonLocalNetOptions.in_dim = ", options.in_dim(),
                 ": must be positive");
-    TORCH_CHECK(options.num_layers() > 0, "NonLocalNetOptions.num_layers = ",
-                options.num_layers(), ": must be positive");
+    TORCH_CHECK(options.num_layers() > 0, "NonLocalNetOptions.num_layers = ", options.num_layers(),
+                ": must be positive");
     // The reference assigns `blocks` before `layer0`, which fixes the state_dict order.
     blocks = register_module("blocks", nn::ModuleDict());
     layer0 = register_module("layer0", nn::Conv1d(nn::Conv1dOptions(options.in_dim(), c, 1)));
@@ -76,23 +76,20 @@ PointDSCImpl::PointDSCImpl(const PointDSCOptions& options_) : options(options_) 
 void PointDSCImpl::reset() {
     TORCH_CHECK(options.sigma_d() > 0, "PointDSCOptions.sigma_d = ", options.sigma_d(),
                 ": must be > 0 (m)");
-    TORCH_CHECK(options.sigma() > 0, "PointDSCOptions.sigma = ", options.sigma(),
-                ": must be > 0");
+    TORCH_CHECK(options.sigma() > 0, "PointDSCOptions.sigma = ", options.sigma(), ": must be > 0");
     options.solver().validate();
     const int64_t c = options.num_channels();
     // Registration order = the reference's state_dict order (sigma, sigma_spat, encoder, head).
     sigma = register_parameter("sigma", torch::full({1}, options.sigma(), torch::kFloat32));
-    sigma_spat = register_parameter("sigma_spat",
-                                    torch::full({1}, options.sigma_d(), torch::kFloat32),
-                                    /*requires_grad=*/false);
+    sigma_spat =
+        register_parameter("sigma_spat", torch::full({1}, options.sigma_d(), torch::kFloat32),
+                           /*requires_grad=*/false);
     encoder = register_module(
-        "encoder",
-        NonLocalNet(NonLocalNetOptions(options.in_dim(), options.num_layers(), c)));
+        "encoder", NonLocalNet(NonLocalNetOptions(options.in_dim(), options.num_layers(), c)));
     classification = register_module(
-        "classification",
-        nn::Sequential(nn::Conv1d(nn::Conv1dOptions(c, 32, 1)), nn::ReLU(),
-                       nn::Conv1d(nn::Conv1dOptions(32, 32, 1)), nn::ReLU(),
-                       nn::Conv1d(nn::Conv1dOptions(32, 1, 1))));
+        "classification", nn::Sequential(nn::Conv1d(nn::Conv1dOptions(c, 32, 1)), nn::ReLU(),
+                                         nn::Conv1d(nn::Conv1dOptions(32, 32, 1)), nn::ReLU(),
+                                         nn::Conv1d(nn::Conv1dOptions(32, 1, 1))));
     reset_parameters();
 }
 
@@ -117,6 +114,10 @@ torch::Tensor PointDSCImpl::compatibility(const BackboneInput& input) {
 
 PointDSCInference PointDSCImpl::run_network(const BackboneInput& input, torch::Tensor* src_dist) {
     input.validate(options.in_dim());
+    if (input.src.device() != sigma.device()) {
+        throw InvalidArgument("PointDSC: input on " + input.src.device().str() + ", model on " +
+                              sigma.device().str() + " (move one with .to())");
+    }
     PointDSCInference out;
     {
         torch::NoGradGuard no_grad;
@@ -137,6 +138,8 @@ BackboneOutput PointDSCImpl::forward(const BackboneInput& input) {
     BackboneOutput out;
     out.features = net.features;
     out.logits = net.logits;
+    // The reference builds M only when not testing; it feeds the spectral-matching loss.
+    if (is_training()) out.similarity = feature_similarity(net.normed_features, sigma);
     return out;
 }
 

@@ -26,7 +26,7 @@ struct NonLocalNetOptions {
 // PointDSC's encoder (reference name `encoder`): layer0, then blocks.PointCN_layer_i and
 // blocks.NonLocal_layer_i alternating.
 class NonLocalNetImpl : public torch::nn::Cloneable<NonLocalNetImpl> {
-public:
+   public:
     explicit NonLocalNetImpl(const NonLocalNetOptions& options);
 
     void reset() override;
@@ -57,10 +57,10 @@ struct PointDSCOptions {
 
 // Everything inference computes, for tests and diagnostics.
 struct PointDSCInference {
-    torch::Tensor compatibility;    // β [B, N, N]
-    torch::Tensor features;         // F_p [B, C, N]
-    torch::Tensor normed_features;  // [B, N, C] L2-normalised rows of F_p
-    torch::Tensor logits;           // [B, N]
+    torch::Tensor compatibility;     // β [B, N, N]
+    torch::Tensor features;          // F_p [B, C, N]
+    torch::Tensor normed_features;   // [B, N, C] L2-normalised rows of F_p
+    torch::Tensor logits;            // [B, N]
     std::vector<SeedSolution> sets;  // one per batch item
 
     // features, logits, final transform, the reference's labels (before post-refinement).
@@ -68,7 +68,7 @@ struct PointDSCInference {
 };
 
 class PointDSCImpl : public torch::nn::Cloneable<PointDSCImpl>, public Backbone {
-public:
+   public:
     explicit PointDSCImpl(const PointDSCOptions& options = {});
 
     void reset() override;
@@ -89,7 +89,7 @@ public:
     NonLocalNet encoder{nullptr};
     torch::nn::Sequential classification{nullptr};  // Conv1d 128→32, ReLU, 32→32, ReLU, 32→1
 
-private:
+   private:
     // The network on validated input; src_dist gets the [B, N, N] source distances.
     PointDSCInference run_network(const BackboneInput& input, torch::Tensor* src_dist);
 };

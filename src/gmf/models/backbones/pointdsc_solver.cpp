@@ -20,7 +20,8 @@ torch::Tensor hypothesis_residuals(const torch::Tensor& T, const torch::Tensor& 
     return torch::frobenius_norm(pred - tgt.unsqueeze(0), {-1});
 }
 
-torch::Tensor residuals(const torch::Tensor& T, const torch::Tensor& src, const torch::Tensor& tgt) {
+torch::Tensor residuals(const torch::Tensor& T, const torch::Tensor& src,
+                        const torch::Tensor& tgt) {
     const torch::Tensor warped = transform_points(T.unsqueeze(0), src.unsqueeze(0)).squeeze(0);
     return torch::frobenius_norm(warped - tgt, {-1});
 }
@@ -29,8 +30,8 @@ torch::Tensor residuals(const torch::Tensor& T, const torch::Tensor& src, const 
 
 void SeedSolverOptions::validate() const {
     const auto fail = [](const std::string& field, double value, const std::string& why) {
-        throw InvalidArgument("SeedSolverOptions." + field + " = " + std::to_string(value) +
-                              ": " + why);
+        throw InvalidArgument("SeedSolverOptions." + field + " = " + std::to_string(value) + ": " +
+                              why);
     };
     if (!(inlier_threshold > 0)) fail("inlier_threshold", inlier_threshold, "must be > 0 (m)");
     if (!(nms_radius >= 0)) fail("nms_radius", nms_radius, "must be >= 0 (m)");
@@ -56,10 +57,19 @@ torch::Tensor pick_seeds(const torch::Tensor& src_dist, const torch::Tensor& sco
 torch::Tensor feature_knn(const torch::Tensor& normed_features, const torch::Tensor& rows,
                           int64_t k) {
     // Only the seed rows of the reference's N×N distance matrix: the same entries, O(S·N).
-    const torch::Tensor inner = 2 * normed_features.index_select(0, rows).matmul(normed_features.t());
+    const torch::Tensor inner =
+        2 * normed_features.index_select(0, rows).matmul(normed_features.t());
     const torch::Tensor distance = 2 - inner;
     const torch::Tensor idx = std::get<1>(distance.topk(k + 1, -1, /*largest=*/false));
     return idx.narrow(1, 1, k);
+}
+
+torch::Tensor feature_similarity(const torch::Tensor& normed_features, const torch::Tensor& sigma) {
+    torch::Tensor M = normed_features.matmul(normed_features.transpose(1, 2));
+    M = torch::clamp(1 - (1 - M) / sigma.pow(2), 0.0, 1.0);
+    // In place is safe for autograd: clamp's backward keeps its input, not its output.
+    M.diagonal(0, 1, 2).zero_();
+    return M;
 }
 
 torch::Tensor local_consistency(const torch::Tensor& normed_features, const torch::Tensor& src,
@@ -115,10 +125,10 @@ torch::Tensor post_refinement(const torch::Tensor& T, const torch::Tensor& src,
         previous_inliers = inliers;
         // Cauchy-like weights on the current inliers (the reference's choice).
         const torch::Tensor w = torch::reciprocal(1 + (dist / threshold).pow(2));
-        current = weighted_procrustes(src.index({inlier}).unsqueeze(0),
-                                      tgt.index({inlier}).unsqueeze(0),
-                                      w.index({inlier}).unsqueeze(0))
-                      .squeeze(0);
+        current =
+            weighted_procrustes(src.index({inlier}).unsqueeze(0), tgt.index({inlier}).unsqueeze(0),
+                                w.index({inlier}).unsqueeze(0))
+                .squeeze(0);
         ++run;
     }
     if (solves) *solves = run;
@@ -136,8 +146,7 @@ SeedSolution solve_seeds(const torch::Tensor& logits, const torch::Tensor& norme
     const int64_t k = std::min<int64_t>(options.k, n - 1);
     const torch::Tensor identity = torch::eye(4, src.options());
     out.initial_trans = out.final_trans = identity;
-    out.initial_labels = out.refined_labels =
-        torch::zeros({n}, src.options().dtype(torch::kBool));
+    out.initial_labels = out.refined_labels = torch::zeros({n}, src.options().dtype(torch::kBool));
     if (k < 3 || max_seeds < 1) {
         out.reason = "PointDSC solver: " + std::to_string(n) +
                      " correspondences give no hypothesis (need >= 4 and >= 1/seed_ratio)";
@@ -147,8 +156,8 @@ SeedSolution solve_seeds(const torch::Tensor& logits, const torch::Tensor& norme
     out.seeds = pick_seeds(src_dist, logits, options.nms_radius, max_seeds);
     out.knn_idx = feature_knn(normed_features, out.seeds, k);
     out.local_M = local_consistency(normed_features, src, tgt, out.knn_idx, sigma, sigma_d);
-    out.leading_eig = leading_eigenvector(out.local_M, options.num_iterations,
-                                          &out.power_iterations);
+    out.leading_eig =
+        leading_eigenvector(out.local_M, options.num_iterations, &out.power_iterations);
     const torch::Tensor weights = out.leading_eig / (out.leading_eig.sum(-1, true) + 1e-6);
 
     const int64_t s = out.seeds.size(0);

@@ -37,7 +37,7 @@ struct SeedSolution {
     int64_t power_iterations = 0;  // iterations run
     int64_t refine_solves = 0;     // weighted least-squares solves in the post-refinement
     bool valid = false;
-    std::string reason;            // why not valid
+    std::string reason;  // why not valid
 };
 
 // Seeds by parallel NMS: i is a local maximum when no j within `radius` (by src_dist [N, N])
@@ -50,6 +50,11 @@ torch::Tensor pick_seeds(const torch::Tensor& src_dist, const torch::Tensor& sco
 // the first of the k + 1 nearest (the row itself) dropped. rows [S] -> [S, k] int64.
 torch::Tensor feature_knn(const torch::Tensor& normed_features, const torch::Tensor& rows,
                           int64_t k);
+
+// PointDSC's feature similarity for the spectral-matching loss (spec §4): normed_features
+// [B, N, C] -> M [B, N, N], M_ij = clamp(1 − (1 − f̂_i·f̂_j)/σ², 0, 1) with a zero diagonal;
+// differentiable in the features and in the learnable σ (a one-element tensor). O(N²) memory.
+torch::Tensor feature_similarity(const torch::Tensor& normed_features, const torch::Tensor& sigma);
 
 // The local compatibility matrix per neighbourhood idx [S, k]: clamp(1 − (1 − f_i·f_j)/σ², 0) ⊙
 // clamp(1 − (d^P_ij − d^Q_ij)²/σ_d², 0) with a zero diagonal -> [S, k, k]. sigma and sigma_d are

@@ -28,12 +28,12 @@ void NonLocalBlockImpl::reset() {
                 "NonLocalBlockOptions.num_heads = ", options.num_heads(),
                 ": must be positive and divide num_channels = ", c);
     // Registration order = the reference's state_dict order.
-    fc_message = register_module(
-        "fc_message", nn::Sequential(nn::Conv1d(nn::Conv1dOptions(c, c / 2, 1)),
-                                     nn::BatchNorm1d(c / 2), nn::ReLU(),
-                                     nn::Conv1d(nn::Conv1dOptions(c / 2, c / 2, 1)),
-                                     nn::BatchNorm1d(c / 2), nn::ReLU(),
-                                     nn::Conv1d(nn::Conv1dOptions(c / 2, c, 1))));
+    fc_message =
+        register_module("fc_message", nn::Sequential(nn::Conv1d(nn::Conv1dOptions(c, c / 2, 1)),
+                                                     nn::BatchNorm1d(c / 2), nn::ReLU(),
+                                                     nn::Conv1d(nn::Conv1dOptions(c / 2, c / 2, 1)),
+                                                     nn::BatchNorm1d(c / 2), nn::ReLU(),
+                                                     nn::Conv1d(nn::Conv1dOptions(c / 2, c, 1))));
     projection_q = register_module("projection_q", nn::Conv1d(nn::Conv1dOptions(c, c, 1)));
     projection_k = register_module("projection_k", nn::Conv1d(nn::Conv1dOptions(c, c, 1)));
     projection_v = register_module("projection_v", nn::Conv1d(nn::Conv1dOptions(c, c, 1)));

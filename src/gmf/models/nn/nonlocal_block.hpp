@@ -10,7 +10,7 @@ namespace gmf::models {
 
 struct NonLocalBlockOptions {
     explicit NonLocalBlockOptions(int64_t num_channels) : num_channels_(num_channels) {}
-    TORCH_ARG(int64_t, num_channels);  // C, feature width (128 in PointDSC, spec §4)
+    TORCH_ARG(int64_t, num_channels);   // C, feature width (128 in PointDSC, spec §4)
     TORCH_ARG(int64_t, num_heads) = 1;  // the reference uses one head of width C
 };
 
@@ -22,7 +22,7 @@ torch::Tensor compatibility_attention(const torch::Tensor& q, const torch::Tenso
                                       const torch::Tensor& v, const torch::Tensor& beta);
 
 class NonLocalBlockImpl : public torch::nn::Cloneable<NonLocalBlockImpl> {
-public:
+   public:
     explicit NonLocalBlockImpl(const NonLocalBlockOptions& options);
 
     void reset() override;

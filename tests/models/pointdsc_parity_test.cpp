@@ -1,0 +1,283 @@
+// SPDX-License-Identifier: MIT
+// Parity with the reference PointDSC (spec §4) on the fixture in
+// ../shared/data/reference/pointdsc_3dmatch (its README gives the recipe and the tolerances):
+// the reference's weights loaded by their names, then every stage compared with its output.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "gmf/models/backbones/pointdsc.hpp"
+#include "gmf/models/state_dict.hpp"
+#include "test_data.hpp"
+
+namespace gmf::models {
+namespace {
+
+// What the fixture's README promises a float32 port can reach.
+constexpr double kFeatureRtol = 1e-4;    // features and logits, relative to max |reference|
+constexpr double kTransformAtol = 1e-5;  // 4×4 transforms, absolute
+
+struct ParityDiff {
+    double max_abs = 0;   // max |a − b|
+    double normwise = 0;  // max |a − b| / max |b|, the README's conditioning measure
+};
+
+ParityDiff parity_diff(const torch::Tensor& actual, const torch::Tensor& expected) {
+    const torch::Tensor a = actual.detach().cpu().to(torch::kFloat64);
+    const torch::Tensor b = expected.detach().cpu().to(torch::kFloat64);
+    EXPECT_EQ(a.sizes(), b.sizes());
+    ParityDiff d;
+    d.max_abs = (a - b).abs().max().item<double>();
+    d.normwise = d.max_abs / b.abs().max().item<double>();
+    return d;
+}
+
+std::vector<int64_t> as_vector(const torch::Tensor& t) {
+    const torch::Tensor c = t.detach().cpu().to(torch::kInt64).contiguous().reshape({-1});
+    return {c.data_ptr<int64_t>(), c.data_ptr<int64_t>() + c.numel()};
+}
+
+std::vector<int64_t> sorted(std::vector<int64_t> v) {
+    std::sort(v.begin(), v.end());
+    return v;
+}
+
+// The fixture and one run of the port on it, shared by the suite (the forward takes ~0.1 s).
+struct PointDSCParityFixture {
+    std::map<std::string, torch::Tensor> ref;  // case_n1000.pt
+    TensorDict weights;                        // weights.pt
+    PointDSC model{nullptr};
+    BackboneInput input;
+    PointDSCInference run;
+};
+
+std::filesystem::path fixture_dir() { return test::reference_data("pointdsc_3dmatch"); }
+
+const PointDSCParityFixture& parity_fixture() {
+    static const std::unique_ptr<PointDSCParityFixture> fixture = [] {
+        auto f = std::make_unique<PointDSCParityFixture>();
+        for (auto& [key, tensor] : read_tensor_dict(fixture_dir() / "case_n1000.pt")) {
+            f->ref[key] = tensor;
+        }
+        f->weights = read_tensor_dict(fixture_dir() / "weights.pt");
+        // The reference's defaults for 3DMatch (the fixture's config.json and diagnostics.json).
+        f->model = PointDSC(PointDSCOptions());
+        load_state_dict(*f->model, f->weights, "weights.pt");
+        f->model->eval();
+        f->input.src = f->ref.at("src_keypts");
+        f->input.tgt = f->ref.at("tgt_keypts");
+        f->input.corr = f->ref.at("corr_pos");
+        torch::NoGradGuard no_grad;
+        f->run = f->model->infer_detailed(f->input);
+        return f;
+    }();
+    return *fixture;
+}
+
+class parity_pointdsc : public ::testing::Test {
+   protected:
+    void SetUp() override { GMF_REQUIRE_DATA(fixture_dir() / "case_n1000.pt"); }
+    const PointDSCParityFixture& f() const { return parity_fixture(); }
+    const torch::Tensor& ref(const std::string& key) const { return f().ref.at(key); }
+};
+
+TEST_F(parity_pointdsc, StateDictKeysAreTheReferenceNamesInItsOrder) {
+    std::ifstream list(fixture_dir() / "weights_keys.txt");
+    ASSERT_TRUE(list) << "cannot read weights_keys.txt";
+    std::vector<std::string> expected;
+    for (std::string line; std::getline(list, line);) {
+        if (line.empty() || line[0] == '#') continue;
+        expected.push_back(line.substr(0, line.find('\t')));
+    }
+    std::vector<std::string> actual;
+    for (const auto& item : state_dict(*f().model)) actual.push_back(item.first);
+    EXPECT_EQ(actual.size(), 358u);
+    EXPECT_EQ(actual, expected);
+}
+
+TEST_F(parity_pointdsc, CentredInputMatchesTheReference) {
+    const BackboneInput in = BackboneInput::from_points(ref("src_keypts"), ref("tgt_keypts"));
+    // The reference's mean is numpy's float32 sum down axis 0, accumulated row by row (~1e-3
+    // error on a sum of ~1500); ours is rounded from float64, so they differ by a few 1e-6.
+    const ParityDiff d = parity_diff(in.corr, ref("corr_pos"));
+    std::printf("[parity] corr_pos from points max_abs %.3g\n", d.max_abs);
+    EXPECT_LT(d.max_abs, 1e-5);
+}
+
+// The whole path from the end points (our centring, not the fixture's corr_pos) still lands on
+// the same decisions: the margins in diagnostics.json are far above a 1e-6 input change.
+TEST_F(parity_pointdsc, EndToEndFromPointsMakesTheSameDecisions) {
+    torch::NoGradGuard no_grad;
+    const BackboneInput in = BackboneInput::from_points(ref("src_keypts"), ref("tgt_keypts"));
+    const PointDSCInference run = f().model.ptr()->infer_detailed(in);
+    const ParityDiff features = parity_diff(run.features, ref("corr_features"));
+    const ParityDiff logits = parity_diff(run.logits, ref("confidence_logits"));
+    const SeedSolution& s = run.sets.at(0);
+    const ParityDiff final = parity_diff(s.final_trans, ref("final_trans")[0]);
+    std::printf(
+        "[parity] from points: corr_features %.3g, logits %.3g (max_abs/max|ref|), "
+        "final_trans max_abs %.3g\n",
+        features.normwise, logits.normwise, final.max_abs);
+    EXPECT_LT(features.normwise, kFeatureRtol);
+    EXPECT_LT(logits.normwise, kFeatureRtol);
+    EXPECT_EQ(sorted(as_vector(s.seeds)), sorted(as_vector(ref("seeds"))));
+    EXPECT_LT(final.max_abs, kTransformAtol);
+    EXPECT_EQ(as_vector(s.initial_labels), as_vector(ref("final_labels")[0]));
+    EXPECT_EQ(as_vector(s.refined_labels), as_vector(ref("refined_inlier_mask")[0]));
+}
+
+TEST_F(parity_pointdsc, SpatialCompatibilityMatches) {
+    const ParityDiff d = parity_diff(f().run.compatibility[0], ref("corr_compatibility")[0]);
+    std::printf("[parity] corr_compatibility max_abs %.3g\n", d.max_abs);
+    EXPECT_LT(d.max_abs, 1e-5);
+}
+
+TEST_F(parity_pointdsc, FeaturesAndLogitsMatchWithinRtol) {
+    PointDSCImpl& m = *f().model.ptr();
+    torch::NoGradGuard no_grad;
+    const torch::Tensor corr = f().input.corr.permute({0, 2, 1});
+    const torch::Tensor layer0 = m.encoder->layer0->forward(corr);
+    const torch::Tensor pointcn0 = m.encoder->pointcn[0]->forward(layer0);
+    const torch::Tensor block0 = m.encoder->nonlocal[0]->forward(pointcn0, f().run.compatibility);
+    const std::vector<std::pair<std::string, torch::Tensor>> stages = {
+        {"feat_layer0", layer0},
+        {"feat_pointcn0", pointcn0},
+        {"feat_block0", block0},
+        {"corr_features", f().run.features},
+        {"confidence_logits", f().run.logits},
+    };
+    for (const auto& [key, actual] : stages) {
+        const ParityDiff d = parity_diff(actual, ref(key));
+        std::printf("[parity] %-17s max_abs %.3g  max_abs/max|ref| %.3g\n", key.c_str(), d.max_abs,
+                    d.normwise);
+        EXPECT_LT(d.normwise, kFeatureRtol) << key;
+    }
+}
+
+TEST_F(parity_pointdsc, SeedsAreTheSameSet) {
+    const SeedSolution& s = f().run.sets.at(0);
+    ASSERT_TRUE(s.valid) << s.reason;
+    EXPECT_EQ(s.seeds.size(0), 100);
+    EXPECT_EQ(sorted(as_vector(s.seeds)), sorted(as_vector(ref("seeds"))));
+}
+
+// Rows of the per-seed outputs follow the order of `seeds`, which is an argsort of near-equal
+// values (README), so they are matched by seed index; within a row, by neighbour index.
+TEST_F(parity_pointdsc, NeighbourhoodsSpectralWeightsAndHypothesesMatch) {
+    const SeedSolution& s = f().run.sets.at(0);
+    ASSERT_TRUE(s.valid) << s.reason;
+    const std::vector<int64_t> ref_seeds = as_vector(ref("seeds"));
+    const std::vector<int64_t> seeds = as_vector(s.seeds);
+    ASSERT_EQ(seeds.size(), ref_seeds.size());
+    double M_abs = 0, eig_abs = 0, trans_abs = 0;
+    for (size_t r = 0; r < ref_seeds.size(); ++r) {
+        const auto at = std::find(seeds.begin(), seeds.end(), ref_seeds[r]);
+        ASSERT_NE(at, seeds.end()) << "reference seed " << ref_seeds[r] << " not picked";
+        const auto row = static_cast<int64_t>(at - seeds.begin());
+        const std::vector<int64_t> ref_knn = as_vector(ref("seed_knn_idx")[0][r]);
+        const std::vector<int64_t> knn = as_vector(s.knn_idx[row]);
+        ASSERT_EQ(sorted(knn), sorted(ref_knn)) << "neighbours of seed " << ref_seeds[r];
+        std::vector<int64_t> perm;  // our position of each reference neighbour
+        for (int64_t j : ref_knn) {
+            perm.push_back(std::find(knn.begin(), knn.end(), j) - knn.begin());
+        }
+        const torch::Tensor p = torch::tensor(perm, torch::kInt64);
+        const torch::Tensor M = s.local_M[row].index_select(0, p).index_select(1, p);
+        M_abs = std::max(M_abs, parity_diff(M, ref("seed_knn_M")[r]).max_abs);
+        eig_abs = std::max(
+            eig_abs,
+            parity_diff(s.leading_eig[row].index_select(0, p), ref("seed_leading_eig")[r]).max_abs);
+        trans_abs = std::max(trans_abs,
+                             parity_diff(s.seed_trans[row], ref("seedwise_trans")[0][r]).max_abs);
+        EXPECT_EQ(s.seed_fitness[row].item<float>(), ref("seedwise_fitness")[0][r].item<float>())
+            << "fitness of seed " << ref_seeds[r];
+    }
+    std::printf("[parity] seed_knn_M max_abs %.3g, seed_leading_eig %.3g, seedwise_trans %.3g\n",
+                M_abs, eig_abs, trans_abs);
+    EXPECT_LT(M_abs, 1e-4);
+    EXPECT_LT(eig_abs, 1e-4);
+    EXPECT_LT(trans_abs, kTransformAtol);
+    EXPECT_EQ(s.power_iterations, 10);  // diagnostics.json: the early exit did not fire
+}
+
+TEST_F(parity_pointdsc, FinalTransformAndInlierMaskMatch) {
+    const SeedSolution& s = f().run.sets.at(0);
+    ASSERT_TRUE(s.valid) << s.reason;
+    EXPECT_EQ(as_vector(s.seeds)[static_cast<size_t>(s.best_seed)],
+              as_vector(ref("seeds"))[24]);  // diagnostics.json: best_seed_pos 24
+    const ParityDiff initial = parity_diff(s.initial_trans, ref("initial_trans")[0]);
+    const ParityDiff final = parity_diff(s.final_trans, ref("final_trans")[0]);
+    std::printf("[parity] initial_trans max_abs %.3g, final_trans max_abs %.3g\n", initial.max_abs,
+                final.max_abs);
+    EXPECT_LT(initial.max_abs, kTransformAtol);
+    EXPECT_LT(final.max_abs, kTransformAtol);
+    EXPECT_EQ(s.refine_solves, 2);  // README: 2 weighted least-squares solves ran
+
+    // final_labels is the reference's mask (best hypothesis, before post-refinement): 83 ones.
+    EXPECT_EQ(as_vector(s.initial_labels), as_vector(ref("final_labels")[0]));
+    EXPECT_EQ(s.initial_labels.sum().item<int64_t>(), 83);
+    EXPECT_EQ(as_vector(s.refined_labels), as_vector(ref("refined_inlier_mask")[0]));
+}
+
+// The full similarity M (training's spectral-matching input) agrees with the reference's local
+// matrices: M restricted to a seed's neighbours, times β there, is seed_knn_M.
+TEST_F(parity_pointdsc, FeatureSimilarityRestrictsToTheLocalMatrices) {
+    torch::NoGradGuard no_grad;
+    const torch::Tensor M = feature_similarity(f().run.normed_features, f().model->sigma)[0];
+    const torch::Tensor beta = f().run.compatibility[0];
+    double worst = 0;
+    for (int64_t r = 0; r < ref("seeds").size(1); ++r) {
+        const torch::Tensor idx = ref("seed_knn_idx")[0][r];
+        torch::Tensor local = M.index_select(0, idx).index_select(1, idx) *
+                              beta.index_select(0, idx).index_select(1, idx);
+        worst = std::max(worst, parity_diff(local, ref("seed_knn_M")[r]).max_abs);
+    }
+    std::printf("[parity] feature_similarity ⊙ β vs seed_knn_M max_abs %.3g\n", worst);
+    EXPECT_LT(worst, 1e-5);
+    EXPECT_EQ(M.diagonal().abs().max().item<float>(), 0.0f);
+}
+
+// Device-agnostic code: the same run on a GPU, where this LibTorch build has one.
+TEST_F(parity_pointdsc, SameResultOnCuda) {
+    if (!torch::cuda::is_available()) GTEST_SKIP() << "no CUDA device in this LibTorch build";
+    at::globalContext().setAllowTF32CuBLAS(false);  // TF32 alone would exceed the tolerances
+    at::globalContext().setAllowTF32CuDNN(false);
+    const torch::Device cuda(torch::kCUDA);
+    auto model = std::dynamic_pointer_cast<PointDSCImpl>(f().model->clone(cuda));
+    ASSERT_TRUE(model);
+    model->eval();
+    BackboneInput in;
+    in.src = f().input.src.to(cuda);
+    in.tgt = f().input.tgt.to(cuda);
+    in.corr = f().input.corr.to(cuda);
+    torch::NoGradGuard no_grad;
+    const PointDSCInference run = model->infer_detailed(in);
+    const SeedSolution& s = run.sets.at(0);
+    EXPECT_TRUE(s.final_trans.is_cuda());
+    EXPECT_LT(parity_diff(run.features, ref("corr_features")).normwise, kFeatureRtol);
+    EXPECT_LT(parity_diff(run.logits, ref("confidence_logits")).normwise, kFeatureRtol);
+    EXPECT_EQ(sorted(as_vector(s.seeds)), sorted(as_vector(ref("seeds"))));
+    EXPECT_LT(parity_diff(s.final_trans, ref("final_trans")[0]).max_abs, kTransformAtol);
+    EXPECT_EQ(as_vector(s.initial_labels), as_vector(ref("final_labels")[0]));
+}
+
+TEST_F(parity_pointdsc, InferReturnsTheSolverResult) {
+    torch::NoGradGuard no_grad;
+    const BackboneOutput out = f().model.ptr()->infer(f().input);
+    ASSERT_EQ(out.status.size(), 1u);
+    EXPECT_TRUE(out.status[0].valid);
+    EXPECT_LT(parity_diff(out.T_tgt_src[0], ref("final_trans")[0]).max_abs, kTransformAtol);
+    EXPECT_EQ(as_vector(out.inlier_mask[0]), as_vector(ref("final_labels")[0]));
+    EXPECT_LT(parity_diff(out.logits, ref("confidence_logits")).normwise, kFeatureRtol);
+}
+
+}  // namespace
+}  // namespace gmf::models
