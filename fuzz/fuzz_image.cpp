@@ -35,8 +35,8 @@ void fix_png_crcs(std::string* png) {
     auto* b = reinterpret_cast<unsigned char*>(png->data());
     std::size_t pos = 8;
     while (pos + 12 <= png->size()) {
-        const std::uint64_t len = (std::uint64_t(b[pos]) << 24) | (b[pos + 1] << 16) |
-                                  (b[pos + 2] << 8) | b[pos + 3];
+        const std::uint64_t len =
+            (std::uint64_t(b[pos]) << 24) | (b[pos + 1] << 16) | (b[pos + 2] << 8) | b[pos + 3];
         if (len > png->size() - pos - 12) return;
         const std::uint32_t c = crc32(b + pos + 4, 4 + len);
         unsigned char* out = b + pos + 8 + len;

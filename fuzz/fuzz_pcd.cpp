@@ -15,7 +15,8 @@ void check_cloud(const gmf::PointCloud& c) {
     for (std::size_t i = 0; i < c.size(); ++i) {
         GMF_FUZZ_CHECK(c.points[i].allFinite());
         if (c.has_normals()) GMF_FUZZ_CHECK(c.normals[i].allFinite());
-        if (c.has_colors()) GMF_FUZZ_CHECK(c.colors[i].minCoeff() >= 0 && c.colors[i].maxCoeff() <= 1);
+        if (c.has_colors())
+            GMF_FUZZ_CHECK(c.colors[i].minCoeff() >= 0 && c.colors[i].maxCoeff() <= 1);
     }
 }
 

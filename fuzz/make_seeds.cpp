@@ -149,7 +149,8 @@ int main(int argc, char** argv) {
 
     // KITTI: 3 points of x y z reflectance, and one with a zero point.
     std::string kitti;
-    for (float v : {12.5f, -3.0f, 1.75f, 0.25f, 40.0f, 2.0f, -1.5f, 0.0f, 0.0f, 0.0f, 0.0f, 0.99f}) {
+    for (float v :
+         {12.5f, -3.0f, 1.75f, 0.25f, 40.0f, 2.0f, -1.5f, 0.0f, 0.0f, 0.0f, 0.0f, 0.99f}) {
         kitti.append(reinterpret_cast<const char*>(&v), 4);
     }
     put(out / "kitti_bin", "gen_3_points.bin", kitti);

@@ -7,10 +7,9 @@ the same parameters, stage by stage, on the real 3DMatch redkitchen pair 0-6.
   0.25 m / 100 nn) for both clouds -> NN matching of every source keypoint in FPFH space (not
   mutual) -> RANSAC on those correspondences, 50k iterations (confidence 1, so all of them run).
 
-Open3D 0.16's Python API has no batch feature matcher, so matching is a KDTreeFlann over the
-target features queried once per source keypoint, the usual way with this API. FPFH rows are not
-L2-normalised before matching: the nearest neighbour under a row-wise rescaling can differ, but
-the cost of the search is the same, and it is the cost this script measures.
+FPFH rows are L2-normalised (numpy, counted in the FPFH stage) as spec §6 and gmf do. Open3D
+0.16's Python API has no batch feature matcher, so matching is a KDTreeFlann over the target
+features queried once per source keypoint, the usual way with this API.
 
 Needs Debian's python3-open3d (`apt-get install -y --no-install-recommends python3-open3d`) and
 the Debian interpreter /usr/bin/python3 (the pyenv python3 has no open3d). Set OMP_NUM_THREADS to
@@ -56,6 +55,9 @@ def one_run(src_raw, tgt_raw, with_ransac):
         kp.orient_normals_towards_camera_location(np.zeros(3))
         t2 = time.perf_counter()
         f = reg.compute_fpfh_feature(kp, o3d.geometry.KDTreeSearchParamHybrid(FEATURE_R, FEATURE_NN))
+        data = np.asarray(f.data)
+        norm = np.linalg.norm(data, axis=0)
+        f.data = data / np.where(norm > 0, norm, 1.0)
         t3 = time.perf_counter()
         t["voxel"] += ms(t0, t1)
         t["normals"] += ms(t1, t2)

@@ -148,8 +148,7 @@ TEST(BackProject, RejectsMismatchedInputsNamingBothSizes) {
     const DepthImage d = random_depth(64, 48, 1);
     PinholeIntrinsics vga;  // 640x480
     EXPECT_TRUE((throws_with<InvalidArgument>(
-        [&] { back_project(d, vga); },
-        {"intrinsics are for 640x480", "depth image is 64x48"})));
+        [&] { back_project(d, vga); }, {"intrinsics are for 640x480", "depth image is 64x48"})));
     ColorImage small;
     small.width = 32;
     small.height = 24;
@@ -160,8 +159,8 @@ TEST(BackProject, RejectsMismatchedInputsNamingBothSizes) {
     short_data.data.pop_back();
     EXPECT_TRUE((throws_with<InvalidArgument>([&] { back_project(short_data, K); },
                                               {"64x48", "3071 values"})));
-    EXPECT_TRUE((throws_with<InvalidArgument>([&] { back_project(d, K, nullptr, 0); },
-                                              {"stride = 0"})));
+    EXPECT_TRUE(
+        (throws_with<InvalidArgument>([&] { back_project(d, K, nullptr, 0); }, {"stride = 0"})));
     EXPECT_TRUE((throws_with<InvalidArgument>([&] { back_project(d, K, nullptr, 1, -1.0); },
                                               {"max_depth"})));
     PinholeIntrinsics zero = K;
@@ -221,8 +220,8 @@ TEST(BackProject, RealFrameZeroLandsOnFragmentZero) {
     const auto full =
         gmf::test::real_data("3dmatch_fragments_redkitchen/mac_demo_pair_0_7/cloud_bin_0.pcd");
     GMF_REQUIRE_DATA(full);
-    const double median_full = median_nn_distance(back_project(depth, K, nullptr, 2),
-                                                  io::read_pcd(full));
+    const double median_full =
+        median_nn_distance(back_project(depth, K, nullptr, 2), io::read_pcd(full));
     EXPECT_LT(median_full, 0.005) << "median NN distance " << median_full << " m";
 }
 

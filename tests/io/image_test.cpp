@@ -56,8 +56,8 @@ std::string encode_jpeg(const std::vector<std::uint8_t>& pixels, int w, int h, i
     if (progressive) jpeg_simple_progression(&cinfo);
     jpeg_start_compress(&cinfo, TRUE);
     while (cinfo.next_scanline < cinfo.image_height) {
-        JSAMPROW row = const_cast<JSAMPROW>(pixels.data() +
-                                            std::size_t(cinfo.next_scanline) * w * components);
+        JSAMPROW row =
+            const_cast<JSAMPROW>(pixels.data() + std::size_t(cinfo.next_scanline) * w * components);
         jpeg_write_scanlines(&cinfo, &row, 1);
     }
     jpeg_finish_compress(&cinfo);
@@ -170,7 +170,8 @@ TEST(ColorJpeg, SyntheticRgbAndGreyWithinJpegError) {
     const int w = 48, h = 32;
     const std::vector<std::uint8_t> px = smooth_rgb(w, h);
     for (const bool progressive : {false, true}) {
-        const ColorImage img = decode_color_image(encode_jpeg(px, w, h, 3, 95, progressive), "s.jpg");
+        const ColorImage img =
+            decode_color_image(encode_jpeg(px, w, h, 3, 95, progressive), "s.jpg");
         ASSERT_EQ(img.width, w);
         ASSERT_EQ(img.height, h);
         ASSERT_EQ(img.data.size(), px.size());
@@ -245,7 +246,8 @@ TEST(ColorImageErrors, CorruptTruncatedAndHostileFilesNameTheFile) {
         // 3.6e9 pixels announced by a 100-byte file: refused before allocating.
         {"huge.png", huge, {"huge.png", "60000x60000", "more than the file can hold"}},
         // Beyond libpng's user limit of 2^20 per side.
-        {"wide.png", gmf::test::png_signature() + gmf::test::png_ihdr(2000000, 1, 8, 2),
+        {"wide.png",
+         gmf::test::png_signature() + gmf::test::png_ihdr(2000000, 1, 8, 2),
          {"wide.png", "cannot decode image"}},
     };
     for (const Case& c : cases) {
@@ -297,8 +299,8 @@ TEST(DepthPng, RoundTripWithConfigurableScaleAndZeroInvalid) {
 }
 
 TEST(DepthPng, RealFrameZeroMatchesIndependentDecode) {
-    const auto path = gmf::test::real_data(
-        "3dmatch_rgbd_7scenes_redkitchen/rgbd-frames/frame-000000.depth.png");
+    const auto path =
+        gmf::test::real_data("3dmatch_rgbd_7scenes_redkitchen/rgbd-frames/frame-000000.depth.png");
     GMF_REQUIRE_DATA(path);
     const DepthImage d = read_depth_png(path);  // millimetres (SOURCES.md)
     ASSERT_EQ(d.width, 640);
@@ -342,8 +344,10 @@ TEST(DepthPng, WrongKindsOfFilesAndScales) {
     EXPECT_TRUE((throws_with<FormatError>([&] { decode_depth_png(make_png(rgb16), "c.png"); },
                                           {"c.png", "got 16-bit RGB"})));
     EXPECT_TRUE((throws_with<FormatError>(
-        [&] { decode_depth_png(encode_jpeg(std::vector<std::uint8_t>(64, 9), 8, 8, 1, 90, false),
-                               "d.jpg"); },
+        [&] {
+            decode_depth_png(encode_jpeg(std::vector<std::uint8_t>(64, 9), 8, 8, 1, 90, false),
+                             "d.jpg");
+        },
         {"d.jpg", "not a PNG file"})));
     PngSpec depth;
     depth.width = 2;
@@ -372,8 +376,8 @@ TEST(DepthPng, WrongKindsOfFilesAndScales) {
     neg.data[1] = std::nanf("");
     EXPECT_TRUE((throws_with<InvalidArgument>([&] { write_depth_png(dir / "nan.png", neg); },
                                               {"nan.png", "pixel (1, 0)"})));
-    EXPECT_TRUE((throws_with<IoError>([&] { read_depth_png(dir / "none.depth.png"); },
-                                      {"none.depth.png"})));
+    EXPECT_TRUE((
+        throws_with<IoError>([&] { read_depth_png(dir / "none.depth.png"); }, {"none.depth.png"})));
 }
 
 }  // namespace

@@ -25,8 +25,8 @@ TEST(KittiBin, RealPatchworkScans) {
     EXPECT_EQ(s0.cloud.size(), 124668u);
     EXPECT_EQ(s5.cloud.size(), 123924u);
     ASSERT_EQ(s0.reflectance.size(), s0.cloud.size());
-    EXPECT_EQ(s0.cloud.points[0], Eigen::Vector3d(52.89794158935547, 0.02298973873257637,
-                                                  1.9979945421218872));
+    EXPECT_EQ(s0.cloud.points[0],
+              Eigen::Vector3d(52.89794158935547, 0.02298973873257637, 1.9979945421218872));
     EXPECT_FLOAT_EQ(s0.reflectance[0], 0.08f);
     const auto [lo, hi] = std::minmax_element(s0.reflectance.begin(), s0.reflectance.end());
     EXPECT_GE(*lo, 0.0f);
@@ -65,8 +65,8 @@ TEST(KittiBin, RoundTripAndErrors) {
 }
 
 TEST(KittiCalib, RealCalibAnything) {
-    const auto path =
-        gmf::test::real_data("kitti_format_samples/image_2_calibanything/calibanything_kitti_1_calib.txt");
+    const auto path = gmf::test::real_data(
+        "kitti_format_samples/image_2_calibanything/calibanything_kitti_1_calib.txt");
     GMF_REQUIRE_DATA(path);
     const KittiCalib c = read_kitti_calib(path);
     EXPECT_TRUE(c.has_P[2]);
@@ -90,12 +90,12 @@ TEST(KittiCalib, OdometryLayoutAndErrors) {
     const KittiCalib c = parse_kitti_calib(text, "calib.txt");
     EXPECT_EQ(c.P[3](0, 3), -3.0);
     EXPECT_EQ(c.Tr_velo_to_cam(2, 3), -0.27);
-    EXPECT_TRUE((throws_with<FormatError>(
-        [&] { parse_kitti_calib("P0: 1 2 3\n", "calib.txt"); },
-        {"calib.txt", "line 1", "expected 12 numbers", "got 3"})));
-    EXPECT_TRUE((throws_with<FormatError>(
-        [&] { parse_kitti_calib("D: 0\n\nP1 1 2 3\n", "calib.txt"); },
-        {"calib.txt", "line 3", "KEY: numbers"})));
+    EXPECT_TRUE(
+        (throws_with<FormatError>([&] { parse_kitti_calib("P0: 1 2 3\n", "calib.txt"); },
+                                  {"calib.txt", "line 1", "expected 12 numbers", "got 3"})));
+    EXPECT_TRUE(
+        (throws_with<FormatError>([&] { parse_kitti_calib("D: 0\n\nP1 1 2 3\n", "calib.txt"); },
+                                  {"calib.txt", "line 3", "KEY: numbers"})));
     EXPECT_TRUE((throws_with<FormatError>([&] { parse_kitti_calib("D: 0\n", "calib.txt"); },
                                           {"no P0..P3 or Tr"})));
     EXPECT_TRUE((throws_with<FormatError>(
@@ -126,8 +126,8 @@ TEST(KittiPoses, ParseWriteAndErrors) {
 
 TEST(KittiCalib, MoreErrorsAndTheObjectBenchmarkSpelling) {
     const std::string p = "0 1 2 3 4 5 6 7 8 9 10 11";
-    const KittiCalib c =
-        parse_kitti_calib("R0_rect: 1 0 0\r\nTr_velo_to_cam: " + p + "\r\nP1:" + p + "\r\n", "c.txt");
+    const KittiCalib c = parse_kitti_calib(
+        "R0_rect: 1 0 0\r\nTr_velo_to_cam: " + p + "\r\nP1:" + p + "\r\n", "c.txt");
     ASSERT_TRUE(c.has_Tr);
     EXPECT_TRUE(c.has_P[1]);
     EXPECT_FALSE(c.has_P[0] || c.has_P[2] || c.has_P[3]);
@@ -167,10 +167,10 @@ TEST(KittiPoses, MoreErrors) {
         [&] { parse_kitti_poses("\n\n1 0 0 0 0 1 0 0 0 0 1 --1\n", "00.txt"); },
         {"00.txt", "line 3", "not a number: '--1'"})));
     EXPECT_TRUE((throws_with<FormatError>(
-        [&] { parse_kitti_poses("1,0,0,0,0,1,0,0,0,0,1,0\n", "00.txt"); },
-        {"line 1", "got 1"})));
-    EXPECT_TRUE((throws_with<IoError>(
-        [&] { read_kitti_poses(gmf::test::scratch_dir() / "07.txt"); }, {"07.txt", "cannot open"})));
+        [&] { parse_kitti_poses("1,0,0,0,0,1,0,0,0,0,1,0\n", "00.txt"); }, {"line 1", "got 1"})));
+    EXPECT_TRUE(
+        (throws_with<IoError>([&] { read_kitti_poses(gmf::test::scratch_dir() / "07.txt"); },
+                              {"07.txt", "cannot open"})));
     std::vector<Eigen::Matrix4d> bad(1, Eigen::Matrix4d::Identity());
     bad[0](0, 3) = std::numeric_limits<double>::infinity();
     EXPECT_TRUE((throws_with<InvalidArgument>(

@@ -29,8 +29,8 @@ TEST(PcdReader, RealMacFragmentsContainGeoTransformerFragment) {
     const PointCloud full0 = read_pcd(dir / "cloud_bin_0.pcd");
     EXPECT_EQ(full0.size(), 258342u);
     EXPECT_EQ(read_pcd(dir / "cloud_bin_7.pcd").size(), 246311u);
-    EXPECT_EQ(full0.points.front(), Eigen::Vector3d(0.04799997806549072, 0.21599996089935303,
-                                                    0.800000011920929));
+    EXPECT_EQ(full0.points.front(),
+              Eigen::Vector3d(0.04799997806549072, 0.21599996089935303, 0.800000011920929));
     // SOURCES.md: the GeoTransformer cloud_bin_0 (PLY) is an exact subset of this PCD. Reading both
     // formats must give bit-identical points.
     const auto ply = gmf::test::real_data(
@@ -118,7 +118,8 @@ TEST(PcdReader, RejectsBadInputsWithNameAndReason) {
     std::string inf = head + "DATA binary\n";
     for (float v : {1.f, 2.f, 3.f, 4.f, 5.f, std::numeric_limits<float>::infinity()}) put(&inf, v);
     const std::vector<std::pair<std::string, std::vector<std::string>>> cases = {
-        {head + "DATA binary_compressed\n", {"bad.pcd", "line 8", "binary_compressed", "not supported"}},
+        {head + "DATA binary_compressed\n",
+         {"bad.pcd", "line 8", "binary_compressed", "not supported"}},
         {head, {"bad.pcd", "missing DATA"}},
         {head + "DATA zip\n", {"line 8", "unknown DATA 'zip'"}},
         {truncated, {"bad.pcd", "binary body has 20 bytes", "truncated"}},
@@ -153,8 +154,21 @@ TEST(PcdReader, RejectsBadInputsWithNameAndReason) {
 }
 
 TEST(PcdReader, ZeroPointsIsAnEmptyCloud) {
-    EXPECT_TRUE(parse_pcd("FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 0\nPOINTS 0\nDATA binary\n",
-                          "e.pcd")
+    EXPECT_TRUE(
+        parse_pcd("FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 0\nPOINTS 0\nDATA binary\n", "e.pcd")
+            .empty());
+}
+
+TEST(PcdReader, DuplicateFieldNamesEvenAcrossFieldsLines) {
+    const std::string rest = "SIZE 4 4 4 4\nTYPE F F F F\nWIDTH 0\nDATA ascii\n";
+    EXPECT_TRUE((throws_with<FormatError>([&] { parse_pcd("FIELDS x y z y\n" + rest, "dup.pcd"); },
+                                          {"dup.pcd", "line 1", "field twice: 'y'"})));
+    EXPECT_TRUE(
+        (throws_with<FormatError>([&] { parse_pcd("FIELDS x y\nFIELDS z x\n" + rest, "dup.pcd"); },
+                                  {"dup.pcd", "line 2", "field twice: 'x'"})));
+    // "_" padding may repeat.
+    EXPECT_TRUE(parse_pcd("FIELDS x _ y _ z\nSIZE 4 1 4 1 4\nTYPE F U F U F\nWIDTH 0\nDATA ascii\n",
+                          "pad.pcd")
                     .empty());
 }
 

@@ -2,12 +2,12 @@
 #include "gmf/io/ply.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include <tuple>
-#include <unistd.h>
 
 #include "gmf/core/error.hpp"
 #include "gmf/io/atomic_file.hpp"
@@ -30,7 +30,8 @@ void put(std::string* s, T v, bool big = false) {
 }
 
 TEST(PlyReader, RealGeoTransformerFragments) {
-    const auto dir = gmf::test::real_data("3dmatch_fragments_redkitchen/geotransformer_demo_pair_0_6");
+    const auto dir =
+        gmf::test::real_data("3dmatch_fragments_redkitchen/geotransformer_demo_pair_0_6");
     GMF_REQUIRE_DATA(dir);
     const PointCloud c0 = read_ply(dir / "cloud_bin_0.ply");
     const PointCloud c6 = read_ply(dir / "cloud_bin_6.ply");
@@ -39,17 +40,17 @@ TEST(PlyReader, RealGeoTransformerFragments) {
     EXPECT_FALSE(c0.has_colors());
     EXPECT_FALSE(c0.has_normals());
     // First and last vertex, decoded independently from the file's bytes.
-    EXPECT_EQ(c0.points.front(), Eigen::Vector3d(0.04799997806549072, 0.21599996089935303,
-                                                 0.800000011920929));
-    EXPECT_EQ(c0.points.back(), Eigen::Vector3d(-0.437999963760376, -1.3259999752044678,
-                                                3.4820001125335693));
+    EXPECT_EQ(c0.points.front(),
+              Eigen::Vector3d(0.04799997806549072, 0.21599996089935303, 0.800000011920929));
+    EXPECT_EQ(c0.points.back(),
+              Eigen::Vector3d(-0.437999963760376, -1.3259999752044678, 3.4820001125335693));
 }
 
 TEST(PlyReader, RealMacAndPredatorFragments) {
     const auto a = gmf::test::real_data(
         "3dmatch_fragments_redkitchen/mac_fpfh_correspondences_24_59/cloud_bin_59.ply");
-    const auto b =
-        gmf::test::real_data("3dmatch_fragments_redkitchen/predator_demo_pair_21_34/cloud_bin_21.ply");
+    const auto b = gmf::test::real_data(
+        "3dmatch_fragments_redkitchen/predator_demo_pair_21_34/cloud_bin_21.ply");
     GMF_REQUIRE_DATA(a);
     EXPECT_EQ(read_ply(a).size(), 251544u);
     EXPECT_EQ(read_ply(b).size(), 25337u);
@@ -67,7 +68,8 @@ TEST_P(PlyRoundTrip, PointsColorsNormals) {
     ASSERT_TRUE(back.has_colors());
     ASSERT_TRUE(back.has_normals());
     for (std::size_t i = 0; i < cloud.size(); ++i) {
-        const Eigen::Vector3d want = as_double ? cloud.points[i] : gmf::test::as_float(cloud.points[i]);
+        const Eigen::Vector3d want =
+            as_double ? cloud.points[i] : gmf::test::as_float(cloud.points[i]);
         ASSERT_EQ(back.points[i], want) << i;
         ASSERT_EQ(back.colors[i], cloud.colors[i]) << i;
         ASSERT_EQ(back.normals[i], gmf::test::as_float(cloud.normals[i])) << i;
@@ -97,12 +99,12 @@ TEST(PlyWriter, RejectsNonFiniteAndBadColours) {
     PointCloud c = gmf::test::random_cloud(3, 1);
     c.points[1].y() = std::numeric_limits<double>::quiet_NaN();
     const auto dir = gmf::test::scratch_dir();
-    EXPECT_TRUE((throws_with<InvalidArgument>([&] { write_ply(dir / "a.ply", c); },
-                                              {"a.ply", "point 1"})));
+    EXPECT_TRUE(
+        (throws_with<InvalidArgument>([&] { write_ply(dir / "a.ply", c); }, {"a.ply", "point 1"})));
     c = gmf::test::random_cloud(3, 1);
     c.colors[2].x() = 1.5;
-    EXPECT_TRUE((throws_with<InvalidArgument>([&] { write_ply(dir / "a.ply", c); },
-                                              {"a.ply", "colour 2"})));
+    EXPECT_TRUE((
+        throws_with<InvalidArgument>([&] { write_ply(dir / "a.ply", c); }, {"a.ply", "colour 2"})));
     c = gmf::test::random_cloud(3, 1);
     c.points[0].x() = 1e300;
     EXPECT_TRUE((throws_with<InvalidArgument>([&] { write_ply(dir / "a.ply", c); }, {"float32"})));
@@ -140,7 +142,8 @@ TEST(PlyReader, SkipsFaceListsBinaryBigEndianWithFloatColours) {
     put<std::uint8_t>(&s, 0);  // an empty list
     for (int v = 0; v < 2; ++v) {
         put<std::int16_t>(&s, 77, true);
-        for (float f : {1.0f + v, 2.0f, 3.0f, 0.0f, 0.0f, 1.0f, 0.25f, 0.5f, 1.0f}) put(&s, f, true);
+        for (float f : {1.0f + v, 2.0f, 3.0f, 0.0f, 0.0f, 1.0f, 0.25f, 0.5f, 1.0f})
+            put(&s, f, true);
     }
     const PointCloud c = parse_ply(s, "be.ply");
     ASSERT_EQ(c.size(), 2u);
@@ -200,7 +203,8 @@ TEST(PlyReader, RejectsBadInputsWithNameAndReason) {
         {"ply\nformat ascii 1.0\nelement vertex one\nend_header\n", {"line 3", "element"}},
         {"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nfoo bar\nend_header\n",
          {"line 5", "unknown header keyword 'foo'"}},
-        {"ply\nelement vertex 0\nproperty float x\nproperty float y\nproperty float z\nend_header\n",
+        {"ply\nelement vertex 0\nproperty float x\nproperty float y\nproperty float "
+         "z\nend_header\n",
          {"no format line"}},
         {"ply\nformat ascii 1.0\nelement face 0\nproperty list uchar int vi\nend_header\n",
          {"no 'vertex' element"}},
@@ -250,8 +254,8 @@ TEST(PlyReader, RejectsBadInputsWithNameAndReason) {
 TEST(PlyReader, FileNameAppearsForReadPly) {
     const auto path = gmf::test::scratch_dir() / "broken_file.ply";
     write_file_atomic(path, std::string(kXyzHeader) + "xx");
-    EXPECT_TRUE((throws_with<FormatError>([&] { read_ply(path); },
-                                          {"broken_file.ply", "declares 2 rows"})));
+    EXPECT_TRUE((
+        throws_with<FormatError>([&] { read_ply(path); }, {"broken_file.ply", "declares 2 rows"})));
 }
 
 TEST(PlyReader, AsciiFloatPropertiesRoundToFloat32AtTheRangeEdge) {
@@ -283,6 +287,32 @@ TEST(PlyReader, AsciiCountBeyondTheBodyIsReportedWhereTheBodyEnds) {
     while (body.size() < 1000000) body += "1 2 3\n";
     EXPECT_TRUE((throws_with<FormatError>([&] { parse_ply(text + body, "big.ply"); },
                                           {"big.ply", "vertex 166667, property x", "truncated"})));
+}
+
+TEST(PlyReader, DuplicateElementAndPropertyNames) {
+    EXPECT_TRUE((throws_with<FormatError>(
+        [&] {
+            parse_ply(
+                "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\n"
+                "property float x\nend_header\n",
+                "dup.ply");
+        },
+        {"dup.ply", "line 6", "second property 'x'"})));
+    EXPECT_TRUE((throws_with<FormatError>(
+        [&] {
+            parse_ply(
+                "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nelement face 0\n"
+                "element vertex 0\nend_header\n",
+                "dup.ply");
+        },
+        {"dup.ply", "line 6", "second element 'vertex'"})));
+    // The same property name in two elements is fine.
+    const PointCloud c = parse_ply(
+        "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+        "property float z\nelement extra 1\nproperty float x\nend_header\n1 2 3\n4\n",
+        "ok.ply");
+    ASSERT_EQ(c.size(), 1u);
+    EXPECT_EQ(c.points[0], Eigen::Vector3d(1, 2, 3));
 }
 
 }  // namespace

@@ -22,7 +22,8 @@ inline std::uint32_t png_crc32(const std::string& bytes) {
 }
 
 inline void png_put_u32(std::string* s, std::uint32_t v) {
-    for (int shift = 24; shift >= 0; shift -= 8) s->push_back(static_cast<char>((v >> shift) & 0xff));
+    for (int shift = 24; shift >= 0; shift -= 8)
+        s->push_back(static_cast<char>((v >> shift) & 0xff));
 }
 
 // length, type, data, CRC over type + data.
@@ -62,10 +63,10 @@ struct PngSpec {
     std::uint32_t width = 1;
     std::uint32_t height = 1;
     int bit_depth = 8;
-    int color_type = 2;                   // 0 grey, 2 RGB, 3 palette, 4 grey+alpha, 6 RGBA
-    std::vector<std::string> rows;        // packed scanlines without the filter byte
-    std::string plte;                     // PLTE payload (3 bytes per entry), if any
-    std::string trns;                     // tRNS payload, if any
+    int color_type = 2;             // 0 grey, 2 RGB, 3 palette, 4 grey+alpha, 6 RGBA
+    std::vector<std::string> rows;  // packed scanlines without the filter byte
+    std::string plte;               // PLTE payload (3 bytes per entry), if any
+    std::string trns;               // tRNS payload, if any
 };
 
 inline std::string png_ihdr(std::uint32_t w, std::uint32_t h, int depth, int type) {

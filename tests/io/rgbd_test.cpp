@@ -38,9 +38,8 @@ TEST(Intrinsics, RealFilesAreThe7ScenesDepthCamera) {
 }
 
 TEST(Intrinsics, ParseWriteAndSizeArguments) {
-    const PinholeIntrinsics K =
-        parse_intrinsics("\r\n 525.5\t0 319.5\r\n0 +5.2e2 2.395e+002\r\n0 0 1\r\n\r\n", "K.txt", 320,
-                         240);
+    const PinholeIntrinsics K = parse_intrinsics(
+        "\r\n 525.5\t0 319.5\r\n0 +5.2e2 2.395e+002\r\n0 0 1\r\n\r\n", "K.txt", 320, 240);
     EXPECT_EQ(K.width, 320);
     EXPECT_EQ(K.height, 240);
     EXPECT_EQ(K.fx, 525.5);
@@ -153,7 +152,8 @@ TEST(Pose, ErrorsWrongCountsNonFiniteAndNonRigid) {
             << c.text;
     }
     // A rotation printed with 4 digits is still a pose.
-    EXPECT_NO_THROW(parse_pose("0.7071 -0.7071 0 1\n0.7071 0.7071 0 2\n0 0 1 3\n0 0 0 1\n", "p.txt"));
+    EXPECT_NO_THROW(
+        parse_pose("0.7071 -0.7071 0 1\n0.7071 0.7071 0 2\n0 0 1 3\n0 0 0 1\n", "p.txt"));
 }
 
 TEST(RgbdFrameOptions, ValidateNamesTheField) {
@@ -201,9 +201,8 @@ TEST(RgbdFrame, RealRedkitchenFrames) {
 
     // The toolbox copy has PNG colour: the loader takes it.
     const RgbdFrame t = read_rgbd_frame(gmf::test::real_data(kToolbox), 8);
-    EXPECT_EQ(t.color.data, read_color_image(gmf::test::real_data(kToolbox) /
-                                             "frame-000008.color.png")
-                                .data);
+    EXPECT_EQ(t.color.data,
+              read_color_image(gmf::test::real_data(kToolbox) / "frame-000008.color.png").data);
 }
 
 // A frame folder `dir` (created): colour w x h, depth dw x dh, an identity-rotation pose.
@@ -221,8 +220,8 @@ std::filesystem::path make_frame_dir(const std::filesystem::path& dir, int index
     const std::string stem = frame_stem(index);
     write_png(dir / (stem + ".color.png"), c);
     write_depth_png(dir / (stem + ".depth.png"), d);
-    write_pose(dir / (stem + ".pose.txt"), make_transform(Eigen::Matrix3d::Identity(),
-                                                         Eigen::Vector3d(1, 2, 3)));
+    write_pose(dir / (stem + ".pose.txt"),
+               make_transform(Eigen::Matrix3d::Identity(), Eigen::Vector3d(1, 2, 3)));
     return dir;
 }
 
@@ -250,17 +249,17 @@ TEST(RgbdFrame, SyntheticFrameAndListing) {
     tum.depth_scale = 5000;
     EXPECT_FLOAT_EQ(read_rgbd_frame(dir, 42, tum).depth.data[7], 507.0f / 5000.0f);
 
-    EXPECT_TRUE((throws_with<IoError>([&] { read_rgbd_frame(dir, 9); },
-                                      {"frame-000009.color.png", "missing",
-                                       "frame-000009.color.jpg"})));
+    EXPECT_TRUE(
+        (throws_with<IoError>([&] { read_rgbd_frame(dir, 9); },
+                              {"frame-000009.color.png", "missing", "frame-000009.color.jpg"})));
     std::filesystem::remove(dir / "frame-000042.pose.txt");
     EXPECT_TRUE((throws_with<IoError>([&] { read_rgbd_frame(dir, 42); },
                                       {"frame-000042.pose.txt", "cannot open"})));
     write_file_atomic(dir / "frame-000042.pose.txt", "2 0 0 0\n0 2 0 0\n0 0 2 0\n0 0 0 1\n");
     EXPECT_TRUE((throws_with<FormatError>([&] { read_rgbd_frame(dir, 42); },
                                           {"frame-000042.pose.txt", "not a rigid pose"})));
-    EXPECT_TRUE((throws_with<InvalidArgument>([&] { read_rgbd_frame(dir, -1); },
-                                              {"frame index -1"})));
+    EXPECT_TRUE(
+        (throws_with<InvalidArgument>([&] { read_rgbd_frame(dir, -1); }, {"frame index -1"})));
     tum.depth_scale = -1;
     EXPECT_TRUE((throws_with<InvalidArgument>([&] { read_rgbd_frame(dir, 42, tum); },
                                               {"depth_scale = -1"})));
@@ -275,8 +274,8 @@ TEST(RgbdFrame, DepthOfAnotherSizeThanColourNamesBothFiles) {
         [&] { read_rgbd_frame(dir, 1); },
         {"frame-000001.depth.png is 8x5", "frame-000001.color.png is 8x6", "same size"})));
     const auto dir2 = make_frame_dir(root / "b", 2, 6, 8, 8, 6);  // transposed
-    EXPECT_TRUE((throws_with<FormatError>([&] { read_rgbd_frame(dir2, 2); },
-                                          {"is 8x6", "is 6x8"})));
+    EXPECT_TRUE(
+        (throws_with<FormatError>([&] { read_rgbd_frame(dir2, 2); }, {"is 8x6", "is 6x8"})));
     // A corrupt depth file inside a frame: the error names it.
     const auto dir3 = make_frame_dir(root / "c", 3, 8, 6, 8, 6);
     const std::string png = read_file(dir3 / "frame-000003.depth.png");

@@ -42,6 +42,19 @@ void check_cloud(const PointCloud& cloud, const char* what) {
     }
 }
 
+// compute_fpfh's extra requirement: normals, all finite (a NaN angle has no bin).
+void check_normals(const PointCloud& cloud, const char* what) {
+    if (!cloud.has_normals()) {
+        throw InvalidArgument(std::string(what) + ": the cloud has no normals (call estimate_normals)");
+    }
+    for (std::size_t i = 0; i < cloud.size(); ++i) {
+        if (!cloud.normals[i].allFinite()) {
+            throw InvalidArgument(std::string(what) + ": normal " + std::to_string(i) +
+                                  " is not finite");
+        }
+    }
+}
+
 constexpr int kBins = 11;
 
 // Neighbour lists are kept between the SPFH and the FPFH pass (one search per point instead of
@@ -117,9 +130,7 @@ void FPFHOptions::validate() const {
 Descriptors compute_fpfh(const PointCloud& cloud_with_normals, const FPFHOptions& options) {
     options.validate();
     check_cloud(cloud_with_normals, "compute_fpfh");
-    if (!cloud_with_normals.has_normals()) {
-        throw InvalidArgument("compute_fpfh: the cloud has no normals (call estimate_normals)");
-    }
+    check_normals(cloud_with_normals, "compute_fpfh");
     const std::vector<Eigen::Vector3d>& pts = cloud_with_normals.points;
     const std::vector<Eigen::Vector3d>& nrm = cloud_with_normals.normals;
     const std::size_t n = pts.size();
@@ -200,10 +211,7 @@ namespace detail {
 Descriptors compute_fpfh_open3d(const PointCloud& cloud_with_normals, const FPFHOptions& options) {
     options.validate();
     check_cloud(cloud_with_normals, "compute_fpfh_open3d");
-    if (!cloud_with_normals.has_normals()) {
-        throw InvalidArgument(
-            "compute_fpfh_open3d: the cloud has no normals (call estimate_normals)");
-    }
+    check_normals(cloud_with_normals, "compute_fpfh_open3d");
     open3d::geometry::PointCloud o3d;
     o3d.points_ = cloud_with_normals.points;
     o3d.normals_ = cloud_with_normals.normals;

@@ -13,46 +13,79 @@
 namespace gmf::geometry {
 namespace {
 
-// Voxel coordinates packed into one 64-bit key (21 bits per axis, x in the high bits) make the sort
-// a plain integer sort; grids wider than 2^21 voxels per axis fall back to a lexicographic sort.
-constexpr std::int64_t kPackedAxisLimit = std::int64_t(1) << 21;
+// Radix-sort digit width: 2^11 counters fit in L1, and a 5 cm grid over a 3DMatch fragment
+// (~60^3 cells, 18 key bits) sorts in two passes.
+constexpr int kDigitBits = 11;
 
 struct Order {
     std::vector<std::uint32_t> index;  // point indices, grouped by voxel, voxels in key order
     std::vector<std::uint32_t> start;  // index into `index` where each voxel begins; one extra end
 };
 
-Order sort_into_voxels(const std::vector<std::array<std::int64_t, 3>>& cells, bool packable) {
+void mark_starts(Order* order, const std::vector<std::uint64_t>& sorted_keys) {
+    for (std::size_t i = 0; i < sorted_keys.size(); ++i) {
+        if (i == 0 || sorted_keys[i] != sorted_keys[i - 1]) order->start.push_back(std::uint32_t(i));
+    }
+    order->start.push_back(std::uint32_t(sorted_keys.size()));
+}
+
+// LSD radix sort of (key, index) by key, stable, so points keep ascending index order within a
+// voxel (the order std::sort on (key, index) pairs gave): the same output, in O(n) per digit.
+Order radix_sort_into_voxels(std::vector<std::uint64_t> keys, int key_bits) {
+    const std::size_t n = keys.size();
+    Order order;
+    order.index.resize(n);
+    for (std::size_t i = 0; i < n; ++i) order.index[i] = std::uint32_t(i);
+    std::vector<std::uint64_t> keys2(n);
+    std::vector<std::uint32_t> index2(n);
+    std::vector<std::size_t> count(std::size_t(1) << kDigitBits);
+    const std::uint64_t mask = (std::uint64_t(1) << kDigitBits) - 1;
+    for (int shift = 0; shift < key_bits; shift += kDigitBits) {
+        std::fill(count.begin(), count.end(), 0);
+        for (std::uint64_t k : keys) ++count[(k >> shift) & mask];
+        std::size_t sum = 0;
+        for (auto& c : count) {
+            const std::size_t here = c;
+            c = sum;
+            sum += here;
+        }
+        for (std::size_t i = 0; i < n; ++i) {
+            const std::size_t to = count[(keys[i] >> shift) & mask]++;
+            keys2[to] = keys[i];
+            index2[to] = order.index[i];
+        }
+        keys.swap(keys2);
+        order.index.swap(index2);
+    }
+    mark_starts(&order, keys);
+    return order;
+}
+
+// Grids too large for one 64-bit cell number (> 2^63 cells): sort the coordinate triples.
+Order lexicographic_sort_into_voxels(const std::vector<std::array<std::int64_t, 3>>& cells) {
     const std::size_t n = cells.size();
     Order order;
     order.index.resize(n);
-    if (packable) {
-        std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed(n);
-        for (std::size_t i = 0; i < n; ++i) {
-            const auto& c = cells[i];
-            const std::uint64_t key =
-                (std::uint64_t(c[0]) << 42) | (std::uint64_t(c[1]) << 21) | std::uint64_t(c[2]);
-            keyed[i] = {key, std::uint32_t(i)};
-        }
-        std::sort(keyed.begin(), keyed.end());
-        for (std::size_t i = 0; i < n; ++i) {
-            order.index[i] = keyed[i].second;
-            if (i == 0 || keyed[i].first != keyed[i - 1].first)
-                order.start.push_back(std::uint32_t(i));
-        }
-    } else {
-        for (std::size_t i = 0; i < n; ++i) order.index[i] = std::uint32_t(i);
-        std::sort(order.index.begin(), order.index.end(), [&](std::uint32_t a, std::uint32_t b) {
-            return cells[a] != cells[b] ? cells[a] < cells[b] : a < b;
-        });
-        for (std::size_t i = 0; i < n; ++i) {
-            if (i == 0 || cells[order.index[i]] != cells[order.index[i - 1]]) {
-                order.start.push_back(std::uint32_t(i));
-            }
+    for (std::size_t i = 0; i < n; ++i) order.index[i] = std::uint32_t(i);
+    std::sort(order.index.begin(), order.index.end(), [&](std::uint32_t a, std::uint32_t b) {
+        return cells[a] != cells[b] ? cells[a] < cells[b] : a < b;
+    });
+    for (std::size_t i = 0; i < n; ++i) {
+        if (i == 0 || cells[order.index[i]] != cells[order.index[i - 1]]) {
+            order.start.push_back(std::uint32_t(i));
         }
     }
     order.start.push_back(std::uint32_t(n));
     return order;
+}
+
+int bit_width(std::uint64_t v) {
+    int b = 0;
+    while (v) {
+        ++b;
+        v >>= 1;
+    }
+    return b;
 }
 
 }  // namespace
@@ -86,15 +119,33 @@ PointCloud voxel_down_sample(const PointCloud& cloud, double voxel_size) {
                               " is too small for a cloud " + std::to_string((hi - lo).maxCoeff()) +
                               " m wide (the grid index would overflow)");
     }
-    const bool packable = extent.maxCoeff() < double(kPackedAxisLimit - 1);
-
-    std::vector<std::array<std::int64_t, 3>> cells(n);
-    for (std::size_t i = 0; i < n; ++i) {
+    std::array<std::int64_t, 3> dims{};
+    for (int a = 0; a < 3; ++a) dims[std::size_t(a)] = std::int64_t(std::floor(extent[a])) + 1;
+    // The cell number (x * ny + y) * nz + z orders voxels as (x, y, z) ascending.
+    const double cells_total = double(dims[0]) * double(dims[1]) * double(dims[2]);
+    const auto cell_of = [&](std::size_t i) {
         const Eigen::Vector3d r = (cloud.points[i] - origin) / voxel_size;
-        cells[i] = {std::int64_t(std::floor(r.x())), std::int64_t(std::floor(r.y())),
-                    std::int64_t(std::floor(r.z()))};
+        return std::array<std::int64_t, 3>{std::int64_t(std::floor(r.x())),
+                                           std::int64_t(std::floor(r.y())),
+                                           std::int64_t(std::floor(r.z()))};
+    };
+    Order order;
+    if (cells_total < 9.2e18) {
+        std::vector<std::uint64_t> keys(n);
+        for (std::size_t i = 0; i < n; ++i) {
+            const auto c = cell_of(i);
+            keys[i] = (std::uint64_t(c[0]) * std::uint64_t(dims[1]) + std::uint64_t(c[1])) *
+                          std::uint64_t(dims[2]) +
+                      std::uint64_t(c[2]);
+        }
+        const std::uint64_t max_key =
+            std::uint64_t(dims[0]) * std::uint64_t(dims[1]) * std::uint64_t(dims[2]) - 1;
+        order = radix_sort_into_voxels(std::move(keys), std::max(1, bit_width(max_key)));
+    } else {
+        std::vector<std::array<std::int64_t, 3>> cells(n);
+        for (std::size_t i = 0; i < n; ++i) cells[i] = cell_of(i);
+        order = lexicographic_sort_into_voxels(cells);
     }
-    const Order order = sort_into_voxels(cells, packable);
 
     const std::size_t m = order.start.size() - 1;
     PointCloud out;

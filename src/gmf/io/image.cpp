@@ -7,6 +7,7 @@
 #include <jpeglib.h>
 // clang-format on
 
+#include <algorithm>
 #include <cmath>
 #include <csetjmp>
 #include <cstring>
@@ -225,10 +226,18 @@ bool jpeg_decode(Codec* c) {
     c->width = static_cast<int>(cinfo.output_width);
     c->height = static_cast<int>(cinfo.output_height);
     const std::size_t stride = std::size_t(cinfo.output_width) * 3;
-    c->pixels.resize(stride * cinfo.output_height);
+    // Rows are added as they decode: a few bytes of header can claim kMaxPixels, and libjpeg
+    // notices the missing data only at the first row. Reserving what the input plausibly holds
+    // keeps an ordinary image to one allocation.
+    c->pixels.reserve(std::min<std::size_t>(stride * cinfo.output_height, 64 * c->in_size));
     while (cinfo.output_scanline < cinfo.output_height) {
+        c->pixels.resize(stride * (std::size_t(cinfo.output_scanline) + 1));
         JSAMPROW row = c->pixels.data() + stride * cinfo.output_scanline;
-        jpeg_read_scanlines(&cinfo, &row, 1);
+        if (jpeg_read_scanlines(&cinfo, &row, 1) != 1) {
+            set_error(c, "decoder made no progress");
+            jpeg_destroy_decompress(&cinfo);
+            return false;
+        }
     }
     jpeg_finish_decompress(&cinfo);
     jpeg_destroy_decompress(&cinfo);

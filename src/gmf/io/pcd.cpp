@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <string_view>
+#include <unordered_set>
 #include <vector>
 
 #include "gmf/core/error.hpp"
@@ -89,6 +91,9 @@ Header parse_header(std::string_view bytes, const std::string& name) {
     std::vector<std::string_view> sizes, types, counts;
     bool have_fields = false, have_width = false, have_height = false, have_points = false;
     std::uint64_t width = 0, height = 0;
+    // Hashed, so that a hostile header of 10^5 names costs no 10^10 comparisons. The views point
+    // into `bytes`, which outlives this function.
+    std::unordered_set<std::string_view> field_names;
     for (;;) {
         if (!cur.next(&line))
             fail(name, cur.line_number(), "missing DATA line (header ends early)");
@@ -102,12 +107,11 @@ Header parse_header(std::string_view bytes, const std::string& name) {
         } else if (key == "FIELDS") {
             if (args.empty()) fail(name, ln, "FIELDS lists no field");
             for (std::string_view a : args) {
+                if (a != "_" && !field_names.insert(a).second) {
+                    fail(name, ln, "field twice: " + quote(a));
+                }
                 Field fd;
                 fd.name = std::string(a);
-                for (const Field& o : h.fields) {
-                    if (o.name == fd.name && fd.name != "_")
-                        fail(name, ln, "field twice: " + quote(a));
-                }
                 h.fields.push_back(std::move(fd));
             }
             have_fields = true;
@@ -292,7 +296,8 @@ void parse_ascii(std::string_view body, const Header& h, const Plan& plan,
     }
     // A row needs a token and a separator per value: more rows than that cannot be there, so they
     // must not size the allocation (the truncation is reported where the body ends).
-    cloud->points.reserve(std::min<std::uint64_t>(h.points, (body.size() + 1) / (2 * h.row_values)));
+    cloud->points.reserve(
+        std::min<std::uint64_t>(h.points, (body.size() + 1) / (2 * h.row_values)));
     detail::LineCursor cur(body);
     std::string_view line;
     const int base = h.data_line;

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <string>
+#include <unordered_set>
 #include <vector>
 
 #include "gmf/core/error.hpp"
@@ -69,6 +71,8 @@ Header parse_header(std::string_view bytes, const std::string& name) {
     }
     Header h;
     bool have_format = false;
+    // Hashed, so that a hostile header of 10^5 names costs no 10^10 comparisons.
+    std::unordered_set<std::string> element_names, property_names;  // of the current element
     for (;;) {
         if (!cur.next(&line)) fail(name, cur.line_number(), "missing end_header");
         const int ln = cur.line_number();
@@ -103,9 +107,10 @@ Header parse_header(std::string_view bytes, const std::string& name) {
             }
             e.name = std::string(f[1]);
             e.line = ln;
-            for (const Element& other : h.elements) {
-                if (other.name == e.name) fail(name, ln, "second element " + quote(e.name));
+            if (!element_names.insert(e.name).second) {
+                fail(name, ln, "second element " + quote(e.name));
             }
+            property_names.clear();
             h.elements.push_back(std::move(e));
         } else if (key == "property") {
             if (h.elements.empty()) fail(name, ln, "property before any element");
@@ -123,11 +128,10 @@ Header parse_header(std::string_view bytes, const std::string& name) {
             } else {
                 fail(name, ln, "expected 'property <type> <name>' or 'property list ...'");
             }
-            Element& e = h.elements.back();
-            for (const Property& other : e.props) {
-                if (other.name == p.name) fail(name, ln, "second property " + quote(p.name));
+            if (!property_names.insert(p.name).second) {
+                fail(name, ln, "second property " + quote(p.name));
             }
-            e.props.push_back(std::move(p));
+            h.elements.back().props.push_back(std::move(p));
         } else {
             fail(name, ln, "unknown header keyword " + quote(key) + " (expected end_header)");
         }
@@ -336,8 +340,7 @@ PointCloud parse_ply(std::string_view bytes, const std::string& name) {
             // allocation: that would be up to 72 bytes per byte of a hostile file.
             const std::uint64_t reserve =
                 h.format == PlyFormat::kAscii
-                    ? std::min<std::uint64_t>(e.count,
-                                              (in.remaining() + 1) / (2 * e.props.size()))
+                    ? std::min<std::uint64_t>(e.count, (in.remaining() + 1) / (2 * e.props.size()))
                     : e.count;
             cloud.points.reserve(reserve);
             if (plan.has_color) cloud.colors.reserve(reserve);
