@@ -30,3 +30,13 @@ function(gmf_link_torch target)
   endif()
   target_precompile_headers(${target} REUSE_FROM gmf_torch)
 endfunction()
+
+# The gmf command's learned-model subcommands live in apps/gmf/*_torch.cpp; when there are any, the
+# command links gmf_torch and main.cpp registers them through add_torch_commands() (commands.hpp).
+# No PCH here: gmf's other translation units do not include torch.
+file(GLOB GMF_APP_TORCH_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/apps/gmf/*_torch.cpp)
+if(GMF_APP_TORCH_SOURCES)
+  target_sources(gmf PRIVATE ${GMF_APP_TORCH_SOURCES})
+  target_link_libraries(gmf PRIVATE gmf_torch)
+  target_compile_definitions(gmf PRIVATE GMF_WITH_TORCH_COMMANDS=1)
+endif()

@@ -21,4 +21,8 @@ void add_match(CLI::App& app);
 void add_register(CLI::App& app);
 void add_evaluate(CLI::App& app);
 
+// The learned-model subcommands (train, bench, ...), defined in apps/gmf/*_torch.cpp, which are
+// compiled only when LibTorch is (GMF_WITH_TORCH_COMMANDS).
+void add_torch_commands(CLI::App& app);
+
 }  // namespace gmf::app

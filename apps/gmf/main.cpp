@@ -16,6 +16,9 @@ int main(int argc, char** argv) {
     gmf::app::add_match(app);
     gmf::app::add_register(app);
     gmf::app::add_evaluate(app);
+#ifdef GMF_WITH_TORCH_COMMANDS
+    gmf::app::add_torch_commands(app);
+#endif
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
