@@ -40,3 +40,14 @@ if(GMF_APP_TORCH_SOURCES)
   target_link_libraries(gmf PRIVATE gmf_torch)
   target_compile_definitions(gmf PRIVATE GMF_WITH_TORCH_COMMANDS=1)
 endif()
+
+# gmf_torch_bench: the learned backbones' forward time and peak RSS per N, and a training step
+# (bench/torch/pointdsc_bench.cpp; docs/benchmarks-models.md has the last table).
+if(GMF_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_executable(gmf_torch_bench ${PROJECT_SOURCE_DIR}/bench/torch/pointdsc_bench.cpp)
+  target_link_libraries(gmf_torch_bench PRIVATE benchmark::benchmark nlohmann_json::nlohmann_json)
+  gmf_link_torch(gmf_torch_bench)
+  target_compile_definitions(gmf_torch_bench PRIVATE GMF_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+  gmf_warnings(gmf_torch_bench)
+endif()

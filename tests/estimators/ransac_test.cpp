@@ -54,9 +54,25 @@ TEST(RANSAC, DeterministicForASeedAndAnyThreadCount) {
     EXPECT_EQ(a.inlier_mask, b.inlier_mask);
     EXPECT_EQ(a.iterations, b.iterations);
     EXPECT_EQ(b.T_tgt_src, b2.T_tgt_src);
+
+    // The seed is used: without the least-squares refit, the best sample of another seed's
+    // sequence is another triple, so another transform.
+    RANSACOptions raw = o;
+    raw.refine_iterations = 0;
+    const RegistrationResult raw9 = ransac(c, raw);
+    raw.seed = 10;
+    const RegistrationResult raw10 = ransac(c, raw);
+    ASSERT_TRUE(raw9.valid && raw10.valid);
+    EXPECT_NE(raw9.T_tgt_src, raw10.T_tgt_src);
+    // With the refit, both seeds end on the same inlier set, and a least-squares fit of one set is
+    // one transform: equal results for different seeds are expected here, not a sign of an unused
+    // seed (this test asserted the opposite before). Seeds 9, 10, 11 all give these 63 inliers.
     o.seed = 10;
     const RegistrationResult other = ransac(c, o);
-    EXPECT_NE(other.T_tgt_src, a.T_tgt_src);  // another seed, another sample sequence
+    ASSERT_TRUE(other.valid);
+    EXPECT_EQ(other.inlier_mask, a.inlier_mask);
+    EXPECT_LT((other.T_tgt_src - a.T_tgt_src).cwiseAbs().maxCoeff(), 1e-9);
+    EXPECT_LT(test::rotation_error_deg(a.T_tgt_src, T), 1.0);
 }
 
 TEST(RANSAC, EdgeCheckAndAdaptiveStop) {

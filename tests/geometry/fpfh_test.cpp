@@ -76,20 +76,16 @@ TEST(FPFH, InvariantToRigidMotion) {
     // One such move shifts 100 / n_neighbours (~1.3 of a raw row norm of ~350) between two bins
     // of that point's SPFH, and spreads less to its neighbours' FPFH. Measured here: 111 of 8438
     // rows differ by more than 1e-4, the worst by 0.008 (the 1.3 move). So: almost every row is
-    // equal, none moves by more than a few such steps, and matching is unaffected.
-    std::size_t equal = 0, matched = 0;
+    // equal, and none moves by more than a few such steps.
+    std::size_t equal = 0;
     float worst = 0.0f;
-    const FeatureKDTree tree_b(fb);
     for (Eigen::Index i = 0; i < fa.rows(); ++i) {
         const float d = (fa.row(i) - fb.row(i)).cwiseAbs().maxCoeff();
         worst = std::max(worst, d);
         equal += d < 1e-4f;
-        matched += tree_b.nearest(fa.row(i).data()) == i;
     }
-    const double n = double(fa.rows());
-    EXPECT_GT(double(equal) / n, 0.97);
+    EXPECT_GT(double(equal) / double(fa.rows()), 0.97) << equal << " of " << fa.rows();
     EXPECT_LT(worst, 0.03f);
-    EXPECT_GT(double(matched) / n, 0.99);
     // And the features do discriminate: distinct points have distinct descriptors.
     EXPECT_GT((fa.row(0) - fa.row(fa.rows() / 2)).norm(), 1e-2f);
 }

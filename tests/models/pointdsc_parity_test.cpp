@@ -50,14 +50,28 @@ std::vector<int64_t> sorted(std::vector<int64_t> v) {
     return v;
 }
 
-// The fixture and one run of the port on it, shared by the suite (the forward takes ~0.1 s).
+// The fixture and one run of the port on it, shared by the suite (the forward takes ~0.1 s):
+// the reference's dense form, and the memory-bounded tiled form (issue 3 item 7) with tiles small
+// enough that every tiled stage runs over several tiles.
 struct PointDSCParityFixture {
     std::map<std::string, torch::Tensor> ref;  // case_n1000.pt
     TensorDict weights;                        // weights.pt
-    PointDSC model{nullptr};
+    PointDSC model{nullptr};                   // PointDSCEvaluation::kDense
+    PointDSC tiled{nullptr};                   // PointDSCEvaluation::kTiled
     BackboneInput input;
     PointDSCInference run;
+    PointDSCInference tiled_run;
 };
+
+PointDSCOptions tiled_parity_options() {
+    CompatibilityTiling tiling;
+    tiling.tile_rows = 96;   // 11 row tiles of β and of the attention
+    tiling.key_block = 200;  // 5 key blocks per row
+    PointDSCOptions o;
+    o.evaluation(PointDSCEvaluation::kTiled).tiling(tiling);
+    o.solver().tile_elements = 30 * 1000;  // the 100 seeds' kNN and hypotheses in 4 tiles
+    return o;
+}
 
 std::filesystem::path fixture_dir() { return test::reference_data("pointdsc_3dmatch"); }
 
@@ -69,14 +83,18 @@ const PointDSCParityFixture& parity_fixture() {
         }
         f->weights = read_tensor_dict(fixture_dir() / "weights.pt");
         // The reference's defaults for 3DMatch (the fixture's config.json and diagnostics.json).
-        f->model = PointDSC(PointDSCOptions());
+        f->model = PointDSC(PointDSCOptions().evaluation(PointDSCEvaluation::kDense));
         load_state_dict(*f->model, f->weights, "weights.pt");
         f->model->eval();
+        f->tiled = PointDSC(tiled_parity_options());
+        load_state_dict(*f->tiled, f->weights, "weights.pt");
+        f->tiled->eval();
         f->input.src = f->ref.at("src_keypts");
         f->input.tgt = f->ref.at("tgt_keypts");
         f->input.corr = f->ref.at("corr_pos");
         torch::NoGradGuard no_grad;
         f->run = f->model->infer_detailed(f->input);
+        f->tiled_run = f->tiled->infer_detailed(f->input);
         return f;
     }();
     return *fixture;
@@ -243,6 +261,87 @@ TEST_F(parity_pointdsc, FeatureSimilarityRestrictsToTheLocalMatrices) {
     std::printf("[parity] feature_similarity ⊙ β vs seed_knn_M max_abs %.3g\n", worst);
     EXPECT_LT(worst, 1e-5);
     EXPECT_EQ(M.diagonal().abs().max().item<float>(), 0.0f);
+}
+
+// The tiled form (row tiles of β, the exact sparse attention, row-wise NMS, tiled seed stages)
+// against the reference: the same tolerances and the same discrete outputs as the dense form.
+TEST_F(parity_pointdsc, TiledFormMatchesTheReference) {
+    const PointDSCInference& t = f().tiled_run;
+    ASSERT_TRUE(t.graph);
+    EXPECT_GT(t.graph->tiles(0).size(), 1u);
+    EXPECT_EQ(t.graph->dense_tiles(), 0);  // ~8 % of β is non-zero: all tiles are sparse
+    const ParityDiff beta = parity_diff(t.graph->to_dense()[0], ref("corr_compatibility")[0]);
+    const ParityDiff features = parity_diff(t.features, ref("corr_features"));
+    const ParityDiff logits = parity_diff(t.logits, ref("confidence_logits"));
+    std::printf(
+        "[parity] tiled: β density %.4f max_abs %.3g; corr_features %.3g, logits %.3g "
+        "(max_abs/max|ref|)\n",
+        t.graph->density(), beta.max_abs, features.normwise, logits.normwise);
+    EXPECT_EQ(beta.max_abs, 0.0);
+    EXPECT_LT(features.normwise, kFeatureRtol);
+    EXPECT_LT(logits.normwise, kFeatureRtol);
+
+    const SeedSolution& s = t.sets.at(0);
+    ASSERT_TRUE(s.valid) << s.reason;
+    EXPECT_EQ(sorted(as_vector(s.seeds)), sorted(as_vector(ref("seeds"))));
+    EXPECT_EQ(as_vector(s.seeds)[static_cast<size_t>(s.best_seed)], as_vector(ref("seeds"))[24]);
+    const std::vector<int64_t> ref_seeds = as_vector(ref("seeds"));
+    const std::vector<int64_t> seeds = as_vector(s.seeds);
+    for (size_t r = 0; r < ref_seeds.size(); ++r) {
+        const auto row = std::find(seeds.begin(), seeds.end(), ref_seeds[r]) - seeds.begin();
+        EXPECT_EQ(sorted(as_vector(s.knn_idx[row])), sorted(as_vector(ref("seed_knn_idx")[0][r])));
+        EXPECT_EQ(s.seed_fitness[row].item<float>(), ref("seedwise_fitness")[0][r].item<float>());
+    }
+    const ParityDiff initial = parity_diff(s.initial_trans, ref("initial_trans")[0]);
+    const ParityDiff final = parity_diff(s.final_trans, ref("final_trans")[0]);
+    std::printf("[parity] tiled: initial_trans max_abs %.3g, final_trans max_abs %.3g\n",
+                initial.max_abs, final.max_abs);
+    EXPECT_LT(initial.max_abs, kTransformAtol);
+    EXPECT_LT(final.max_abs, kTransformAtol);
+    EXPECT_EQ(as_vector(s.initial_labels), as_vector(ref("final_labels")[0]));
+    EXPECT_EQ(as_vector(s.refined_labels), as_vector(ref("refined_inlier_mask")[0]));
+}
+
+// Dense and tiled forms side by side: within rtol on the continuous outputs, identical on every
+// discrete one (seeds as a set, each seed's neighbours and fitness, the best seed, the labels).
+TEST_F(parity_pointdsc, TiledAndDenseFormsAgree) {
+    const PointDSCInference& d = f().run;
+    const PointDSCInference& t = f().tiled_run;
+    const ParityDiff features = parity_diff(t.features, d.features);
+    const ParityDiff logits = parity_diff(t.logits, d.logits);
+    std::printf("[parity] tiled vs dense: features %.3g, logits %.3g (max_abs/max|dense|)\n",
+                features.normwise, logits.normwise);
+    EXPECT_LT(features.normwise, kFeatureRtol);
+    EXPECT_LT(logits.normwise, kFeatureRtol);
+    const SeedSolution& a = d.sets.at(0);
+    const SeedSolution& b = t.sets.at(0);
+    const std::vector<int64_t> seeds_a = as_vector(a.seeds);
+    const std::vector<int64_t> seeds_b = as_vector(b.seeds);
+    ASSERT_EQ(sorted(seeds_a), sorted(seeds_b));
+    for (size_t r = 0; r < seeds_a.size(); ++r) {
+        const auto row = std::find(seeds_b.begin(), seeds_b.end(), seeds_a[r]) - seeds_b.begin();
+        EXPECT_EQ(sorted(as_vector(a.knn_idx[static_cast<int64_t>(r)])),
+                  sorted(as_vector(b.knn_idx[row])));
+        EXPECT_EQ(a.seed_fitness[static_cast<int64_t>(r)].item<float>(),
+                  b.seed_fitness[row].item<float>());
+    }
+    EXPECT_EQ(seeds_a[static_cast<size_t>(a.best_seed)], seeds_b[static_cast<size_t>(b.best_seed)]);
+    EXPECT_EQ(as_vector(a.initial_labels), as_vector(b.initial_labels));
+    EXPECT_EQ(as_vector(a.refined_labels), as_vector(b.refined_labels));
+    EXPECT_EQ(a.refine_solves, b.refine_solves);
+}
+
+// kAuto under NoGradGuard on the CPU is the tiled form: what `gmf evaluate` runs.
+TEST_F(parity_pointdsc, AutoEvaluationIsTiledAtInference) {
+    PointDSC model(PointDSCOptions());
+    load_state_dict(*model, f().weights, "weights.pt");
+    model->eval();
+    torch::NoGradGuard no_grad;
+    EXPECT_TRUE(model->uses_tiled(f().input));
+    const BackboneOutput out = model->infer(f().input);
+    EXPECT_LT(parity_diff(out.logits, ref("confidence_logits")).normwise, kFeatureRtol);
+    EXPECT_LT(parity_diff(out.T_tgt_src[0], ref("final_trans")[0]).max_abs, kTransformAtol);
+    EXPECT_EQ(as_vector(out.inlier_mask[0]), as_vector(ref("final_labels")[0]));
 }
 
 // Device-agnostic code: the same run on a GPU, where this LibTorch build has one.

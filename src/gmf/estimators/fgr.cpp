@@ -13,6 +13,7 @@
 
 #include "gmf/core/error.hpp"
 #include "gmf/correspondence/labels.hpp"
+#include "gmf/geometry/procrustes.hpp"
 
 namespace gmf::estimators {
 namespace {
@@ -77,6 +78,13 @@ RegistrationResult fgr(const Correspondences& c, const FGROptions& options) {
     }
     if (!(spread > 0.0)) {
         result.reason = "fgr: all points coincide";
+        return result;
+    }
+    // Open3D would return some rotation about the line for collinear input, and call it a fit.
+    std::string degenerate = geometry::point_set_degeneracy(c.src, "source");
+    if (degenerate.empty()) degenerate = geometry::point_set_degeneracy(c.tgt, "target");
+    if (!degenerate.empty()) {
+        result.reason = "fgr: all " + degenerate + " (the rotation is undetermined)";
         return result;
     }
     open3d::pipelines::registration::CorrespondenceSet pairs(n);

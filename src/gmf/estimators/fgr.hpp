@@ -30,8 +30,10 @@ struct FGROptions {
 };
 
 // Fewer than 10 correspondences (Open3D would silently return the identity), all points
-// coincident, or fewer than 3 inliers of the estimate return valid = false. iterations is
-// iteration_number (Open3D runs them all).
+// coincident, a collinear source or target set (Open3D would return an arbitrary rotation about
+// the line), or fewer than 3 inliers of the estimate return valid = false with the reason.
+// Non-finite coordinates throw InvalidArgument. iterations is iteration_number (Open3D runs them
+// all).
 RegistrationResult fgr(const Correspondences& c, const FGROptions& options = {});
 
 }  // namespace gmf::estimators

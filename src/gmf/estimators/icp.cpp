@@ -15,6 +15,11 @@
 namespace gmf::estimators {
 namespace {
 
+// 3DMatch gt.log matrices are printed with 9 digits from float poses: their rotations are
+// orthonormal only to ~1e-4 (det 0.99990 for redkitchen 0-6). Such an init is accepted and
+// projected onto the nearest rotation; anything farther from rigid is an error.
+constexpr double kInitRigidTol = 1e-3;
+
 void check_cloud(const PointCloud& cloud, const char* what) {
     if (cloud.empty()) throw InvalidArgument(std::string("icp_refine: the ") + what + " is empty");
     try {
@@ -54,9 +59,10 @@ RegistrationResult icp_refine(const PointCloud& src, const PointCloud& tgt,
     options.validate();
     check_cloud(src, "source");
     check_cloud(tgt, "target");
-    if (!init_T_tgt_src.allFinite() || !is_rigid(init_T_tgt_src)) {
+    if (!init_T_tgt_src.allFinite() || !is_rigid(init_T_tgt_src, kInitRigidTol)) {
         throw InvalidArgument("icp_refine: the initial transform is not rigid");
     }
+    const Eigen::Matrix4d init = orthonormalized(init_T_tgt_src);
     namespace reg = open3d::pipelines::registration;
     open3d::geometry::PointCloud o3d_src, o3d_tgt;
     o3d_src.points_ = src.points;
@@ -78,11 +84,11 @@ RegistrationResult icp_refine(const PointCloud& src, const PointCloud& tgt,
                                                options.max_iterations);
     const reg::RegistrationResult r =
         options.point_to_plane
-            ? reg::RegistrationICP(o3d_src, o3d_tgt, options.max_correspondence_distance,
-                                   init_T_tgt_src, reg::TransformationEstimationPointToPlane(),
+            ? reg::RegistrationICP(o3d_src, o3d_tgt, options.max_correspondence_distance, init,
+                                   reg::TransformationEstimationPointToPlane(),
                                    criteria)
-            : reg::RegistrationICP(o3d_src, o3d_tgt, options.max_correspondence_distance,
-                                   init_T_tgt_src, reg::TransformationEstimationPointToPoint(false),
+            : reg::RegistrationICP(o3d_src, o3d_tgt, options.max_correspondence_distance, init,
+                                   reg::TransformationEstimationPointToPoint(false),
                                    criteria);
     RegistrationResult result;
     result.T_tgt_src = r.transformation_;
@@ -91,12 +97,12 @@ RegistrationResult icp_refine(const PointCloud& src, const PointCloud& tgt,
         result.reason = "icp_refine: no source point within " +
                         std::to_string(options.max_correspondence_distance) +
                         " m of the target at the initial transform";
-        result.T_tgt_src = init_T_tgt_src;
+        result.T_tgt_src = init;
         return result;
     }
     if (!result.T_tgt_src.allFinite()) {
         result.reason = "icp_refine: the optimisation diverged (non-finite transform)";
-        result.T_tgt_src = init_T_tgt_src;
+        result.T_tgt_src = init;
         return result;
     }
     result.valid = true;

@@ -25,7 +25,10 @@ struct ICPOptions {
     void validate() const;
 };
 
-// Refines init_T_tgt_src. Empty or non-finite clouds and a non-rigid init throw InvalidArgument.
+// Refines init_T_tgt_src (source points -> target frame, as Open3D's RegistrationICP). The init
+// is projected onto the nearest rigid transform first, so the slightly non-orthonormal matrices
+// of 3DMatch's gt.log (~1e-4) are accepted. Empty or non-finite clouds and an init that is not
+// rigid within 1e-3 throw InvalidArgument.
 // num_inliers = source points with a target point within max_correspondence_distance at the final
 // T; no such point returns valid = false. inlier_mask stays empty (ICP has no input
 // correspondences), and iterations is 0: Open3D 0.16 does not report how many it ran.

@@ -177,6 +177,12 @@ RegistrationResult ransac(const Correspondences& c, const RANSACOptions& options
     if (n > std::size_t(std::numeric_limits<int>::max())) {
         throw InvalidArgument("ransac: " + std::to_string(n) + " correspondences: too many");
     }
+    std::string degenerate = geometry::point_set_degeneracy(c.src, "source");
+    if (degenerate.empty()) degenerate = geometry::point_set_degeneracy(c.tgt, "target");
+    if (!degenerate.empty()) {
+        result.reason = "ransac: all " + degenerate + " (the rotation is undetermined)";
+        return result;
+    }
 
     const Soa soa = make_soa(c);
     const float tau2 = float(options.inlier_threshold * options.inlier_threshold);

@@ -30,7 +30,9 @@ struct RANSACOptions {
 };
 
 // Invalid options or non-finite coordinates throw InvalidArgument. Fewer than 3 correspondences,
-// no sample passing the checks, or a best hypothesis with < 3 inliers return valid = false.
+// a source or target set that is collinear or coincident as a whole, no sample passing the
+// checks, or a best hypothesis with < 3 inliers return valid = false with the reason (and the
+// identity with an all-zero mask, except in the last case, which keeps the hypothesis).
 // inlier_mask/num_inliers are those of the returned T at inlier_threshold.
 RegistrationResult ransac(const Correspondences& c, const RANSACOptions& options = {});
 

@@ -19,7 +19,10 @@ RegistrationResult svd_all(const Correspondences& c, double inlier_threshold) {
     result.num_inliers =
         std::size_t(std::count(result.inlier_mask.begin(), result.inlier_mask.end(), 1));
     if (!fit.valid) {
+        // No transform, so no inliers: labels at the identity would be noise.
         result.reason = "svd_all: " + fit.reason;
+        std::fill(result.inlier_mask.begin(), result.inlier_mask.end(), std::uint8_t(0));
+        result.num_inliers = 0;
         return result;
     }
     result.valid = true;

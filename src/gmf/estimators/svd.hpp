@@ -10,7 +10,8 @@ namespace gmf::estimators {
 
 // weighted_procrustes(c.src, c.tgt) with unit weights; inlier_mask at inlier_threshold (m).
 // Non-finite coordinates or a threshold that is not finite > 0 throw InvalidArgument; < 3
-// correspondences or degenerate point sets return valid = false with the reason.
+// correspondences or degenerate point sets return valid = false with the reason, the identity and
+// an all-zero inlier mask.
 RegistrationResult svd_all(const Correspondences& c, double inlier_threshold = 0.10);
 
 }  // namespace gmf::estimators

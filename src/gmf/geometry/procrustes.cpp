@@ -32,6 +32,23 @@ std::string degeneracy(const Eigen::Matrix3d& scatter, const Eigen::Vector3d& me
 
 }  // namespace
 
+std::string point_set_degeneracy(const std::vector<Eigen::Vector3d>& pts, const char* which) {
+    const std::size_t n = pts.size();
+    if (n < 3) {
+        return std::to_string(n) + " " + which + " points; need at least 3";
+    }
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const auto& p : pts) mean += p;
+    mean /= double(n);
+    Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+    for (const auto& p : pts) {
+        const Eigen::Vector3d d = p - mean;
+        scatter.noalias() += d * d.transpose();
+    }
+    scatter /= double(n);
+    return degeneracy(scatter, mean, which);
+}
+
 namespace detail {
 
 Eigen::Matrix4d rigid_from_cross_covariance(const Eigen::Matrix3d& H,

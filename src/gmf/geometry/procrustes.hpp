@@ -29,6 +29,13 @@ ProcrustesResult weighted_procrustes(const std::vector<Eigen::Vector3d>& src,
                                      const std::vector<Eigen::Vector3d>& tgt,
                                      const std::vector<double>* weights = nullptr);
 
+// Why a point set cannot fix a rotation ("<which> points coincide" / "<which> points are
+// collinear", by the rule above, unit weights), or an empty string when it can. Estimators that
+// fit on subsets (RANSAC, FGR) check their whole input with it: if the whole set is degenerate,
+// every subset is, and no hypothesis would be more than arbitrary. Fewer than 3 points count as
+// degenerate too.
+std::string point_set_degeneracy(const std::vector<Eigen::Vector3d>& pts, const char* which);
+
 namespace detail {
 // The proper rotation R maximising tr(R H) for the cross-covariance H = sum w (p - p̄)(q - q̄)^T,
 // and t = q̄ - R p̄. The inner step of weighted_procrustes, without checks, for hot loops (RANSAC).

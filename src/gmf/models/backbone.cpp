@@ -1,12 +1,16 @@
 // SPDX-License-Identifier: MIT
 #include "gmf/models/backbone.hpp"
 
+#include <cmath>
 #include <map>
 #include <mutex>
 #include <sstream>
 
 #include "gmf/core/error.hpp"
+#include "gmf/models/backbones/pointcn.hpp"
 #include "gmf/models/backbones/pointdsc.hpp"
+#include "gmf/models/backbones/regnet3d.hpp"
+#include "gmf/models/nn/geometry.hpp"
 
 namespace gmf::models {
 
@@ -37,15 +41,34 @@ void check_points(const torch::Tensor& t, const std::string& field, int64_t b, i
     require_input(torch::isfinite(t).all().item<bool>(), field, "contains NaN or Inf");
 }
 
-// Built-ins; later backbones (pointcn, 3dregnet, dgr) add a line here.
+// Built-ins; a later backbone (dgr) adds a line here.
 std::map<std::string, BackboneFactory>& registry() {
     static std::map<std::string, BackboneFactory> r = {
         {"pointdsc",
          [](const BackboneConfig& c) -> std::shared_ptr<Backbone> {
              return std::make_shared<PointDSCImpl>(PointDSCOptions::from_config(c));
          }},
+        {"pointcn",
+         [](const BackboneConfig& c) -> std::shared_ptr<Backbone> {
+             return std::make_shared<PointCNImpl>(PointCNOptions::from_config(c));
+         }},
+        {"3dregnet",
+         [](const BackboneConfig& c) -> std::shared_ptr<Backbone> {
+             return std::make_shared<RegNet3DImpl>(RegNet3DOptions::from_config(c));
+         }},
     };
     return r;
+}
+
+// Residuals ‖T p − q‖ in float64 -> [B, N] bool under τ; false everywhere for invalid sets.
+torch::Tensor residual_mask(const BackboneInput& input, const torch::Tensor& T64, double tau,
+                            const std::vector<SolverStatus>& status) {
+    const torch::Tensor warped = transform_points(T64, input.src.to(torch::kFloat64));
+    torch::Tensor mask = (warped - input.tgt.to(torch::kFloat64)).norm(2, -1) < tau;
+    for (size_t b = 0; b < status.size(); ++b) {
+        if (!status[b].valid) mask[static_cast<int64_t>(b)].fill_(false);
+    }
+    return mask;
 }
 
 std::mutex& registry_mutex() {
@@ -115,6 +138,70 @@ void BackboneConfig::validate() const {
     if (!(inlier_threshold > 0)) {
         fail("inlier_threshold", std::to_string(inlier_threshold), "must be > 0 (metres)");
     }
+}
+
+void WeightedSVDOptions::validate() const {
+    if (!std::isfinite(inlier_threshold) || !(inlier_threshold > 0)) {
+        throw InvalidArgument("WeightedSVDOptions.inlier_threshold = " +
+                              std::to_string(inlier_threshold) + ": must be finite and > 0 (m)");
+    }
+    if (min_support < 3) {
+        throw InvalidArgument("WeightedSVDOptions.min_support = " + std::to_string(min_support) +
+                              ": must be >= 3 (a rigid transform needs 3 points)");
+    }
+}
+
+torch::Tensor inlier_weights(const torch::Tensor& logits) {
+    return torch::relu(torch::tanh(logits));
+}
+
+torch::Tensor weighted_svd_transform(const BackboneInput& input, const torch::Tensor& logits) {
+    return weighted_procrustes(input.src, input.tgt, inlier_weights(logits));
+}
+
+void solve_weighted_svd(const BackboneInput& input, const WeightedSVDOptions& options,
+                        BackboneOutput* out) {
+    options.validate();
+    torch::NoGradGuard no_grad;
+    const torch::Tensor w = inlier_weights(out->logits.detach()).to(torch::kFloat64);
+    // float64 as DGR's solver: float32 Procrustes on metre-scale scenes loses ~1e-5 m.
+    torch::Tensor T = weighted_procrustes(input.src.to(torch::kFloat64),
+                                          input.tgt.to(torch::kFloat64), w);
+    const torch::Tensor support = (w > 0).sum(1).cpu();
+    const torch::Tensor finite = torch::isfinite(T).flatten(1).all(1).cpu();
+    out->status.clear();
+    for (int64_t b = 0; b < T.size(0); ++b) {
+        SolverStatus s;
+        const int64_t n = support[b].item<int64_t>();
+        if (n < options.min_support) {
+            s = {false, "only " + std::to_string(n) +
+                            " correspondences have a positive inlier weight (logit > 0); need " +
+                            std::to_string(options.min_support)};
+        } else if (!finite[b].item<bool>()) {
+            s = {false, "weighted Procrustes gave a non-finite transform"};
+        }
+        if (!s.valid) T[b].copy_(torch::eye(4, T.options()));
+        out->status.push_back(s);
+    }
+    out->inlier_mask = residual_mask(input, T, options.inlier_threshold, out->status);
+    out->T_tgt_src = T.to(torch::kFloat32);
+}
+
+void label_by_residual(const BackboneInput& input, double inlier_threshold, BackboneOutput* out) {
+    torch::NoGradGuard no_grad;
+    torch::Tensor T = out->T_tgt_src.detach().to(torch::kFloat64).clone();
+    const torch::Tensor finite = torch::isfinite(T).flatten(1).all(1).cpu();
+    out->status.clear();
+    for (int64_t b = 0; b < T.size(0); ++b) {
+        SolverStatus s;
+        if (!finite[b].item<bool>()) {
+            s = {false, "the regressed transform is not finite"};
+            T[b].copy_(torch::eye(4, T.options()));
+        }
+        out->status.push_back(s);
+    }
+    out->inlier_mask = residual_mask(input, T, inlier_threshold, out->status);
+    out->T_tgt_src = T.to(torch::kFloat32);
 }
 
 std::shared_ptr<Backbone> make_backbone(const std::string& name, const BackboneConfig& config) {

@@ -47,6 +47,9 @@ struct BackboneOutput {
     // Backbones trained with the spectral-matching loss (spec §5) fill this in training mode:
     // [B, N, N] feature similarity M (PointDSC). Undefined otherwise.
     torch::Tensor similarity;
+    // Backbones that regress the pose themselves (3DRegNet) fill this in forward(): [B, 4, 4],
+    // differentiable, in the input's frame (q ≈ R p + t). Undefined otherwise.
+    torch::Tensor T_regressed;
     // Filled by infer() only (undefined after forward()):
     torch::Tensor T_tgt_src;           // [B, 4, 4] the solver's transform, q ≈ R p + t
     torch::Tensor inlier_mask;         // [B, N] bool, the solver's inlier labels
@@ -73,6 +76,32 @@ struct BackboneConfig {
     double inlier_threshold = 0.10;  // τ, m: 0.10 3DMatch, 0.6 KITTI (spec §6)
     void validate() const;           // throws InvalidArgument naming the field
 };
+
+// The solver of backbones whose logits are inlier weights (pointcn, 3dregnet; spec §4, issue 3):
+// w = relu(tanh(logit)), 3DRegNet's weighting, so a correspondence the classifier rejects
+// (logit ≤ 0) gets no weight; then weighted Procrustes; labels ‖T p − q‖ < τ.
+struct WeightedSVDOptions {
+    double inlier_threshold = 0.10;  // τ, m: the inlier mask (spec §6)
+    int64_t min_support = 3;         // fewer correspondences with w > 0 than this: no transform
+    void validate() const;           // throws InvalidArgument naming the field
+};
+
+// relu(tanh(logits)), differentiable: [B, N] -> [B, N].
+torch::Tensor inlier_weights(const torch::Tensor& logits);
+
+// Weighted Procrustes of input.src onto input.tgt with inlier_weights(logits), differentiable
+// (the transformation loss trains through it), float32: [B, 4, 4].
+torch::Tensor weighted_svd_transform(const BackboneInput& input, const torch::Tensor& logits);
+
+// Test time: fills out->T_tgt_src [B, 4, 4] (solved in float64, returned as float32),
+// inlier_mask [B, N] and status from out->logits. A set with too little support gets the
+// identity and valid = false with the reason.
+void solve_weighted_svd(const BackboneInput& input, const WeightedSVDOptions& options,
+                        BackboneOutput* out);
+
+// infer()'s mask and status for a transform the backbone made itself (3DRegNet's regression):
+// inlier_mask = ‖T p − q‖ < τ; a non-finite T becomes the identity with valid = false.
+void label_by_residual(const BackboneInput& input, double inlier_threshold, BackboneOutput* out);
 
 using BackboneFactory = std::function<std::shared_ptr<Backbone>(const BackboneConfig&)>;
 

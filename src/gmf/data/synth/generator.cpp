@@ -82,6 +82,7 @@ std::string fmt(double v) {
 struct PairRecord {
     int i, j;
     double overlap;
+    double alias;  // AliasOverlap::ratio
     bool repeated;
     Eigen::Matrix4d T;
     synth::Matrix6d info;
@@ -93,11 +94,12 @@ void write_benchmark(const fs::path& dir, const std::vector<PairRecord>& pairs, 
     std::vector<io::GtLogEntry> log;
     std::vector<io::GtInfoEntry> info;
     std::ostringstream csv;
-    csv << "i,j,overlap,repeated\n";
+    csv << "i,j,overlap,repeated,alias\n";
     for (const PairRecord& p : pairs) {
         log.push_back({p.i, p.j, n, p.T});
         info.push_back({p.i, p.j, n, p.info});
-        csv << p.i << ',' << p.j << ',' << fmt(p.overlap) << ',' << (p.repeated ? 1 : 0) << '\n';
+        csv << p.i << ',' << p.j << ',' << fmt(p.overlap) << ',' << (p.repeated ? 1 : 0) << ','
+            << fmt(p.alias) << '\n';
     }
     io::write_gt_log(dir / "gt.log", log);
     io::write_gt_info(dir / "gt.info", info);
@@ -170,15 +172,16 @@ SceneStats make_scene(const fs::path& out, const SynthOptions& o, int index,
             std::vector<Eigen::Vector3d> pts;
             pts.reserve(ov.overlap_i.size());
             for (std::size_t k : ov.overlap_i) pts.push_back(clouds[i].points[k]);
-            const std::vector<int> oc = synth::instance_counts(
-                scene.repeated, clouds[i], fragments[i].pose, kInstanceMargin, &ov.overlap_i);
-            PairRecord rec{
-                i,
-                j,
-                ov.overlap,
-                synth::is_repeated_pair(scene.repeated, oc, counts[i], counts[j], min_points),
-                T,
-                synth::information_matrix(pts)};
+            const synth::AliasOverlap alias = synth::alias_overlap(
+                scene.repeated, clouds[j], fragments[j].pose, counts[j], *grids[i],
+                fragments[i].pose, counts[i], ov.ratio_j, min_points);
+            PairRecord rec{i,
+                           j,
+                           ov.overlap,
+                           alias.ratio,
+                           alias.ratio >= o.repeated_alias_min,
+                           T,
+                           synth::information_matrix(pts)};
             (ov.overlap > kMatchMin ? match : lomatch).push_back(rec);
             stats.repeated_pairs += rec.repeated ? 1 : 0;
         }
@@ -209,6 +212,7 @@ nlohmann::json options_json(const SynthOptions& o) {
             {"pose_jitter_deg", o.pose_jitter_deg},
             {"overlap_radius", o.overlap_radius},
             {"repeated_min_area", o.repeated_min_area},
+            {"repeated_alias_min", o.repeated_alias_min},
             {"scene",
              {{"clutter", s.clutter},
               {"repeated_groups", s.repeated_groups},
@@ -266,6 +270,8 @@ void SynthOptions::validate() const {
         fail("overlap_radius", str(overlap_radius), "must be in (0, 0.5] m");
     if (!(repeated_min_area > 0 && repeated_min_area <= 10))
         fail("repeated_min_area", str(repeated_min_area), "must be in (0, 10] m^2");
+    if (!(repeated_alias_min > 0 && repeated_alias_min <= 10))
+        fail("repeated_alias_min", str(repeated_alias_min), "must be in (0, 10]");
     if (threads < 0 || threads > 1024)
         fail("threads", std::to_string(threads), "must be in [0, 1024]");
     scene.validate();
@@ -345,8 +351,10 @@ SynthSummary generate_synthetic_dataset(const fs::path& out, const SynthOptions&
          "sum of J^T J, J = [I3 | -2 [p]x] over <= 5000 overlapping points p of bin i (3DMatch "
          "toolbox convention, parameters (t, q_xyz))"},
         {"repeated",
-         "the overlap holds >= repeated_min_area of one copy of a row of identical furniture and "
-         "a fragment of the pair sees another copy"},
+         "pairs.csv column alias: the best wrong transform that maps one copy of a row of "
+         "identical furniture onto another (copy a seen by bin j, copy b by bin i), scored by the "
+         "share of bin-j points it registers within the overlap radius, divided by that share "
+         "under the ground truth; repeated = alias >= repeated_alias_min"},
         {"splits", split_lists},
         {"scenes", scenes},
         {"counts",

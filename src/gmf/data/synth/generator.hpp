@@ -9,6 +9,7 @@
 // OUT/<split>/fragments/<scene>/cloud_bin_<k>.{ply,color.png,depth.png,pose.txt}
 // OUT/<split>/fragments/<scene>/camera-intrinsics.txt
 // OUT/<split>/benchmarks/{3DMatch,3DLoMatch}/<scene>/{gt.log,gt.info,gt_overlap.log,pairs.csv}
+//   pairs.csv: i,j,overlap,repeated,alias (synth::alias_overlap)
 #pragma once
 
 #include <cstdint>
@@ -38,6 +39,9 @@ struct SynthOptions {
     double pose_jitter_deg = 0.1;     // deg: per-frame fusion drift (rotation sigma)
     double overlap_radius = 0.03;     // m: neighbour radius of the overlap ratio
     double repeated_min_area = 0.08;  // m^2: visible area that makes an instance count as seen
+    // A pair is "repeated" when a copy-to-copy alias registers at least this share of what the
+    // ground truth registers (synth::alias_overlap; pairs.csv column alias).
+    double repeated_alias_min = 0.5;
     synth::SceneOptions scene;        // room contents: clutter, repeated rows
     synth::SensorOptions sensor;      // depth noise, dropout, range, colour noise
 

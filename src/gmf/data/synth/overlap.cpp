@@ -75,17 +75,26 @@ std::vector<int> instance_counts(const std::vector<RepeatedInstance>& instances,
     return counts;
 }
 
-bool is_repeated_pair(const std::vector<RepeatedInstance>& instances,
-                      const std::vector<int>& overlap_counts, const std::vector<int>& counts_i,
-                      const std::vector<int>& counts_j, int min_points) {
+AliasOverlap alias_overlap(const std::vector<RepeatedInstance>& instances,
+                           const PointCloud& cloud_j, const Eigen::Matrix4d& pose_j,
+                           const std::vector<int>& counts_j, const NeighbourGrid& grid_i,
+                           const Eigen::Matrix4d& pose_i, const std::vector<int>& counts_i,
+                           double true_ratio_j, int min_points) {
+    AliasOverlap best;
+    if (!(true_ratio_j > 0.0)) return best;
+    const Eigen::Matrix4d inv_pose_i = inverse_rigid(pose_i);
     for (std::size_t a = 0; a < instances.size(); ++a) {
-        if (overlap_counts[a] < min_points) continue;
+        if (counts_j[a] < min_points) continue;
         for (std::size_t b = 0; b < instances.size(); ++b) {
-            if (b == a || instances[b].group != instances[a].group) continue;
-            if (counts_i[b] >= min_points || counts_j[b] >= min_points) return true;
+            if (b == a || instances[b].group != instances[a].group || counts_i[b] < min_points)
+                continue;
+            const Eigen::Matrix4d A = (instances[b].pose * instances[a].pose.inverse()).matrix();
+            const Eigen::Matrix4d T = inv_pose_i * A * pose_j;
+            const double ratio = covered(cloud_j, grid_i, T, nullptr) / true_ratio_j;
+            if (ratio > best.ratio) best = {ratio, int(a), int(b), T};
         }
     }
-    return false;
+    return best;
 }
 
 }  // namespace gmf::data::synth

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-// Ground truth of a fragment pair: overlap ratio, the 3DMatch information matrix and whether the
-// overlap holds repeated identical geometry.
+// Ground truth of a fragment pair: overlap ratio, the 3DMatch information matrix and how well
+// repeated identical geometry explains the pair under a wrong transform.
 //
 // Overlap (the convention of 3DMatch/Predator's gt_overlap.log, radius 3 cm): with p_i = T p_j,
 // ratio_j = fraction of bin-j points with a bin-i point within `radius`, ratio_i the converse,
@@ -45,11 +45,25 @@ std::vector<int> instance_counts(const std::vector<RepeatedInstance>& instances,
                                  const PointCloud& cloud, const Eigen::Matrix4d& T_world_cloud,
                                  double margin, const std::vector<std::size_t>* subset = nullptr);
 
-// A pair is "repeated" when its overlap holds at least `min_points` points of some instance of a
-// group while one of the two fragments also sees (with min_points) another instance of that
-// group: structure-only matching can then pair one copy with another.
-bool is_repeated_pair(const std::vector<RepeatedInstance>& instances,
-                      const std::vector<int>& overlap_counts, const std::vector<int>& counts_i,
-                      const std::vector<int>& counts_j, int min_points);
+// The strongest wrong answer repeated geometry offers a structure-only matcher. For copies a != b
+// of one group with a seen by fragment j and b by fragment i (each with >= min_points points),
+// the alias T' = T_cam_i^-1 A_ab T_world_j, where A_ab = pose_b pose_a^-1 moves copy a onto copy
+// b, registers j's view of a onto i's view of b (and, for a row along a wall, the wall and floor
+// with it). `ratio` is the fraction of fragment j's points with a fragment-i point within the grid
+// radius under T' divided by the same fraction under the ground truth (PairOverlap::ratio_j):
+// near 1 when the alias explains the pair as well as the truth does. Pairs without such copies
+// get ratio 0 and a = b = -1.
+struct AliasOverlap {
+    double ratio = 0.0;
+    int a = -1;  // instance seen by j
+    int b = -1;  // instance seen by i
+    Eigen::Matrix4d T_i_j = Eigen::Matrix4d::Identity();  // the alias transform
+};
+
+AliasOverlap alias_overlap(const std::vector<RepeatedInstance>& instances,
+                           const PointCloud& cloud_j, const Eigen::Matrix4d& pose_j,
+                           const std::vector<int>& counts_j, const NeighbourGrid& grid_i,
+                           const Eigen::Matrix4d& pose_i, const std::vector<int>& counts_i,
+                           double true_ratio_j, int min_points);
 
 }  // namespace gmf::data::synth

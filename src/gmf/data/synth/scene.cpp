@@ -36,7 +36,7 @@ class Builder {
         shell();
         for (int k = 0, n = 1 + int(rng_.uniform(0, 2)); k < n; ++k) door();
         const int groups = 1 + int(rng_.index(std::uint64_t(opt_.repeated_groups)));
-        for (int g = 0; g < groups; ++g) repeated_row(g);
+        for (int g = 0; g < groups; ++g) repeated_row();
         for (std::size_t w = 0; w < walls_.size(); ++w) fill_wall(walls_[w]);
         const int free_objects = int(std::lround(opt_.clutter * rng_.uniform(1.0, 4.0)));
         for (int k = 0; k < free_objects; ++k) free_object();
@@ -193,45 +193,57 @@ class Builder {
         return FurnitureKind::kBoxes;
     }
 
-    // Two to four copies of one template side by side along a wall, each with its own paint.
-    void repeated_row(int group) {
+    void add_instance(int group, const Eigen::Isometry3d& pose, const V3& size) {
+        RepeatedInstance inst;
+        inst.group = group;
+        inst.pose = pose * Eigen::Translation3d(0.5 * size);
+        inst.half = 0.5 * size;
+        scene_.repeated.push_back(inst);
+    }
+
+    // repeated_min..repeated_max copies of one template side by side along a wall, each with its
+    // own paint; a row that fits nowhere loses copies down to two.
+    void repeated_row() {
         const double pick = rng_.uniform();
-        const FurnitureKind kind = pick < 0.5   ? FurnitureKind::kCabinet
-                                   : pick < 0.9 ? FurnitureKind::kShelf
-                                                : FurnitureKind::kDesk;
+        const FurnitureKind kind = pick < 0.45   ? FurnitureKind::kCabinet
+                                   : pick < 0.85 ? FurnitureKind::kShelf
+                                                 : FurnitureKind::kDesk;
         const FurnitureTemplate t = make_furniture(kind, scene_.ceiling, rng_);
-        const int n = opt_.repeated_min +
-                      int(rng_.index(std::uint64_t(opt_.repeated_max - opt_.repeated_min + 1)));
         const double gap = rng_.uniform() < 0.4 ? 0.01 : rng_.uniform(0.05, 0.4);
-        const double total = n * t.size.x() + (n - 1) * gap;
-        for (int attempt = 0; attempt < 12; ++attempt) {
-            const Wall& w = walls_[rng_.index(walls_.size())];
-            if (w.length < total + 0.2) continue;
-            const double t0 = rng_.uniform(0.1, w.length - total - 0.1);
-            std::vector<Rect> rects;
-            for (int k = 0; k < n; ++k) {
-                rects.push_back(footprint(wall_pose(w, t0 + k * (t.size.x() + gap)), t.size));
+        int n = opt_.repeated_min +
+                int(rng_.index(std::uint64_t(opt_.repeated_max - opt_.repeated_min + 1)));
+        for (; n >= 2; --n) {
+            const double total = n * t.size.x() + (n - 1) * gap;
+            for (int attempt = 0; attempt < 12; ++attempt) {
+                const Wall& w = walls_[rng_.index(walls_.size())];
+                if (w.length < total + 0.2) continue;
+                const double t0 = rng_.uniform(0.1, w.length - total - 0.1);
+                std::vector<Rect> rects;
+                for (int k = 0; k < n; ++k) {
+                    rects.push_back(footprint(wall_pose(w, t0 + k * (t.size.x() + gap)), t.size));
+                }
+                if (!std::all_of(rects.begin(), rects.end(),
+                                 [&](const Rect& r) { return is_free(r); }))
+                    continue;
+                const int group = next_group_++;
+                for (int k = 0; k < n; ++k) {
+                    const Eigen::Isometry3d pose = wall_pose(w, t0 + k * (t.size.x() + gap));
+                    place_furniture(t, pose, palette(), scene_.mesh);
+                    occupied_.push_back(rects[k]);
+                    add_instance(group, pose, t.size);
+                }
+                return;
             }
-            if (!std::all_of(rects.begin(), rects.end(), [&](const Rect& r) { return is_free(r); }))
-                continue;
-            for (int k = 0; k < n; ++k) {
-                const Eigen::Isometry3d pose = wall_pose(w, t0 + k * (t.size.x() + gap));
-                place_furniture(t, pose, palette(), scene_.mesh);
-                occupied_.push_back(rects[k]);
-                RepeatedInstance inst;
-                inst.group = group;
-                inst.pose = pose * Eigen::Translation3d(0.5 * t.size);
-                inst.half = 0.5 * t.size;
-                scene_.repeated.push_back(inst);
-            }
-            return;
         }
     }
 
+    // Walls differ in how much stands against them (some stay bare, as in real rooms): the fill
+    // probability is clutter * U(0.2, 1.8) * 0.75, capped at 0.95.
     void fill_wall(const Wall& w) {
+        const double fill = std::min(0.95, 0.75 * opt_.clutter * rng_.uniform(0.2, 1.8));
         double t = rng_.uniform(0.02, 0.5);
         while (t < w.length - 0.3) {
-            if (rng_.uniform() * opt_.clutter < 0.25) {
+            if (rng_.uniform() >= fill) {
                 t += rng_.uniform(0.2, 1.0);
                 continue;
             }
@@ -249,7 +261,7 @@ class Builder {
     }
 
     bool place_free(const FurnitureTemplate& f, const V2& at, double yaw,
-                    const std::vector<int>& pal) {
+                    const std::vector<int>& pal, Eigen::Isometry3d* placed = nullptr) {
         const Eigen::Isometry3d pose =
             Eigen::Translation3d(at.x(), at.y(), 0) * Eigen::AngleAxisd(yaw, V3::UnitZ()) *
             Eigen::Translation3d(-0.5 * f.size.x(), -0.5 * f.size.y(), 0);
@@ -257,6 +269,7 @@ class Builder {
         if (!is_free(r)) return false;
         place_furniture(f, pose, pal, scene_.mesh);
         occupied_.push_back(r);
+        if (placed) *placed = pose;
         return true;
     }
 
@@ -279,10 +292,10 @@ class Builder {
         }
     }
 
-    // Identical chairs around a table, facing it.
+    // Identical chairs around a table, facing it, each painted its own way: a second kind of
+    // repeated group (copies related by rotations rather than a shift).
     void chairs_around(const FurnitureTemplate& table, const V2& at, double yaw) {
         const FurnitureTemplate c = make_furniture(FurnitureKind::kChair, scene_.ceiling, rng_);
-        const std::vector<int> pal = palette();
         const V2 ax(std::cos(yaw), std::sin(yaw)), ay(-ax.y(), ax.x());
         const double off_y = 0.5 * table.size.y() + 0.15, off_x = 0.5 * table.size.x() + 0.15;
         const struct {
@@ -292,9 +305,15 @@ class Builder {
                      {-ay * off_y, yaw + 3.14159265},
                      {ax * off_x, yaw - 1.5707963},
                      {-ax * off_x, yaw + 1.5707963}};
+        std::vector<Eigen::Isometry3d> placed;
         for (const auto& s : seats) {
-            if (rng_.uniform() < 0.6) place_free(c, at + s.offset, s.yaw, pal);
+            Eigen::Isometry3d pose;
+            if (rng_.uniform() < 0.6 && place_free(c, at + s.offset, s.yaw, palette(), &pose))
+                placed.push_back(pose);
         }
+        if (placed.size() < 2) return;
+        const int group = next_group_++;
+        for (const Eigen::Isometry3d& pose : placed) add_instance(group, pose, c.size);
     }
 
     void poster() {
@@ -315,6 +334,7 @@ class Builder {
     std::vector<Wall> walls_;
     std::vector<Rect> occupied_;
     Rect main_;
+    int next_group_ = 0;
 };
 
 }  // namespace

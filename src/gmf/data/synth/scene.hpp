@@ -17,10 +17,10 @@
 namespace gmf::data::synth {
 
 struct SceneOptions {
-    double clutter = 1.0;     // scales how densely furniture fills the walls and the free space
+    double clutter = 0.5;     // scales how densely furniture fills the walls and the free space
     int repeated_groups = 2;  // rows of identical furniture per scene: 1..repeated_groups
-    int repeated_min = 2;     // instances per row, drawn in [repeated_min, repeated_max]
-    int repeated_max = 4;
+    int repeated_min = 3;     // instances per row, drawn in [repeated_min, repeated_max]
+    int repeated_max = 5;
     double free_radius = 0.5;  // metres: the disc around the room centre kept free for the camera
 
     void validate() const;

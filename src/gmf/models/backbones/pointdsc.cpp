@@ -44,6 +44,16 @@ torch::Tensor NonLocalNetImpl::forward(const torch::Tensor& corr,
     return feat;
 }
 
+torch::Tensor NonLocalNetImpl::forward(const torch::Tensor& corr,
+                                       const CompatibilityGraph& compatibility) {
+    torch::Tensor feat = layer0->forward(corr);
+    for (size_t i = 0; i < pointcn.size(); ++i) {
+        feat = pointcn[i]->forward(feat);
+        feat = nonlocal[i]->forward(feat, compatibility);
+    }
+    return feat;
+}
+
 PointDSCOptions PointDSCOptions::from_config(const BackboneConfig& config) {
     config.validate();
     PointDSCOptions o;
@@ -78,6 +88,7 @@ void PointDSCImpl::reset() {
                 ": must be > 0 (m)");
     TORCH_CHECK(options.sigma() > 0, "PointDSCOptions.sigma = ", options.sigma(), ": must be > 0");
     options.solver().validate();
+    options.tiling().validate();
     const int64_t c = options.num_channels();
     // Registration order = the reference's state_dict order (sigma, sigma_spat, encoder, head).
     sigma = register_parameter("sigma", torch::full({1}, options.sigma(), torch::kFloat32));
@@ -112,6 +123,24 @@ torch::Tensor PointDSCImpl::compatibility(const BackboneInput& input) {
                                  sigma_spat);
 }
 
+CompatibilityGraph PointDSCImpl::compatibility_graph(const BackboneInput& input) {
+    input.validate(options.in_dim());
+    torch::NoGradGuard no_grad;
+    return CompatibilityGraph::build(input.src, input.tgt, sigma_spat, options.tiling());
+}
+
+bool PointDSCImpl::uses_tiled(const BackboneInput& input) const {
+    switch (options.evaluation()) {
+        case PointDSCEvaluation::kDense:
+            return false;
+        case PointDSCEvaluation::kTiled:
+            return true;
+        case PointDSCEvaluation::kAuto:
+            break;
+    }
+    return input.src.device().is_cpu() && !torch::GradMode::is_enabled();
+}
+
 PointDSCInference PointDSCImpl::run_network(const BackboneInput& input, torch::Tensor* src_dist) {
     input.validate(options.in_dim());
     if (input.src.device() != sigma.device()) {
@@ -119,13 +148,25 @@ PointDSCInference PointDSCImpl::run_network(const BackboneInput& input, torch::T
                               sigma.device().str() + " (move one with .to())");
     }
     PointDSCInference out;
-    {
-        torch::NoGradGuard no_grad;
-        *src_dist = pairwise_distance(input.src);
-        out.compatibility =
-            spatial_compatibility(*src_dist, pairwise_distance(input.tgt), sigma_spat);
+    const torch::Tensor corr = input.corr.permute({0, 2, 1});
+    if (uses_tiled(input)) {
+        if (!input.src.device().is_cpu()) {
+            throw InvalidArgument("PointDSC: PointDSCEvaluation::kTiled is CPU-only, input on " +
+                                  input.src.device().str());
+        }
+        *src_dist = torch::Tensor();
+        out.graph = std::make_shared<const CompatibilityGraph>(
+            CompatibilityGraph::build(input.src, input.tgt, sigma_spat, options.tiling()));
+        out.features = encoder->forward(corr, *out.graph);
+    } else {
+        {
+            torch::NoGradGuard no_grad;
+            *src_dist = pairwise_distance(input.src);
+            out.compatibility =
+                spatial_compatibility(*src_dist, pairwise_distance(input.tgt), sigma_spat);
+        }
+        out.features = encoder->forward(corr, out.compatibility);
     }
-    out.features = encoder->forward(input.corr.permute({0, 2, 1}), out.compatibility);
     out.logits = classification->forward(out.features).squeeze(1);
     out.normed_features = nn::functional::normalize(
         out.features.permute({0, 2, 1}), nn::functional::NormalizeFuncOptions().p(2).dim(-1));
@@ -148,9 +189,10 @@ PointDSCInference PointDSCImpl::infer_detailed(const BackboneInput& input) {
     PointDSCInference out = run_network(input, &src_dist);
     torch::NoGradGuard no_grad;
     for (int64_t b = 0; b < input.batch_size(); ++b) {
+        // Without the dense distances (tiled) the solver's NMS computes them row by row.
         out.sets.push_back(solve_seeds(out.logits[b], out.normed_features[b], input.src[b],
-                                       input.tgt[b], src_dist[b], sigma, sigma_spat,
-                                       options.solver()));
+                                       input.tgt[b], src_dist.defined() ? src_dist[b] : src_dist,
+                                       sigma, sigma_spat, options.solver()));
     }
     return out;
 }

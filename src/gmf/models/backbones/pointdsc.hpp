@@ -7,6 +7,7 @@
 
 #include <torch/torch.h>
 
+#include <memory>
 #include <vector>
 
 #include "gmf/models/backbone.hpp"
@@ -33,6 +34,8 @@ class NonLocalNetImpl : public torch::nn::Cloneable<NonLocalNetImpl> {
 
     // corr [B, in_dim, N], compatibility β [B, N, N] -> features [B, C, N].
     torch::Tensor forward(const torch::Tensor& corr, const torch::Tensor& compatibility);
+    // The same with the tiled attention (inference only, CPU; tiled_attention.hpp).
+    torch::Tensor forward(const torch::Tensor& corr, const CompatibilityGraph& compatibility);
 
     NonLocalNetOptions options;
     torch::nn::ModuleDict blocks{nullptr};
@@ -41,6 +44,12 @@ class NonLocalNetImpl : public torch::nn::Cloneable<NonLocalNetImpl> {
     std::vector<NonLocalBlock> nonlocal;         // blocks.NonLocal_layer_i
 };
 TORCH_MODULE(NonLocalNet);
+
+// How the N×N stages are evaluated (compatibility β, the NonLocal attention, the solver's NMS):
+// kDense is the reference's form (N×N tensors, autograd; O(N²) memory), kTiled the memory-bounded
+// one (row tiles, the exact sparse attention; CPU inference only), kAuto picks kTiled on the CPU
+// when no gradient is recorded (torch::NoGradGuard / InferenceMode) and kDense otherwise.
+enum class PointDSCEvaluation { kAuto, kDense, kTiled };
 
 struct PointDSCOptions {
     PointDSCOptions() = default;
@@ -53,11 +62,14 @@ struct PointDSCOptions {
     TORCH_ARG(double, sigma_d) = 0.10;  // m, initial `sigma_spat` (fixed; 1.2 on KITTI)
     TORCH_ARG(double, sigma) = 1.0;     // initial learnable feature-similarity σ (spec §4)
     TORCH_ARG(SeedSolverOptions, solver) = {};
+    TORCH_ARG(PointDSCEvaluation, evaluation) = PointDSCEvaluation::kAuto;
+    TORCH_ARG(CompatibilityTiling, tiling) = {};  // tile sizes of the kTiled form
 };
 
 // Everything inference computes, for tests and diagnostics.
 struct PointDSCInference {
-    torch::Tensor compatibility;     // β [B, N, N]
+    torch::Tensor compatibility;     // β [B, N, N] (kDense; undefined when tiled)
+    std::shared_ptr<const CompatibilityGraph> graph;  // β in row tiles (kTiled; null when dense)
     torch::Tensor features;          // F_p [B, C, N]
     torch::Tensor normed_features;   // [B, N, C] L2-normalised rows of F_p
     torch::Tensor logits;            // [B, N]
@@ -82,6 +94,10 @@ class PointDSCImpl : public torch::nn::Cloneable<PointDSCImpl>, public Backbone 
 
     // β from the end points (no gradient: the reference treats it as data), [B, N, N].
     torch::Tensor compatibility(const BackboneInput& input);
+    // The same β in row tiles (options.tiling()), without the N×N matrix.
+    CompatibilityGraph compatibility_graph(const BackboneInput& input);
+    // Whether forward/infer on this input take the tiled form (options.evaluation()).
+    bool uses_tiled(const BackboneInput& input) const;
 
     PointDSCOptions options;
     torch::Tensor sigma;       // [1] learnable σ of the feature similarity
@@ -90,7 +106,8 @@ class PointDSCImpl : public torch::nn::Cloneable<PointDSCImpl>, public Backbone 
     torch::nn::Sequential classification{nullptr};  // Conv1d 128→32, ReLU, 32→32, ReLU, 32→1
 
    private:
-    // The network on validated input; src_dist gets the [B, N, N] source distances.
+    // The network on validated input; src_dist gets the [B, N, N] source distances (undefined
+    // when tiled: the solver then computes them row by row).
     PointDSCInference run_network(const BackboneInput& input, torch::Tensor* src_dist);
 };
 TORCH_MODULE(PointDSC);

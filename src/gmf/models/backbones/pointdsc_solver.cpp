@@ -3,9 +3,11 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <vector>
 
 #include "gmf/core/error.hpp"
 #include "gmf/models/nn/geometry.hpp"
+#include "gmf/models/nn/pair_kernels.hpp"
 
 namespace gmf::models {
 
@@ -18,6 +20,12 @@ torch::Tensor hypothesis_residuals(const torch::Tensor& T, const torch::Tensor& 
     const torch::Tensor t = T.narrow(1, 0, 3).narrow(2, 3, 1);
     const torch::Tensor pred = (torch::einsum("snm,mk->snk", {R, src.t()}) + t).permute({0, 2, 1});
     return torch::frobenius_norm(pred - tgt.unsqueeze(0), {-1});
+}
+
+// Rows per tile so that rows × n stays within tile_elements (all rows when tile_elements ≤ 0).
+int64_t solver_tile_rows(int64_t rows, int64_t n, int64_t tile_elements) {
+    if (tile_elements <= 0) return std::max<int64_t>(rows, 1);
+    return std::clamp<int64_t>(tile_elements / std::max<int64_t>(n, 1), 1, std::max<int64_t>(rows, 1));
 }
 
 torch::Tensor residuals(const torch::Tensor& T, const torch::Tensor& src,
@@ -38,6 +46,7 @@ void SeedSolverOptions::validate() const {
     if (!(seed_ratio > 0 && seed_ratio <= 1)) fail("seed_ratio", seed_ratio, "must be in (0, 1]");
     if (k < 1) fail("k", static_cast<double>(k), "must be >= 1");
     if (num_iterations < 1) fail("num_iterations", static_cast<double>(num_iterations), ">= 1");
+    if (tile_elements < 1) fail("tile_elements", static_cast<double>(tile_elements), "must be >= 1");
     if (refine_iterations < 0) {
         fail("refine_iterations", static_cast<double>(refine_iterations), "must be >= 0");
     }
@@ -54,14 +63,50 @@ torch::Tensor pick_seeds(const torch::Tensor& src_dist, const torch::Tensor& sco
     return torch::argsort(scores * is_local_max, 0, /*descending=*/true).narrow(0, 0, n);
 }
 
+torch::Tensor pick_seeds_from_points(const torch::Tensor& src, const torch::Tensor& scores,
+                                     double radius, int64_t max_num) {
+    TORCH_CHECK(src.dim() == 2 && src.size(1) == 3 && scores.dim() == 1 &&
+                    scores.size(0) == src.size(0),
+                "pick_seeds_from_points: src [N, 3] and scores [N], got ", src.sizes(), " and ",
+                scores.sizes());
+    const int64_t n = src.size(0);
+    const torch::Tensor s = scores.detach().to(torch::kCPU, torch::kFloat32).contiguous();
+    const torch::Tensor p = src.detach().to(torch::kCPU, torch::kFloat32).contiguous();
+    const kernels::PointsSoA points = kernels::to_soa(p.data_ptr<float>(), n);
+    // The dense relation compares the float32 distances with the radius as a float32 scalar.
+    const auto r = static_cast<float>(radius);
+    torch::Tensor is_local_max = torch::empty({n}, torch::kFloat32);
+    float* out = is_local_max.data_ptr<float>();
+    const float* sp = s.data_ptr<float>();
+#pragma omp parallel num_threads(at::get_num_threads())
+    {
+        std::vector<float> scratch(static_cast<size_t>(n));
+#pragma omp for schedule(dynamic, 64)
+        for (int64_t i = 0; i < n; ++i) {
+            out[i] = kernels::is_local_max(points, sp, i, r, scratch.data()) ? 1.0f : 0.0f;
+        }
+    }
+    is_local_max = is_local_max.to(scores.device(), scores.scalar_type());
+    const int64_t count = std::min<int64_t>(max_num, n);
+    return torch::argsort(scores * is_local_max, 0, /*descending=*/true).narrow(0, 0, count);
+}
+
 torch::Tensor feature_knn(const torch::Tensor& normed_features, const torch::Tensor& rows,
-                          int64_t k) {
-    // Only the seed rows of the reference's N×N distance matrix: the same entries, O(S·N).
-    const torch::Tensor inner =
-        2 * normed_features.index_select(0, rows).matmul(normed_features.t());
-    const torch::Tensor distance = 2 - inner;
-    const torch::Tensor idx = std::get<1>(distance.topk(k + 1, -1, /*largest=*/false));
-    return idx.narrow(1, 1, k);
+                          int64_t k, int64_t tile_elements) {
+    // Only the seed rows of the reference's N×N distance matrix: the same entries, O(S·N), in
+    // tiles of seed rows.
+    const int64_t s = rows.size(0);
+    const int64_t step = solver_tile_rows(s, normed_features.size(0), tile_elements);
+    std::vector<torch::Tensor> parts;
+    for (int64_t begin = 0; begin < s; begin += step) {
+        const torch::Tensor tile_rows = rows.narrow(0, begin, std::min(step, s - begin));
+        const torch::Tensor inner =
+            2 * normed_features.index_select(0, tile_rows).matmul(normed_features.t());
+        const torch::Tensor distance = 2 - inner;
+        const torch::Tensor idx = std::get<1>(distance.topk(k + 1, -1, /*largest=*/false));
+        parts.push_back(idx.narrow(1, 1, k));
+    }
+    return parts.size() == 1 ? parts[0] : torch::cat(parts);
 }
 
 torch::Tensor feature_similarity(const torch::Tensor& normed_features, const torch::Tensor& sigma) {
@@ -153,8 +198,10 @@ SeedSolution solve_seeds(const torch::Tensor& logits, const torch::Tensor& norme
         return out;
     }
 
-    out.seeds = pick_seeds(src_dist, logits, options.nms_radius, max_seeds);
-    out.knn_idx = feature_knn(normed_features, out.seeds, k);
+    out.seeds = src_dist.defined()
+                    ? pick_seeds(src_dist, logits, options.nms_radius, max_seeds)
+                    : pick_seeds_from_points(src, logits, options.nms_radius, max_seeds);
+    out.knn_idx = feature_knn(normed_features, out.seeds, k, options.tile_elements);
     out.local_M = local_consistency(normed_features, src, tgt, out.knn_idx, sigma, sigma_d);
     out.leading_eig =
         leading_eigenvector(out.local_M, options.num_iterations, &out.power_iterations);
@@ -165,11 +212,26 @@ SeedSolution solve_seeds(const torch::Tensor& logits, const torch::Tensor& norme
     out.seed_trans = weighted_procrustes(src.index_select(0, flat).view({s, k, 3}),
                                          tgt.index_select(0, flat).view({s, k, 3}), weights);
 
-    const torch::Tensor dist = hypothesis_residuals(out.seed_trans, src, tgt);  // [S, N]
-    out.seed_fitness = (dist < options.inlier_threshold).to(src.scalar_type()).mean(-1);
+    // Residuals [S, N] of every hypothesis, in tiles of hypotheses; the best one's labels come
+    // from the same tile computation as its fitness.
+    const int64_t step = solver_tile_rows(s, n, options.tile_elements);
+    const auto tile_residuals = [&](int64_t begin) {
+        return hypothesis_residuals(out.seed_trans.narrow(0, begin, std::min(step, s - begin)),
+                                    src, tgt);
+    };
+    std::vector<torch::Tensor> fitness;
+    torch::Tensor last;  // the last tile's residuals, kept for the labels (one tile at small N)
+    for (int64_t begin = 0; begin < s; begin += step) {
+        last = tile_residuals(begin);
+        fitness.push_back((last < options.inlier_threshold).to(src.scalar_type()).mean(-1));
+    }
+    out.seed_fitness = fitness.size() == 1 ? fitness[0] : torch::cat(fitness);
     out.best_seed = out.seed_fitness.argmax().item<int64_t>();
     out.initial_trans = out.seed_trans[out.best_seed];
-    out.initial_labels = dist[out.best_seed] < options.inlier_threshold;
+    const int64_t best_tile = out.best_seed / step * step;
+    const torch::Tensor best_dist =
+        best_tile + step >= s ? last : tile_residuals(best_tile);
+    out.initial_labels = best_dist[out.best_seed - best_tile] < options.inlier_threshold;
 
     out.final_trans = post_refinement(out.initial_trans, src, tgt, options.refine_threshold,
                                       options.refine_iterations, &out.refine_solves);

@@ -19,7 +19,11 @@ struct SeedSolverOptions {
     int64_t num_iterations = 10;     // power iterations (early exit when converged)
     int64_t refine_iterations = 20;  // post-refinement passes at most
     double refine_threshold = 0.10;  // m; the reference uses 1.2 m on KITTI
-    void validate() const;           // throws InvalidArgument naming the field
+    // Bound on the elements of one S×N intermediate (the seeds' feature distances, the
+    // hypotheses' residuals): larger ones are computed in tiles of seed rows, so memory stays
+    // O(tile + N) at any N. Results do not depend on it (2^22 floats = 16 MiB).
+    int64_t tile_elements = int64_t{1} << 22;
+    void validate() const;  // throws InvalidArgument naming the field
 };
 
 struct SeedSolution {
@@ -46,10 +50,17 @@ struct SeedSolution {
 torch::Tensor pick_seeds(const torch::Tensor& src_dist, const torch::Tensor& scores, double radius,
                          int64_t max_num);
 
+// The same seeds from the points src [N, 3] instead of an N×N distance matrix: each point's
+// local-maximum test runs over one row of distances at a time (pair_kernels.hpp), with the same
+// float32 distances and comparisons, so the result is identical. O(N) memory, O(N²) time.
+torch::Tensor pick_seeds_from_points(const torch::Tensor& src, const torch::Tensor& scores,
+                                     double radius, int64_t max_num);
+
 // For each row index r: the k nearest of the L2-normalised features f [N, C] under 2 − 2 f_r·f_j,
-// the first of the k + 1 nearest (the row itself) dropped. rows [S] -> [S, k] int64.
+// the first of the k + 1 nearest (the row itself) dropped. rows [S] -> [S, k] int64. With
+// tile_elements > 0, the S×N distances are computed in tiles of at most that many elements.
 torch::Tensor feature_knn(const torch::Tensor& normed_features, const torch::Tensor& rows,
-                          int64_t k);
+                          int64_t k, int64_t tile_elements = 0);
 
 // PointDSC's feature similarity for the spectral-matching loss (spec §4): normed_features
 // [B, N, C] -> M [B, N, N], M_ij = clamp(1 − (1 − f̂_i·f̂_j)/σ², 0, 1) with a zero diagonal;
@@ -75,7 +86,8 @@ torch::Tensor post_refinement(const torch::Tensor& T, const torch::Tensor& src,
                               int64_t* solves = nullptr);
 
 // The whole solver on one set: logits [N], normed_features [N, C], src, tgt [N, 3], src_dist
-// [N, N] (the same matrix β was built from).
+// [N, N] (the same matrix β was built from) or undefined: then the NMS works from src row by row
+// (pick_seeds_from_points) and nothing N×N is formed.
 SeedSolution solve_seeds(const torch::Tensor& logits, const torch::Tensor& normed_features,
                          const torch::Tensor& src, const torch::Tensor& tgt,
                          const torch::Tensor& src_dist, const torch::Tensor& sigma,

@@ -3,6 +3,8 @@
 
 #include <cmath>
 
+#include "gmf/models/nn/tiled_attention.hpp"
+
 namespace gmf::models {
 
 namespace nn = torch::nn;
@@ -39,20 +41,36 @@ void NonLocalBlockImpl::reset() {
     projection_v = register_module("projection_v", nn::Conv1d(nn::Conv1dOptions(c, c, 1)));
 }
 
-torch::Tensor NonLocalBlockImpl::attention_message(const torch::Tensor& feat,
-                                                   const torch::Tensor& compatibility) {
+std::array<torch::Tensor, 3> NonLocalBlockImpl::project(const torch::Tensor& feat) {
     const int64_t b = feat.size(0);
     const int64_t n = feat.size(2);
     const int64_t h = options.num_heads();
     const int64_t d = options.num_channels() / h;
-    const torch::Tensor q = projection_q->forward(feat).view({b, h, d, n});
-    const torch::Tensor k = projection_k->forward(feat).view({b, h, d, n});
-    const torch::Tensor v = projection_v->forward(feat).view({b, h, d, n});
-    return compatibility_attention(q, k, v, compatibility).reshape({b, -1, n});
+    return {projection_q->forward(feat).view({b, h, d, n}),
+            projection_k->forward(feat).view({b, h, d, n}),
+            projection_v->forward(feat).view({b, h, d, n})};
+}
+
+torch::Tensor NonLocalBlockImpl::attention_message(const torch::Tensor& feat,
+                                                   const torch::Tensor& compatibility) {
+    const auto [q, k, v] = project(feat);
+    return compatibility_attention(q, k, v, compatibility).reshape({feat.size(0), -1, feat.size(2)});
+}
+
+torch::Tensor NonLocalBlockImpl::attention_message(const torch::Tensor& feat,
+                                                   const CompatibilityGraph& compatibility) {
+    const auto [q, k, v] = project(feat);
+    return tiled_compatibility_attention(q, k, v, compatibility)
+        .reshape({feat.size(0), -1, feat.size(2)});
 }
 
 torch::Tensor NonLocalBlockImpl::forward(const torch::Tensor& feat,
                                          const torch::Tensor& compatibility) {
+    return feat + fc_message->forward(attention_message(feat, compatibility));
+}
+
+torch::Tensor NonLocalBlockImpl::forward(const torch::Tensor& feat,
+                                         const CompatibilityGraph& compatibility) {
     return feat + fc_message->forward(attention_message(feat, compatibility));
 }
 

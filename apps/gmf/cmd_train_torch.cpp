@@ -1,0 +1,204 @@
+// SPDX-License-Identifier: MIT
+// `gmf train`: flags bind to training::TrainOptions (training/trainer.hpp); the optimizer and
+// loss defaults are the model's own (spec §5) unless a flag sets them.
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "commands.hpp"
+#include "gmf/training/learned_estimator.hpp"
+#include "gmf/training/trainer.hpp"
+
+namespace gmf::app {
+
+void add_train(CLI::App& app);
+
+namespace {
+
+std::string train_percent(double v) {
+    char buf[16];
+    std::snprintf(buf, sizeof buf, "%.1f%%", 100 * v);
+    return buf;
+}
+
+std::string train_number(double v, const char* fmt = "%.4f") {
+    if (!std::isfinite(v)) return "-";
+    char buf[32];
+    std::snprintf(buf, sizeof buf, fmt, v);
+    return buf;
+}
+
+// One stderr line per epoch (the bar shows progress within it).
+void print_epoch(const training::EpochRecord& r, int epochs) {
+    std::string line = "epoch " + std::to_string(r.epoch) + "/" + std::to_string(epochs) +
+                       ": loss " + train_number(r.loss);
+    const std::pair<const char*, double> terms[] = {{"bce", r.classification},
+                                                    {"sm", r.spectral_matching},
+                                                    {"t", r.transformation},
+                                                    {"reg", r.regression}};
+    std::string parts;
+    for (const auto& [name, v] : terms) {
+        if (std::isfinite(v)) parts += std::string(parts.empty() ? "" : " ") + name + " " +
+                                       train_number(v);
+    }
+    if (!parts.empty()) line += " (" + parts + ")";
+    line += " lr " + train_number(r.learning_rate, "%.3g");
+    if (r.skipped_steps) line += " skipped " + std::to_string(r.skipped_steps);
+    if (r.validated) {
+        line += " | val RR " + train_percent(r.val_rr) + " IP " + train_percent(r.val_ip) +
+                " IR " + train_percent(r.val_ir) + " F1 " + train_percent(r.val_f1);
+    }
+    line += " | " + train_number(r.train_seconds + r.val_seconds, "%.1f") + " s";
+    if (r.best) line += " [best]";
+    std::fprintf(stderr, "%s\n", line.c_str());
+}
+
+}  // namespace
+
+void add_train(CLI::App& app) {
+    struct Args {
+        training::TrainOptions o;
+        double max_rotation_deg = 360.0;
+        bool no_augment = false, no_swap = false, no_val = false, quiet = false;
+        std::string dataset, out, cache;
+        CLI::Option *optimizer = nullptr, *lr = nullptr, *wd = nullptr, *momentum = nullptr;
+        CLI::Option *w_bce = nullptr, *w_sm = nullptr, *w_t = nullptr, *w_reg = nullptr,
+                    *balanced = nullptr;
+    };
+    auto a = std::make_shared<Args>();
+    training::TrainOptions& o = a->o;
+    auto* cmd = app.add_subcommand(
+        "train",
+        "train a learned outlier-rejection backbone on a dataset's train split, validating every "
+        "epoch; writes RUN_DIR/best.pt, last.pt, log.csv, log.json (docs/training.md)");
+    cmd->add_option("--model", o.model, "backbone")
+        ->required()
+        ->check(CLI::IsMember(training::learned_method_names()));
+    cmd->add_option("--dataset", a->dataset, "a `gmf synth` root (or a 3DMatch-layout root)")
+        ->required();
+    cmd->add_option("--out", a->out, "run folder (created)")->required();
+    cmd->add_flag("--resume", o.resume,
+                  "continue the run in --out from last.pt (same options; --epochs may grow)");
+    cmd->add_option("--epochs", o.epochs, "epochs to train in all")->capture_default_str();
+    cmd->add_option("--batch-size", o.batch_size, "pairs per step")->capture_default_str();
+    cmd->add_option("--correspondences", o.num_correspondences,
+                    "correspondences sampled per pair")
+        ->capture_default_str();
+    cmd->add_option("--steps-per-epoch", o.steps_per_epoch,
+                    "steps per epoch (0 = ceil(train pairs / batch size))")
+        ->capture_default_str();
+    a->optimizer = cmd->add_option("--optimizer", o.optimizer,
+                                   "adam or sgd (default: the model's; DGR sgd, others adam)")
+                       ->check(CLI::IsMember({"adam", "sgd"}));
+    a->lr = cmd->add_option("--lr", o.learning_rate, "learning rate (default: adam 1e-4, sgd 0.1)");
+    a->wd = cmd->add_option("--weight-decay", o.weight_decay,
+                            "weight decay (default: adam 1e-6, sgd 1e-4)");
+    a->momentum = cmd->add_option("--momentum", o.momentum, "SGD momentum (default 0.8)");
+    cmd->add_option("--lr-decay", o.lr_decay, "learning-rate factor per epoch")
+        ->capture_default_str();
+    a->w_bce = cmd->add_option("--w-bce", o.losses.classification,
+                               "weight of the BCE loss (default 1)");
+    a->w_sm = cmd->add_option("--w-sm", o.losses.spectral_matching,
+                              "weight of the spectral-matching loss (default: pointdsc 1, else 0)");
+    a->w_t = cmd->add_option("--w-t", o.losses.transformation,
+                             "weight of the transformation loss (default 0)");
+    a->w_reg = cmd->add_option("--w-reg", o.losses.regression,
+                               "weight of 3DRegNet's regression loss (default: 3dregnet 1, else 0)");
+    a->balanced = cmd->add_flag("--balanced-bce{true},--plain-bce{false}",
+                                o.losses.balanced_classification,
+                                "class-balanced BCE (default: 3dregnet balanced, else plain)");
+    cmd->add_flag("--no-augment", a->no_augment, "no rotation, translation, noise or swap");
+    cmd->add_option("--max-rotation-deg", a->max_rotation_deg,
+                    "augmentation: Euler angles in [0, this) about each axis [deg]")
+        ->capture_default_str();
+    cmd->add_option("--max-translation", o.augment.max_translation,
+                    "augmentation: translation per axis within ± this [m]")
+        ->capture_default_str();
+    cmd->add_option("--max-noise", o.augment.max_noise,
+                    "augmentation: point noise per coordinate within ± this [m]")
+        ->capture_default_str();
+    cmd->add_flag("--no-swap", a->no_swap, "augmentation: never exchange source and target");
+    cmd->add_option("--train-split", o.train_split, "split to train on")->capture_default_str();
+    cmd->add_option("--val-split", o.val_split, "split to validate on")->capture_default_str();
+    cmd->add_flag("--no-val", a->no_val, "no validation (best.pt is then not written)");
+    cmd->add_option("--benchmark", o.benchmark, "benchmark folder whose pairs are used")
+        ->capture_default_str();
+    cmd->add_option("--max-train-pairs", o.max_train_pairs, "use at most this many (0 = all)")
+        ->capture_default_str();
+    cmd->add_option("--max-val-pairs", o.max_val_pairs, "validate on at most this many (0 = all)")
+        ->capture_default_str();
+    cmd->add_option("--val-correspondences", o.val_correspondences,
+                    "correspondences per val pair (0 = all)")
+        ->capture_default_str();
+    cmd->add_option("--cache", a->cache,
+                    "correspondence cache folder, shareable between runs (default RUN_DIR/cache)");
+    cmd->add_option("--layers", o.num_layers, "network blocks")->capture_default_str();
+    cmd->add_option("--channels", o.num_channels, "feature width")->capture_default_str();
+    cmd->add_option("--sigma-d", o.sigma_d, "σ_d of the spatial compatibility [m]")
+        ->capture_default_str();
+    cmd->add_option("--inlier-threshold", o.inlier_threshold, "τ of labels and solvers [m]")
+        ->capture_default_str();
+    cmd->add_option("--voxel", o.fpfh.voxel_size, "FPFH voxel size [m]")->capture_default_str();
+    cmd->add_option("--normal-radius", o.fpfh.normal_radius, "normal radius [m]")
+        ->capture_default_str();
+    cmd->add_option("--feature-radius", o.fpfh.feature_radius, "FPFH radius [m]")
+        ->capture_default_str();
+    cmd->add_flag("--mutual", o.match.mutual, "keep only mutual nearest neighbours");
+    cmd->add_option("--seed", o.seed, "seed of initial weights, batches and augmentation")
+        ->capture_default_str();
+    cmd->add_option("--threads", o.threads, "LibTorch threads (0 = leave as is)")
+        ->capture_default_str();
+    cmd->add_flag("--quiet", a->quiet, "no progress bar or epoch lines");
+
+    cmd->callback([a] {
+        training::TrainOptions r = a->o;
+        r.dataset = a->dataset;
+        r.out = a->out;
+        r.cache_dir = a->cache;
+        r.progress = !a->quiet;
+        r.augment.enabled = !a->no_augment;
+        r.augment.swap = !a->no_swap;
+        r.augment.max_rotation = a->max_rotation_deg * M_PI / 180.0;
+        if (a->no_val) r.val_split.clear();
+        // The model's defaults where no flag was given.
+        const training::TrainOptions d = training::TrainOptions::for_model(r.model);
+        if (!a->optimizer->count()) r.optimizer = d.optimizer;
+        training::TrainOptions od;
+        od.set_optimizer(r.optimizer);
+        if (!a->lr->count()) r.learning_rate = od.learning_rate;
+        if (!a->wd->count()) r.weight_decay = od.weight_decay;
+        if (!a->momentum->count()) r.momentum = od.momentum;
+        if (!a->w_bce->count()) r.losses.classification = d.losses.classification;
+        if (!a->w_sm->count()) r.losses.spectral_matching = d.losses.spectral_matching;
+        if (!a->w_t->count()) r.losses.transformation = d.losses.transformation;
+        if (!a->w_reg->count()) r.losses.regression = d.losses.regression;
+        if (!a->balanced->count()) {
+            r.losses.balanced_classification = d.losses.balanced_classification;
+        }
+        const int epochs = r.epochs;
+        const bool verbose = r.progress;
+        const training::TrainResult res =
+            training::train(r, [epochs, verbose](const training::EpochRecord& e) {
+                if (verbose) print_epoch(e, epochs);
+            });
+        nlohmann::json j = {{"model", r.model},
+                            {"epochs", res.epochs.size()},
+                            {"best_epoch", res.best_epoch},
+                            {"last", res.last.string()},
+                            {"train_pairs", res.train_pairs},
+                            {"val_pairs", res.val_pairs},
+                            {"seconds", res.seconds}};
+        if (res.best_epoch > 0) {
+            const auto& b = res.epochs[static_cast<size_t>(res.best_epoch - 1)];
+            j["best"] = res.best.string();
+            j["val_RR"] = b.val_rr;
+            j["val_F1"] = b.val_f1;
+        }
+        std::printf("%s\n", j.dump(2).c_str());
+    });
+}
+
+}  // namespace gmf::app

@@ -1,0 +1,43 @@
+// SPDX-License-Identifier: MIT
+// Row kernels over all pairs of one correspondence set, for the memory-bounded PointDSC path:
+// one row of the distance matrix, of the spatial compatibility β, and the NMS local-maximum test,
+// each in O(N) memory instead of the reference's N×N tensors. They use exactly the float32
+// operations, in the same order, of pairwise_distance and spatial_compatibility (geometry.hpp):
+// ‖x_i − x_j‖ = sqrt((dx² + dy²) + dz²) and β = max(1 − (d^P − d^Q)² / σ_d², 0), all IEEE
+// operations without contraction, so a tiled result equals the dense one bit for bit
+// (tests/models/nonlocal_tiled_test.cpp checks it). Torch-free: raw float arrays only.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+namespace gmf::models::kernels {
+
+// One point set in structure-of-arrays form (x, y, z each [n]), as the row kernels read it.
+struct PointsSoA {
+    std::vector<float> x, y, z;
+    int64_t size() const { return static_cast<int64_t>(x.size()); }
+};
+
+// Points [n, 3] row-major -> structure of arrays.
+PointsSoA to_soa(const float* xyz, int64_t n);
+
+// out[j] = ‖p_i − p_j‖ for every j < n.
+void distance_row(const PointsSoA& p, int64_t i, float* out);
+
+// out[j] = β_ij for every j, from the source and target sets; sigma_d2 = σ_d · σ_d in float32.
+void compatibility_row(const PointsSoA& src, const PointsSoA& tgt, int64_t i, float sigma_d2,
+                       float* out);
+
+// Appends the entries of row i with β_ij > 0 (ascending j) to col/val; returns how many.
+int64_t compatibility_row_sparse(const PointsSoA& src, const PointsSoA& tgt, int64_t i,
+                                 float sigma_d2, float* scratch, std::vector<int32_t>& col,
+                                 std::vector<float>& val);
+
+// PointDSC's NMS test for point i: true when no j scores strictly higher within distance
+// `radius` (‖p_i − p_j‖ < radius). Equals `all_j (s_i >= s_j || d_ij >= radius)` of the dense
+// relation for finite scores. `scratch` holds n floats.
+bool is_local_max(const PointsSoA& p, const float* scores, int64_t i, float radius,
+                  float* scratch);
+
+}  // namespace gmf::models::kernels

@@ -1,0 +1,79 @@
+// SPDX-License-Identifier: MIT
+#include "gmf/training/batch.hpp"
+
+#include <algorithm>
+
+#include "gmf/core/error.hpp"
+#include "gmf/correspondence/sampling.hpp"
+
+namespace gmf::training {
+
+std::vector<std::size_t> sample_with_fill(std::size_t size, std::size_t n, Rng& rng) {
+    if (size == 0) throw InvalidArgument("sample_with_fill: an empty correspondence set");
+    std::vector<std::size_t> idx = correspondence::sample_indices(size, n, rng);
+    while (idx.size() < n) idx.push_back(static_cast<std::size_t>(rng.index(size)));
+    std::sort(idx.begin(), idx.end());
+    return idx;
+}
+
+torch::Tensor inlier_label_tensor(const Correspondences& c, const Eigen::Matrix4d& T_tgt_src,
+                                  double inlier_threshold) {
+    const auto n = static_cast<int64_t>(c.size());
+    torch::Tensor labels = torch::empty({1, n}, torch::kFloat32);
+    auto a = labels.accessor<float, 2>();
+    const Eigen::Matrix3d R = T_tgt_src.topLeftCorner<3, 3>();
+    const Eigen::Vector3d t = T_tgt_src.topRightCorner<3, 1>();
+    for (int64_t i = 0; i < n; ++i) {
+        const auto k = static_cast<size_t>(i);
+        a[0][i] = (R * c.src[k] + t - c.tgt[k]).norm() < inlier_threshold ? 1.0f : 0.0f;
+    }
+    return labels;
+}
+
+TrainingBatch make_batch(const std::vector<const PairSample*>& pairs,
+                         std::size_t num_correspondences, const AugmentOptions& augment,
+                         double inlier_threshold, Rng& rng) {
+    if (pairs.empty()) throw InvalidArgument("make_batch: no pairs");
+    if (num_correspondences < 3) {
+        throw InvalidArgument("make_batch: num_correspondences = " +
+                              std::to_string(num_correspondences) + ": must be >= 3");
+    }
+    const auto b = static_cast<int64_t>(pairs.size());
+    const auto n = static_cast<int64_t>(num_correspondences);
+    torch::Tensor src = torch::empty({b, n, 3}, torch::kFloat32);
+    torch::Tensor tgt = torch::empty({b, n, 3}, torch::kFloat32);
+    torch::Tensor T = torch::empty({b, 4, 4}, torch::kFloat32);
+    std::vector<torch::Tensor> labels;
+    auto s = src.accessor<float, 3>();
+    auto q = tgt.accessor<float, 3>();
+    auto Ta = T.accessor<float, 3>();
+    for (int64_t k = 0; k < b; ++k) {
+        const PairSample& pair = *pairs[static_cast<size_t>(k)];
+        const auto idx = sample_with_fill(pair.correspondences.size(), num_correspondences, rng);
+        Correspondences c;
+        c.reserve(idx.size());
+        for (std::size_t i : idx) {
+            c.src.push_back(pair.correspondences.src[i]);
+            c.tgt.push_back(pair.correspondences.tgt[i]);
+        }
+        Eigen::Matrix4d T_gt = pair.T_gt;
+        augment_set(&c.src, &c.tgt, &T_gt, augment, rng);
+        labels.push_back(inlier_label_tensor(c, T_gt, inlier_threshold));
+        for (int64_t i = 0; i < n; ++i) {
+            for (int d = 0; d < 3; ++d) {
+                s[k][i][d] = static_cast<float>(c.src[static_cast<size_t>(i)][d]);
+                q[k][i][d] = static_cast<float>(c.tgt[static_cast<size_t>(i)][d]);
+            }
+        }
+        for (int r = 0; r < 4; ++r) {
+            for (int col = 0; col < 4; ++col) Ta[k][r][col] = static_cast<float>(T_gt(r, col));
+        }
+    }
+    TrainingBatch batch;
+    batch.input = models::BackboneInput::from_points(src, tgt);
+    batch.labels = torch::cat(labels, 0);
+    batch.T_gt = T;
+    return batch;
+}
+
+}  // namespace gmf::training

@@ -1,0 +1,39 @@
+// SPDX-License-Identifier: MIT
+// Prepared pairs -> tensors (spec §5): each pair of a batch sampled to the same number of
+// correspondences, augmented, labelled (inlier iff ‖T_gt p − q‖ < τ) and centred.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <cstddef>
+#include <vector>
+
+#include "gmf/core/rng.hpp"
+#include "gmf/models/backbone.hpp"
+#include "gmf/training/augment.hpp"
+#include "gmf/training/pair_cache.hpp"
+
+namespace gmf::training {
+
+struct TrainingBatch {
+    models::BackboneInput input;  // [B, N, 6] corr, [B, N, 3] src / tgt, float32
+    torch::Tensor labels;         // [B, N] float32, 1 = inlier
+    torch::Tensor T_gt;           // [B, 4, 4] float32, after augmentation
+};
+
+// `n` indices into a set of `size` correspondences, ascending (the set's order survives, spec §3):
+// distinct when size >= n, else every index once plus n − size drawn with replacement (a set
+// needs N rows in a batch; the reference samples keypoints with replacement too).
+std::vector<std::size_t> sample_with_fill(std::size_t size, std::size_t n, Rng& rng);
+
+// One batch from `pairs` (each sampled to num_correspondences, then augment_set): all random
+// draws come from `rng`, pair by pair, so a seed gives the same batch. τ in metres.
+TrainingBatch make_batch(const std::vector<const PairSample*>& pairs,
+                         std::size_t num_correspondences, const AugmentOptions& augment,
+                         double inlier_threshold, Rng& rng);
+
+// Ground-truth labels of one set: ‖T p − q‖ < τ, as a [1, N] float32 tensor.
+torch::Tensor inlier_label_tensor(const Correspondences& c, const Eigen::Matrix4d& T_tgt_src,
+                                  double inlier_threshold);
+
+}  // namespace gmf::training

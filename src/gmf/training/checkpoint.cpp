@@ -1,0 +1,128 @@
+// SPDX-License-Identifier: MIT
+#include "gmf/training/checkpoint.hpp"
+
+#include <sstream>
+
+#include "gmf/core/error.hpp"
+
+namespace gmf::training {
+
+namespace {
+
+torch::Tensor checkpoint_bytes_tensor(const std::string& s) {
+    torch::Tensor t = torch::empty({static_cast<int64_t>(s.size())}, torch::kUInt8);
+    std::copy(s.begin(), s.end(), reinterpret_cast<char*>(t.data_ptr<std::uint8_t>()));
+    return t;
+}
+
+std::string checkpoint_tensor_bytes(const torch::Tensor& t, const std::string& source,
+                                    const std::string& key) {
+    if (t.scalar_type() != torch::kUInt8 || t.dim() != 1) {
+        throw FormatError(source + ": key '" + key + "' must be a 1-d uint8 tensor");
+    }
+    const torch::Tensor c = t.contiguous();
+    const auto* p = reinterpret_cast<const char*>(c.data_ptr<std::uint8_t>());
+    return std::string(p, p + c.numel());
+}
+
+}  // namespace
+
+void write_checkpoint(const std::filesystem::path& path, const torch::nn::Module& model,
+                      const torch::optim::Optimizer* optimizer, const nlohmann::json& meta) {
+    models::TensorDict dict = models::state_dict(model);
+    dict.emplace_back(std::string(kCheckpointPrefix) + "meta", checkpoint_bytes_tensor(meta.dump()));
+    if (optimizer) {
+        torch::serialize::OutputArchive archive;
+        optimizer->save(archive);
+        std::ostringstream bytes;
+        archive.save_to(bytes);
+        dict.emplace_back(std::string(kCheckpointPrefix) + "optimizer",
+                          checkpoint_bytes_tensor(bytes.str()));
+    }
+    if (!path.parent_path().empty()) std::filesystem::create_directories(path.parent_path());
+    models::write_tensor_dict(path, dict);
+}
+
+Checkpoint read_checkpoint(const std::filesystem::path& path) {
+    const std::string source = path.string();
+    Checkpoint ck;
+    const std::string prefix = kCheckpointPrefix;
+    for (auto& [key, tensor] : models::read_tensor_dict(path)) {
+        if (key.rfind(prefix, 0) != 0) {
+            ck.weights.emplace_back(key, tensor);
+        } else if (key == prefix + "meta") {
+            const std::string text = checkpoint_tensor_bytes(tensor, source, key);
+            try {
+                ck.meta = nlohmann::json::parse(text);
+            } catch (const nlohmann::json::exception& e) {
+                throw FormatError(source + ": key '" + key + "': not JSON: " + e.what());
+            }
+        } else if (key == prefix + "optimizer") {
+            ck.optimizer = checkpoint_tensor_bytes(tensor, source, key);
+        } else {
+            throw FormatError(source + ": unknown reserved key '" + key + "'");
+        }
+    }
+    return ck;
+}
+
+void load_optimizer_state(torch::optim::Optimizer& optimizer, const std::string& bytes,
+                          const std::string& source) {
+    try {
+        torch::serialize::InputArchive archive;
+        archive.load_from(bytes.data(), bytes.size());
+        optimizer.load(archive);
+    } catch (const c10::Error& e) {
+        const std::string what = e.what_without_backtrace();
+        throw FormatError(source + ": optimizer state does not load: " +
+                          what.substr(0, what.find('\n')));
+    }
+}
+
+nlohmann::json backbone_config_json(const models::BackboneConfig& c) {
+    return {{"in_dim", c.in_dim},   {"num_layers", c.num_layers},
+            {"num_channels", c.num_channels}, {"sigma_d", c.sigma_d},
+            {"inlier_threshold", c.inlier_threshold}};
+}
+
+models::BackboneConfig backbone_config_from_json(const nlohmann::json& j,
+                                                 const std::string& source) {
+    models::BackboneConfig c;
+    try {
+        c.in_dim = j.at("in_dim").get<int64_t>();
+        c.num_layers = j.at("num_layers").get<int64_t>();
+        c.num_channels = j.at("num_channels").get<int64_t>();
+        c.sigma_d = j.at("sigma_d").get<double>();
+        c.inlier_threshold = j.at("inlier_threshold").get<double>();
+    } catch (const nlohmann::json::exception& e) {
+        throw FormatError(source + ": meta.config: " + e.what());
+    }
+    c.validate();
+    return c;
+}
+
+std::shared_ptr<models::Backbone> load_backbone(const std::string& model,
+                                                const std::filesystem::path& path,
+                                                const models::BackboneConfig& fallback) {
+    // The name first: a typo should not cost a file read, and its error lists the names.
+    models::make_backbone(model, fallback);
+    const Checkpoint ck = read_checkpoint(path);
+    models::BackboneConfig config = fallback;
+    if (!ck.meta.is_null()) {
+        const std::string trained = ck.meta.value("model", std::string());
+        if (trained != model) {
+            throw InvalidArgument(path.string() + ": a checkpoint of '" + trained +
+                                  "', not of '" + model + "'");
+        }
+        if (!ck.meta.contains("config")) {
+            throw FormatError(path.string() + ": checkpoint meta without 'config'");
+        }
+        config = backbone_config_from_json(ck.meta["config"], path.string());
+    }
+    auto backbone = models::make_backbone(model, config);
+    models::load_state_dict(backbone->module(), ck.weights, path.string());
+    backbone->module().eval();
+    return backbone;
+}
+
+}  // namespace gmf::training

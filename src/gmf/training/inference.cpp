@@ -1,0 +1,56 @@
+// SPDX-License-Identifier: MIT
+#include "gmf/training/inference.hpp"
+
+#include <string>
+
+namespace gmf::training {
+
+namespace {
+
+torch::Device inference_device(torch::nn::Module& m) {
+    for (const auto& p : m.parameters()) return p.device();
+    return torch::kCPU;
+}
+
+}  // namespace
+
+estimators::RegistrationResult to_registration_result(const models::BackboneOutput& out,
+                                                      int64_t b) {
+    estimators::RegistrationResult r;
+    const torch::Tensor T = out.T_tgt_src[b].detach().to(torch::kCPU, torch::kFloat64).contiguous();
+    auto a = T.accessor<double, 2>();
+    for (int row = 0; row < 4; ++row) {
+        for (int col = 0; col < 4; ++col) r.T_tgt_src(row, col) = a[row][col];
+    }
+    const torch::Tensor mask = out.inlier_mask[b].detach().to(torch::kCPU, torch::kBool);
+    const auto n = mask.size(0);
+    r.inlier_mask.resize(static_cast<size_t>(n));
+    auto m = mask.accessor<bool, 1>();
+    for (int64_t i = 0; i < n; ++i) {
+        r.inlier_mask[static_cast<size_t>(i)] = m[i] ? 1 : 0;
+        r.num_inliers += m[i] ? 1 : 0;
+    }
+    const auto k = static_cast<size_t>(b);
+    r.valid = k < out.status.size() ? out.status[k].valid : true;
+    r.reason = k < out.status.size() ? out.status[k].reason : std::string();
+    return r;
+}
+
+estimators::RegistrationResult infer_correspondences(models::Backbone& backbone,
+                                                     const Correspondences& c) {
+    validate_correspondences(c, "infer_correspondences");
+    if (c.size() < 3) {
+        estimators::RegistrationResult r;
+        r.inlier_mask.assign(c.size(), 0);
+        r.reason = std::to_string(c.size()) + " correspondences; a rigid transform needs 3";
+        return r;
+    }
+    torch::nn::Module& module = backbone.module();
+    module.eval();
+    torch::NoGradGuard no_grad;
+    const auto input =
+        models::BackboneInput::from_correspondences(c, inference_device(module));
+    return to_registration_result(backbone.infer(input), 0);
+}
+
+}  // namespace gmf::training

@@ -1,0 +1,25 @@
+// SPDX-License-Identifier: MIT
+// A trained backbone as an estimator (docs/style.md "Exposing an algorithm"): correspondences in,
+// estimators::RegistrationResult out, so that validation, `gmf evaluate` and `gmf register` treat
+// learned and classical methods alike.
+#pragma once
+
+#include <torch/torch.h>
+
+#include "gmf/core/correspondences.hpp"
+#include "gmf/estimators/registration_result.hpp"
+#include "gmf/models/backbone.hpp"
+
+namespace gmf::training {
+
+// Set b of an infer() output: T (float64), the solver's inlier mask, valid/reason.
+estimators::RegistrationResult to_registration_result(const models::BackboneOutput& out,
+                                                      int64_t b = 0);
+
+// backbone.infer() on one set under eval() + NoGradGuard, on the model's device. Fewer than 3
+// correspondences give valid = false (no rigid transform), not an error; non-finite coordinates
+// throw InvalidArgument.
+estimators::RegistrationResult infer_correspondences(models::Backbone& backbone,
+                                                     const Correspondences& c);
+
+}  // namespace gmf::training

@@ -1,0 +1,66 @@
+// SPDX-License-Identifier: MIT
+#include "gmf/training/learned_estimator.hpp"
+
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include "gmf/core/error.hpp"
+#include "gmf/models/backbone.hpp"
+#include "gmf/training/checkpoint.hpp"
+#include "gmf/training/inference.hpp"
+
+namespace gmf::training {
+
+void LearnedEstimatorOptions::validate() const {
+    if (weights.empty()) {
+        throw InvalidArgument("learned method '" + model + "' needs --weights CKPT (a `gmf "
+                              "train` checkpoint or a plain state dict)");
+    }
+    if (threads < 0) {
+        throw InvalidArgument("LearnedEstimatorOptions.threads = " + std::to_string(threads) +
+                              ": must be >= 0");
+    }
+    models::BackboneConfig c;
+    c.num_layers = num_layers;
+    c.num_channels = num_channels;
+    c.sigma_d = sigma_d;
+    c.inlier_threshold = inlier_threshold;
+    c.validate();
+}
+
+CorrespondenceEstimator make_learned_estimator(const LearnedEstimatorOptions& options) {
+    options.validate();
+    torch::Device device(torch::kCPU);
+    try {
+        device = torch::Device(options.device);
+    } catch (const c10::Error&) {
+        throw InvalidArgument("LearnedEstimatorOptions.device = '" + options.device +
+                              "': not a device (cpu, cuda:0, ...)");
+    }
+    // LibTorch starts with 1 intra-op thread on these machines (docs/toolchain.md §1).
+    const int threads = options.threads > 0
+                            ? options.threads
+                            : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    at::set_num_threads(threads);
+    models::BackboneConfig fallback;
+    fallback.num_layers = options.num_layers;
+    fallback.num_channels = options.num_channels;
+    fallback.sigma_d = options.sigma_d;
+    fallback.inlier_threshold = options.inlier_threshold;
+    std::shared_ptr<models::Backbone> backbone =
+        load_backbone(options.model, options.weights, fallback);
+    backbone->module().to(device);
+    auto mutex = std::make_shared<std::mutex>();
+    return [backbone, mutex](const Correspondences& c) {
+        std::lock_guard<std::mutex> lock(*mutex);
+        return infer_correspondences(*backbone, c);
+    };
+}
+
+std::vector<std::string> learned_method_names() { return models::backbone_names(); }
+
+}  // namespace gmf::training

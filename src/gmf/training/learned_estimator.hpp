@@ -1,0 +1,44 @@
+// SPDX-License-Identifier: MIT
+// A trained backbone bound to its weights, as an estimator the pipeline can call like RANSAC:
+// `gmf evaluate --model NAME --weights CKPT` and `gmf register --method NAME --weights CKPT`
+// build one with make_learned_estimator and hand it to the pipeline. Torch-free header.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "gmf/core/correspondences.hpp"
+#include "gmf/estimators/registration_result.hpp"
+
+namespace gmf::training {
+
+struct LearnedEstimatorOptions {
+    std::string model;               // backbone name (learned_method_names())
+    std::filesystem::path weights;   // a `gmf train` checkpoint, or a plain state dict
+    // Used only for plain state dicts (a checkpoint brings its own): τ of the solver's inlier
+    // mask and σ_d of β, in metres, and the network size.
+    double inlier_threshold = 0.10;
+    double sigma_d = 0.10;
+    int64_t num_layers = 12;
+    int64_t num_channels = 128;
+    int threads = 0;             // LibTorch intra-op threads; 0 = the hardware's cores
+    std::string device = "cpu";  // a torch::Device string
+    void validate() const;       // throws InvalidArgument naming the field
+};
+
+// One call per correspondence set; returns the backbone's transform, its inlier mask (one flag per
+// correspondence) and valid = false with the reason when its solver found none.
+using CorrespondenceEstimator =
+    std::function<estimators::RegistrationResult(const Correspondences&)>;
+
+// Loads the weights once (IoError/FormatError naming the file, InvalidArgument for an unknown
+// model or a checkpoint of another model) and returns the estimator. Calls are serialised: it
+// may be shared, not run in parallel.
+CorrespondenceEstimator make_learned_estimator(const LearnedEstimatorOptions& options);
+
+// The backbones a learned estimator can be made of, sorted.
+std::vector<std::string> learned_method_names();
+
+}  // namespace gmf::training

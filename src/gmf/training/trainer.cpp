@@ -1,0 +1,435 @@
+// SPDX-License-Identifier: MIT
+#include "gmf/training/trainer.hpp"
+
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <numeric>
+
+#include "gmf/core/error.hpp"
+#include "gmf/core/progress.hpp"
+#include "gmf/core/rng.hpp"
+#include "gmf/data/datasets/fragment_dataset.hpp"
+#include "gmf/evaluation/protocol.hpp"
+#include "gmf/models/backbone.hpp"
+#include "gmf/training/batch.hpp"
+#include "gmf/training/checkpoint.hpp"
+#include "gmf/training/losses.hpp"
+#include "gmf/training/train_transform.hpp"
+#include "gmf/training/validation.hpp"
+
+namespace gmf::training {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr const char* kTrainCheckpointFormat = "gmf-train-checkpoint";
+
+double trainer_seconds_since(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+models::BackboneConfig trainer_backbone_config(const TrainOptions& o) {
+    models::BackboneConfig c;
+    c.num_layers = o.num_layers;
+    c.num_channels = o.num_channels;
+    c.sigma_d = o.sigma_d;
+    c.inlier_threshold = o.inlier_threshold;
+    return c;
+}
+
+std::unique_ptr<torch::optim::Optimizer> trainer_optimizer(const TrainOptions& o,
+                                                           torch::nn::Module& module) {
+    std::vector<torch::Tensor> params;
+    for (const auto& p : module.parameters()) {
+        if (p.requires_grad()) params.push_back(p);  // PointDSC's σ_d is a frozen parameter
+    }
+    if (o.optimizer == "sgd") {
+        return std::make_unique<torch::optim::SGD>(
+            params, torch::optim::SGDOptions(o.learning_rate)
+                        .momentum(o.momentum)
+                        .weight_decay(o.weight_decay));
+    }
+    return std::make_unique<torch::optim::Adam>(
+        params, torch::optim::AdamOptions(o.learning_rate).weight_decay(o.weight_decay));
+}
+
+// The options a resumed run must share with the run it continues.
+void trainer_check_resume(const nlohmann::json& stored, const nlohmann::json& given,
+                          const fs::path& last) {
+    const auto is_free = [](const std::string& k) {
+        return k == "out" || k == "cache_dir" || k == "epochs" || k == "resume" ||
+               k == "progress" || k == "threads";
+    };
+    for (const auto& [key, value] : given.items()) {
+        if (is_free(key)) continue;
+        if (!stored.contains(key) || stored[key] != value) {
+            throw InvalidArgument("--resume: option '" + key + "' is " + value.dump() +
+                                  " here, but the run in " + last.string() + " used " +
+                                  (stored.contains(key) ? stored[key].dump() : "nothing") +
+                                  " (resume with the run's options)");
+        }
+    }
+}
+
+bool trainer_all_finite_grads(torch::nn::Module& module) {
+    for (const auto& p : module.parameters()) {
+        if (p.grad().defined() && !torch::isfinite(p.grad()).all().item<bool>()) return false;
+    }
+    return true;
+}
+
+void trainer_reject_test_scenes(const std::vector<PairSample>& pairs, const char* what) {
+    for (const auto& p : pairs) {
+        if (is_3dmatch_test_scene(p.scene)) {
+            throw InvalidArgument(std::string(what) + " pairs include '" + p.scene +
+                                  "', a 3DMatch test scene: evaluation only, never training or "
+                                  "tuning (spec §6)");
+        }
+    }
+}
+
+// "0.4123" or "1.2e-05": short, readable in a progress note.
+std::string trainer_short(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, std::fabs(v) >= 1e-3 || v == 0 ? "%.4f" : "%.2e", v);
+    return buf;
+}
+
+}  // namespace
+
+TrainOptions TrainOptions::for_model(const std::string& model) {
+    TrainOptions o;
+    o.model = model;
+    o.losses = LossWeights::for_model(model);
+    if (model == "dgr") o.set_optimizer("sgd");
+    return o;
+}
+
+void TrainOptions::set_optimizer(const std::string& name) {
+    optimizer = name;
+    if (name == "sgd") {
+        learning_rate = 0.1;
+        weight_decay = 1e-4;
+        momentum = 0.8;
+    } else {
+        learning_rate = 1e-4;
+        weight_decay = 1e-6;
+    }
+}
+
+void TrainOptions::validate() const {
+    const auto fail = [](const std::string& field, const std::string& value,
+                         const std::string& why) {
+        throw InvalidArgument("TrainOptions." + field + " = " + value + ": " + why);
+    };
+    const auto names = models::backbone_names();
+    if (std::find(names.begin(), names.end(), model) == names.end()) {
+        std::string list;
+        for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+        fail("model", "'" + model + "'", "unknown backbone (known: " + list + ")");
+    }
+    if (out.empty()) fail("out", "''", "a run folder is required");
+    if (epochs < 1) fail("epochs", std::to_string(epochs), "must be >= 1");
+    if (batch_size < 1) fail("batch_size", std::to_string(batch_size), "must be >= 1");
+    if (num_correspondences < 8) {
+        fail("num_correspondences", std::to_string(num_correspondences), "must be >= 8");
+    }
+    if (optimizer != "adam" && optimizer != "sgd") {
+        fail("optimizer", "'" + optimizer + "'", "must be adam or sgd");
+    }
+    if (!std::isfinite(learning_rate) || !(learning_rate > 0)) {
+        fail("learning_rate", std::to_string(learning_rate), "must be finite and > 0");
+    }
+    if (!std::isfinite(weight_decay) || weight_decay < 0) {
+        fail("weight_decay", std::to_string(weight_decay), "must be finite and >= 0");
+    }
+    if (!(momentum >= 0 && momentum < 1)) {
+        fail("momentum", std::to_string(momentum), "must be in [0, 1)");
+    }
+    if (!(lr_decay > 0 && lr_decay <= 1)) {
+        fail("lr_decay", std::to_string(lr_decay), "must be in (0, 1]");
+    }
+    if (threads < 0) fail("threads", std::to_string(threads), "must be >= 0");
+    trainer_backbone_config(*this).validate();
+    losses.validate();
+    augment.validate();
+    fpfh.validate();
+}
+
+nlohmann::json TrainOptions::to_json() const {
+    return {
+        {"model", model},
+        {"dataset", dataset.string()},
+        {"out", out.string()},
+        {"train_split", train_split},
+        {"val_split", val_split},
+        {"benchmark", benchmark},
+        {"max_train_pairs", max_train_pairs},
+        {"max_val_pairs", max_val_pairs},
+        {"cache_dir", cache_dir.string()},
+        {"fpfh",
+         {{"voxel_size", fpfh.voxel_size},
+          {"normal_radius", fpfh.normal_radius},
+          {"normal_max_nn", fpfh.normal_max_nn},
+          {"feature_radius", fpfh.feature_radius},
+          {"feature_max_nn", fpfh.feature_max_nn},
+          {"l2_normalize", fpfh.l2_normalize}}},
+        {"mutual", match.mutual},
+        {"num_layers", num_layers},
+        {"num_channels", num_channels},
+        {"sigma_d", sigma_d},
+        {"inlier_threshold", inlier_threshold},
+        {"epochs", epochs},
+        {"batch_size", batch_size},
+        {"num_correspondences", num_correspondences},
+        {"steps_per_epoch", steps_per_epoch},
+        {"optimizer", optimizer},
+        {"learning_rate", learning_rate},
+        {"weight_decay", weight_decay},
+        {"momentum", momentum},
+        {"lr_decay", lr_decay},
+        {"losses",
+         {{"classification", losses.classification},
+          {"spectral_matching", losses.spectral_matching},
+          {"transformation", losses.transformation},
+          {"regression", losses.regression},
+          {"balanced_classification", losses.balanced_classification}}},
+        {"augment",
+         {{"enabled", augment.enabled},
+          {"max_rotation", augment.max_rotation},
+          {"max_translation", augment.max_translation},
+          {"max_noise", augment.max_noise},
+          {"swap", augment.swap}}},
+        {"val_correspondences", val_correspondences},
+        {"seed", seed},
+        {"threads", threads},
+        {"resume", resume},
+        {"progress", progress},
+    };
+}
+
+TrainResult train(const TrainOptions& options, const EpochCallback& on_epoch) {
+    options.validate();
+    if (options.dataset.empty() || !fs::is_directory(options.dataset)) {
+        throw IoError(options.dataset.string() + ": no such dataset folder");
+    }
+    const fs::path train_root = data::resolve_split(options.dataset, options.train_split);
+    fs::path val_root;
+    if (!options.val_split.empty()) {
+        val_root = data::resolve_split(options.dataset, options.val_split);
+        if (fs::equivalent(train_root, val_root)) {
+            throw InvalidArgument(options.dataset.string() + ": the train and val splits are the "
+                                  "same folder (" + train_root.string() +
+                                  "); give a `gmf synth` root or disable validation");
+        }
+    }
+    PrepareOptions prep;
+    prep.fpfh = options.fpfh;
+    prep.match = options.match;
+    prep.cache_dir = options.cache_dir.empty() ? options.out / "cache" : options.cache_dir;
+    prep.progress = options.progress;
+    const auto load = [&](const fs::path& root, std::size_t max_pairs, const char* what) {
+        data::FragmentDatasetOptions dopt;
+        dopt.benchmark = options.benchmark;
+        dopt.max_pairs = max_pairs;
+        const data::FragmentDataset ds(root, dopt);
+        for (const auto& scene : ds.scenes()) {
+            if (is_3dmatch_test_scene(scene)) {
+                throw InvalidArgument(root.string() + ": " + what + " scene '" + scene +
+                                      "' is a 3DMatch test scene: evaluation only, never "
+                                      "training or tuning (spec §6)");
+            }
+        }
+        return prepare_pairs(ds, prep).pairs;
+    };
+    const std::vector<PairSample> train_pairs = load(train_root, options.max_train_pairs, "train");
+    const std::vector<PairSample> val_pairs =
+        val_root.empty() ? std::vector<PairSample>() : load(val_root, options.max_val_pairs, "val");
+    return train_on(options, train_pairs, val_pairs, on_epoch);
+}
+
+TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>& train_pairs,
+                     const std::vector<PairSample>& val_pairs, const EpochCallback& on_epoch) {
+    options.validate();
+    const auto t_start = std::chrono::steady_clock::now();
+    if (train_pairs.empty()) throw InvalidArgument("train: no training pairs");
+    trainer_reject_test_scenes(train_pairs, "training");
+    trainer_reject_test_scenes(val_pairs, "validation");
+    if (options.threads > 0) at::set_num_threads(options.threads);
+
+    TrainResult result;
+    result.train_pairs = train_pairs.size();
+    result.val_pairs = val_pairs.size();
+    result.last = options.out / "last.pt";
+    result.best = options.out / "best.pt";
+    fs::create_directories(options.out);
+    if (!options.resume && fs::exists(result.last)) {
+        throw InvalidArgument(options.out.string() + ": already holds a run (last.pt); pass "
+                              "--resume to continue it, or choose another --out");
+    }
+
+    const models::BackboneConfig config = trainer_backbone_config(options);
+    torch::manual_seed(options.seed);
+    const auto backbone = models::make_backbone(options.model, config);
+    torch::nn::Module& module = backbone->module();
+    const auto optimizer = trainer_optimizer(options, module);
+    const nlohmann::json options_json = options.to_json();
+
+    double best_rr = -1, best_f1 = -1;
+    if (options.resume) {
+        if (!fs::exists(result.last)) {
+            throw IoError(result.last.string() + ": nothing to resume (no such checkpoint)");
+        }
+        const Checkpoint ck = read_checkpoint(result.last);
+        const std::string src = result.last.string();
+        if (ck.meta.is_null() || ck.meta.value("format", "") != kTrainCheckpointFormat) {
+            throw FormatError(src + ": not a `gmf train` checkpoint");
+        }
+        trainer_check_resume(ck.meta.at("options"), options_json, result.last);
+        models::load_state_dict(module, ck.weights, src);
+        load_optimizer_state(*optimizer, ck.optimizer, src);
+        try {
+            result.start_epoch = ck.meta.at("epoch").get<int>();
+            result.best_epoch = ck.meta.at("best_epoch").get<int>();
+            best_rr = ck.meta.at("best_rr").get<double>();
+            best_f1 = ck.meta.at("best_f1").get<double>();
+            for (const auto& e : ck.meta.at("history")) {
+                result.epochs.push_back(epoch_from_json(e, src));
+            }
+        } catch (const nlohmann::json::exception& e) {
+            throw FormatError(src + ": checkpoint meta: " + e.what());
+        }
+    }
+
+    const std::size_t steps =
+        options.steps_per_epoch
+            ? options.steps_per_epoch
+            : (train_pairs.size() + options.batch_size - 1) / options.batch_size;
+    const int remaining = std::max(0, options.epochs - result.start_epoch);
+    Progress progress("train " + options.model,
+                      static_cast<std::size_t>(remaining) * (steps + val_pairs.size()),
+                      options.progress);
+    ValidationOptions vo;
+    vo.num_correspondences = options.val_correspondences;
+    vo.seed = options.seed;
+    vo.protocol.inlier_threshold_m = options.inlier_threshold;
+
+    for (int epoch = result.start_epoch + 1; epoch <= options.epochs; ++epoch) {
+        EpochRecord rec;
+        rec.epoch = epoch;
+        rec.learning_rate = options.learning_rate * std::pow(options.lr_decay, epoch - 1);
+        for (auto& group : optimizer->param_groups()) group.options().set_lr(rec.learning_rate);
+
+        // One stream per epoch: an epoch's batches do not depend on how the run got there.
+        Rng rng = Rng(options.seed).fork(static_cast<std::uint64_t>(epoch));
+        std::vector<std::size_t> order(train_pairs.size());
+        std::iota(order.begin(), order.end(), 0);
+        for (std::size_t k = order.size(); k > 1; --k) std::swap(order[k - 1], order[rng.index(k)]);
+
+        const auto t_train = std::chrono::steady_clock::now();
+        module.train();
+        double sum[5] = {0, 0, 0, 0, 0};
+        for (std::size_t step = 0; step < steps; ++step) {
+            std::vector<const PairSample*> pairs;
+            for (std::size_t b = 0; b < options.batch_size; ++b) {
+                pairs.push_back(&train_pairs[order[(step * options.batch_size + b) % order.size()]]);
+            }
+            const TrainingBatch batch = make_batch(pairs, options.num_correspondences,
+                                                   options.augment, options.inlier_threshold, rng);
+            const models::BackboneOutput out = backbone->forward(batch.input);
+            const torch::Tensor T = options.losses.transformation > 0
+                                        ? training_transform(*backbone, batch.input, out)
+                                        : torch::Tensor();
+            const LossTerms terms = compute_losses(out, T, batch.input, batch.labels,
+                                                   options.losses, options.model);
+            optimizer->zero_grad();
+            const double total = terms.total.item<double>();
+            bool ok = std::isfinite(total);
+            if (ok) {
+                terms.total.backward();
+                ok = trainer_all_finite_grads(module);
+            }
+            // A degenerate batch (e.g. SVD of a rank-deficient set) must not poison the weights;
+            // the reference skips such steps too.
+            if (ok) {
+                optimizer->step();
+                ++rec.steps;
+                const double parts[5] = {total, terms.classification, terms.spectral_matching,
+                                         terms.transformation, terms.regression};
+                for (int i = 0; i < 5; ++i) sum[i] += parts[i];
+                rec.step_losses.push_back(total);
+            } else {
+                optimizer->zero_grad();
+                ++rec.skipped_steps;
+                rec.step_losses.push_back(std::numeric_limits<double>::quiet_NaN());
+            }
+            progress.tick(1, "epoch " + std::to_string(epoch) + "/" +
+                                 std::to_string(options.epochs) + " loss " +
+                                 trainer_short(rec.steps ? sum[0] / rec.steps : total) + " lr " +
+                                 trainer_short(rec.learning_rate));
+        }
+        if (rec.steps) {
+            const auto mean = [&](int i) { return sum[i] / static_cast<double>(rec.steps); };
+            rec.loss = mean(0);
+            rec.classification = mean(1);
+            rec.spectral_matching = mean(2);
+            rec.transformation = mean(3);
+            rec.regression = mean(4);
+        }
+        rec.train_seconds = trainer_seconds_since(t_train);
+
+        if (!val_pairs.empty()) {
+            const auto t_val = std::chrono::steady_clock::now();
+            const auto pairs = validate_backbone(*backbone, val_pairs, vo, &progress);
+            const evaluation::Summary s = evaluation::summarize(pairs);
+            rec.validated = true;
+            rec.val_pairs = s.pairs;
+            rec.val_invalid = s.invalid;
+            rec.val_rr = s.rr;
+            rec.val_scene_rr = s.scene_rr;
+            rec.val_re_deg = s.re_deg;
+            rec.val_te_m = s.te_m;
+            rec.val_ip = s.ip;
+            rec.val_ir = s.ir;
+            rec.val_f1 = s.f1;
+            rec.val_seconds = trainer_seconds_since(t_val);
+            rec.best = s.rr > best_rr || (s.rr == best_rr && s.f1 > best_f1);
+            if (rec.best) {
+                best_rr = s.rr;
+                best_f1 = s.f1;
+                result.best_epoch = epoch;
+            }
+        }
+        result.epochs.push_back(rec);
+
+        nlohmann::json history = nlohmann::json::array();
+        for (const auto& r : result.epochs) history.push_back(epoch_json(r));
+        const nlohmann::json meta = {{"format", kTrainCheckpointFormat},
+                                     {"version", 1},
+                                     {"model", options.model},
+                                     {"config", backbone_config_json(config)},
+                                     {"epoch", epoch},
+                                     {"best_epoch", result.best_epoch},
+                                     {"best_rr", best_rr},
+                                     {"best_f1", best_f1},
+                                     {"options", options_json},
+                                     {"history", history}};
+        // best.pt before last.pt: a crash in between leaves a last.pt of the previous epoch,
+        // whose resume redoes this epoch and writes best.pt again.
+        if (rec.best) write_checkpoint(result.best, module, nullptr, meta);
+        write_checkpoint(result.last, module, optimizer.get(), meta);
+        write_run_logs(options.out, options_json, result.epochs);
+        if (on_epoch) on_epoch(rec);
+    }
+    progress.finish();
+    result.seconds = trainer_seconds_since(t_start);
+    return result;
+}
+
+}  // namespace gmf::training

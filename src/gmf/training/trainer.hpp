@@ -1,0 +1,95 @@
+// SPDX-License-Identifier: MIT
+// `gmf train` as a library call (issue 3 item 6, spec §5): a backbone chosen by name, trained on
+// the prepared pairs of a dataset's train split with Adam or SGD and an exponential learning-rate
+// decay per epoch, validated every epoch on the val split, with best/last checkpoints
+// (training/checkpoint.hpp), CSV + JSON logs (training/run_log.hpp), a progress bar and
+// seed-determinism: the same options and thread count give the same losses, and a run resumed
+// from last.pt continues exactly as the uninterrupted run. Torch-free header.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "gmf/correspondence/matching.hpp"
+#include "gmf/geometry/fpfh.hpp"
+#include "gmf/training/augment.hpp"
+#include "gmf/training/loss_weights.hpp"
+#include "gmf/training/pair_cache.hpp"
+#include "gmf/training/run_log.hpp"
+
+namespace gmf::training {
+
+struct TrainOptions {
+    std::string model;                  // backbone name (models::backbone_names())
+    std::filesystem::path dataset;      // a `gmf synth` root, or a 3DMatch-layout root
+    std::filesystem::path out;          // run folder: best.pt, last.pt, log.csv, log.json
+    std::string train_split = "train";  // splits of a `gmf synth` root
+    std::string val_split = "val";      // empty: no validation (best.pt is then not written)
+    std::string benchmark = "3DMatch";  // pairs of this benchmark folder (overlap > 30%)
+    std::size_t max_train_pairs = 0;    // 0: all
+    std::size_t max_val_pairs = 0;      // 0: all
+    std::filesystem::path cache_dir;    // correspondence cache; empty: <out>/cache
+    geometry::FPFHOptions fpfh;         // spec §6, as `gmf evaluate`
+    correspondence::MatchOptions match;
+
+    // Network (models::BackboneConfig).
+    int64_t num_layers = 12;
+    int64_t num_channels = 128;
+    double sigma_d = 0.10;           // m (spec §4)
+    double inlier_threshold = 0.10;  // τ, m: labels and solvers (spec §6)
+
+    int epochs = 10;
+    std::size_t batch_size = 16;             // pairs per step (spec §5)
+    std::size_t num_correspondences = 1000;  // per pair (spec §5)
+    std::size_t steps_per_epoch = 0;         // 0: ceil(train pairs / batch_size)
+    std::string optimizer = "adam";          // adam | sgd
+    double learning_rate = 1e-4;             // Adam 1e-4, SGD 0.1 (spec §5)
+    double weight_decay = 1e-6;              // Adam 1e-6, SGD 1e-4
+    double momentum = 0.8;                   // SGD only
+    double lr_decay = 0.99;                  // lr of epoch e = learning_rate · lr_decay^(e−1)
+    LossWeights losses;
+    AugmentOptions augment;
+    std::size_t val_correspondences = 1000;  // per val pair; 0 = all
+    std::uint64_t seed = 0;                  // initial weights, batches, augmentation
+    int threads = 2;                         // LibTorch intra-op threads; 0 = leave as is
+    bool resume = false;                     // continue from <out>/last.pt
+    bool progress = true;                    // a bar on stderr
+
+    // The spec §5 defaults of `model`: Adam for all but DGR (SGD, lr 0.1, momentum 0.8, wd
+    // 1e-4), and LossWeights::for_model.
+    static TrainOptions for_model(const std::string& model);
+    // Optimizer defaults (lr, weight decay) for `optimizer`.
+    void set_optimizer(const std::string& optimizer);
+    void validate() const;  // throws InvalidArgument naming the field (unknown model included)
+    // Every field; `resume` compares all but out, cache_dir, epochs, resume, progress, threads.
+    nlohmann::json to_json() const;
+};
+
+struct TrainResult {
+    std::vector<EpochRecord> epochs;  // the whole run, resumed epochs included
+    int start_epoch = 0;              // epochs already done when this call began
+    int best_epoch = 0;               // 0: none (no validation)
+    std::filesystem::path best, last;
+    std::size_t train_pairs = 0, val_pairs = 0;
+    double seconds = 0.0;             // this call
+};
+
+// Called after each epoch (the CLI prints a line); may be empty.
+using EpochCallback = std::function<void(const EpochRecord&)>;
+
+// Prepares the train and val pairs of options.dataset (cached), then train_on(). Throws
+// IoError naming a missing dataset folder, InvalidArgument for bad options or a 3DMatch test
+// scene in the training data (spec §6).
+TrainResult train(const TrainOptions& options, const EpochCallback& on_epoch = {});
+
+// Training on pairs prepared by the caller (tests; other data sources).
+TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>& train_pairs,
+                     const std::vector<PairSample>& val_pairs,
+                     const EpochCallback& on_epoch = {});
+
+}  // namespace gmf::training

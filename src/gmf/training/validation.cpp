@@ -1,0 +1,57 @@
+// SPDX-License-Identifier: MIT
+#include "gmf/training/validation.hpp"
+
+#include <chrono>
+
+#include "gmf/core/progress.hpp"
+#include "gmf/core/rng.hpp"
+#include "gmf/correspondence/labels.hpp"
+#include "gmf/correspondence/sampling.hpp"
+#include "gmf/training/inference.hpp"
+
+namespace gmf::training {
+
+std::vector<evaluation::PairResult> validate_backbone(models::Backbone& backbone,
+                                                      const std::vector<PairSample>& pairs,
+                                                      const ValidationOptions& options,
+                                                      Progress* progress) {
+    options.protocol.validate();
+    std::vector<evaluation::PairResult> out;
+    const Rng base(options.seed ^ 0x76616c6964ULL);  // its own stream: not the training draws
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+        const PairSample& p = pairs[k];
+        Correspondences c = p.correspondences;
+        if (options.num_correspondences && c.size() > options.num_correspondences) {
+            Rng rng = base.fork(k);
+            c = correspondence::sample_correspondences(c, options.num_correspondences, rng);
+        }
+        evaluation::PairResult r;
+        r.scene = p.scene;
+        r.i = p.i;
+        r.j = p.j;
+        r.T_gt = p.T_gt;
+        r.repeated = p.repeated;
+        r.overlap = p.overlap;
+        const auto labels =
+            correspondence::inlier_labels(c, p.T_gt, options.protocol.inlier_threshold_m);
+        r.num_correspondences = c.size();
+        r.input_inlier_ratio = correspondence::inlier_ratio(labels);
+        const auto t0 = std::chrono::steady_clock::now();
+        const estimators::RegistrationResult est = infer_correspondences(backbone, c);
+        r.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                        .count();
+        r.valid = est.valid;
+        r.reason = est.reason;
+        r.T_tgt_src = est.T_tgt_src;
+        r.inliers = evaluation::inlier_scores(
+            est.inlier_mask.size() == labels.size() ? est.inlier_mask
+                                                    : std::vector<std::uint8_t>(labels.size(), 0),
+            labels);
+        evaluation::score_pair(r, options.protocol);
+        out.push_back(std::move(r));
+        if (progress) progress->tick(1);
+    }
+    return out;
+}
+
+}  // namespace gmf::training

@@ -1,0 +1,33 @@
+// SPDX-License-Identifier: MIT
+// Validation of a backbone on prepared pairs with the test protocol (spec §6): each pair in its
+// own frame (no augmentation), optionally subsampled the same way every epoch, scored by
+// src/gmf/evaluation (RR, RE, TE, IP, IR, F1).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "gmf/evaluation/protocol.hpp"
+#include "gmf/models/backbone.hpp"
+#include "gmf/training/pair_cache.hpp"
+
+namespace gmf {
+class Progress;
+}
+
+namespace gmf::training {
+
+struct ValidationOptions {
+    std::size_t num_correspondences = 1000;  // per pair; 0 = all of them
+    std::uint64_t seed = 0;                   // of the subsets: pair k always gets the same one
+    evaluation::Protocol protocol;            // 3DMatch thresholds by default
+};
+
+// One PairResult per pair (dataset order). `progress`, when given, gets one tick per pair.
+std::vector<evaluation::PairResult> validate_backbone(models::Backbone& backbone,
+                                                      const std::vector<PairSample>& pairs,
+                                                      const ValidationOptions& options,
+                                                      Progress* progress = nullptr);
+
+}  // namespace gmf::training

@@ -1,0 +1,123 @@
+// SPDX-License-Identifier: MIT
+#include "gmf/training/checkpoint.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "gmf/core/error.hpp"
+#include "gmf/models/backbones/pointcn.hpp"
+#include "test_data.hpp"
+
+namespace gmf::training {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+models::BackboneConfig checkpoint_test_config() {
+    models::BackboneConfig c;
+    c.num_layers = 2;
+    c.num_channels = 8;
+    c.inlier_threshold = 0.2;
+    return c;
+}
+
+// One Adam step on a fixed batch, so the optimizer has state worth restoring.
+void checkpoint_test_step(models::Backbone& b, torch::optim::Optimizer& opt) {
+    torch::manual_seed(11);
+    const auto in = models::BackboneInput::from_points(torch::rand({1, 20, 3}),
+                                                       torch::rand({1, 20, 3}));
+    opt.zero_grad();
+    b.forward(in).logits.pow(2).mean().backward();
+    opt.step();
+}
+
+TEST(Checkpoint, RoundTripOfWeightsMetaAndOptimizer) {
+    const fs::path dir = test::scratch_dir();
+    torch::manual_seed(1);
+    auto a = models::make_backbone("pointcn", checkpoint_test_config());
+    torch::optim::Adam opt_a(a->module().parameters(), torch::optim::AdamOptions(1e-2));
+    checkpoint_test_step(*a, opt_a);
+    const nlohmann::json meta = {{"model", "pointcn"}, {"epoch", 3}};
+    write_checkpoint(dir / "ck.pt", a->module(), &opt_a, meta);
+
+    const Checkpoint ck = read_checkpoint(dir / "ck.pt");
+    EXPECT_EQ(ck.meta, meta);
+    EXPECT_FALSE(ck.optimizer.empty());
+    EXPECT_EQ(ck.weights.size(), models::state_dict(a->module()).size());  // "_gmf." keys apart
+
+    torch::manual_seed(2);  // other initial weights
+    auto b = models::make_backbone("pointcn", checkpoint_test_config());
+    models::load_state_dict(b->module(), ck.weights, "ck");
+    torch::optim::Adam opt_b(b->module().parameters(), torch::optim::AdamOptions(1e-2));
+    load_optimizer_state(opt_b, ck.optimizer, "ck");
+    // The next step is the same on both: the moments came back too.
+    checkpoint_test_step(*a, opt_a);
+    checkpoint_test_step(*b, opt_b);
+    const auto pa = a->module().parameters(), pb = b->module().parameters();
+    for (size_t i = 0; i < pa.size(); ++i) EXPECT_TRUE(torch::equal(pa[i], pb[i])) << i;
+}
+
+TEST(Checkpoint, WritesAreAtomic) {
+    const fs::path dir = test::scratch_dir();
+    auto m = models::make_backbone("pointcn", checkpoint_test_config());
+    write_checkpoint(dir / "last.pt", m->module(), nullptr, {{"epoch", 1}});
+    write_checkpoint(dir / "last.pt", m->module(), nullptr, {{"epoch", 2}});  // replaces
+    EXPECT_EQ(read_checkpoint(dir / "last.pt").meta["epoch"], 2);
+    // A write that cannot be renamed into place (a folder is there) fails, names the path and
+    // leaves neither a temp file nor a change behind.
+    fs::create_directories(dir / "taken.pt" / "x");
+    try {
+        write_checkpoint(dir / "taken.pt", m->module(), nullptr, {{"epoch", 3}});
+        FAIL() << "no error";
+    } catch (const IoError& e) {
+        EXPECT_THAT(e.what(), HasSubstr("taken.pt"));
+    }
+    EXPECT_TRUE(fs::is_directory(dir / "taken.pt" / "x"));
+    std::vector<std::string> names;
+    for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+    EXPECT_THAT(names, ::testing::UnorderedElementsAre("last.pt", "taken.pt"));
+}
+
+TEST(Checkpoint, LoadBackboneChecksTheModelAndTheFile) {
+    const fs::path dir = test::scratch_dir();
+    auto m = models::make_backbone("pointcn", checkpoint_test_config());
+    write_checkpoint(dir / "ck.pt", m->module(), nullptr,
+                     {{"model", "pointcn"}, {"config", backbone_config_json(checkpoint_test_config())}});
+    // The checkpoint's own config (2 layers, 8 channels) wins over the default fallback.
+    auto loaded = load_backbone("pointcn", dir / "ck.pt");
+    auto* cn = dynamic_cast<models::PointCNImpl*>(loaded.get());
+    ASSERT_NE(cn, nullptr);
+    EXPECT_EQ(cn->pointcn.size(), 2u);
+    EXPECT_EQ(cn->options.solver().inlier_threshold, 0.2);
+    EXPECT_FALSE(loaded->module().is_training());
+    EXPECT_TRUE(torch::equal(cn->layer0->weight,
+                             dynamic_cast<models::PointCNImpl*>(m.get())->layer0->weight));
+
+    // A plain state dict (e.g. converted from Python) loads into the fallback config.
+    models::save_state_dict(m->module(), dir / "plain.pt");
+    EXPECT_NO_THROW(load_backbone("pointcn", dir / "plain.pt", checkpoint_test_config()));
+    EXPECT_THROW(load_backbone("pointcn", dir / "plain.pt"), FormatError);  // 12 layers expected
+
+    try {
+        load_backbone("pointdsc", dir / "ck.pt");
+        FAIL() << "no error";
+    } catch (const InvalidArgument& e) {
+        EXPECT_THAT(e.what(), HasSubstr("a checkpoint of 'pointcn', not of 'pointdsc'"));
+    }
+    try {
+        load_backbone("pointcn", dir / "missing.pt");
+        FAIL() << "no error";
+    } catch (const IoError& e) {
+        EXPECT_THAT(e.what(), HasSubstr("missing.pt"));
+    }
+    try {
+        load_backbone("nope", dir / "ck.pt");
+        FAIL() << "no error";
+    } catch (const InvalidArgument& e) {
+        EXPECT_THAT(e.what(), HasSubstr("unknown backbone 'nope'"));
+    }
+}
+
+}  // namespace
+}  // namespace gmf::training

@@ -1,0 +1,220 @@
+// SPDX-License-Identifier: MIT
+// The trainer on small prepared pairs: learning, seed-determinism, resume, logs, bad input.
+#include "gmf/training/trainer.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "gmf/core/error.hpp"
+#include "gmf/training/checkpoint.hpp"
+#include "test_data.hpp"
+#include "training_fixtures.hpp"
+
+namespace gmf::training {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+double trainer_test_mean(const std::vector<double>& v) {
+    double s = 0;
+    for (double x : v) s += x;
+    return s / static_cast<double>(v.size());
+}
+
+std::string trainer_test_read(const fs::path& p) {
+    std::ifstream in(p);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+TEST(Trainer, AFewStepsReduceTheLossOfEveryBackbone) {
+    const auto train = fixtures::synthetic_pairs(8, 96, 0.35, 1);
+    const auto val = fixtures::synthetic_pairs(2, 96, 0.35, 2);
+    for (const char* model : {"pointcn", "pointdsc", "3dregnet"}) {
+        const fs::path dir = test::scratch_dir() / model;
+        TrainOptions o = fixtures::tiny_options(model, dir);
+        o.epochs = 4;
+        const TrainResult r = train_on(o, train, val);
+        ASSERT_EQ(r.epochs.size(), 4u) << model;
+        EXPECT_EQ(r.epochs.front().skipped_steps, 0u) << model;
+        EXPECT_LT(r.epochs.back().loss, 0.8 * r.epochs.front().loss) << model;
+        EXPECT_TRUE(r.epochs.back().validated);
+        EXPECT_EQ(r.epochs.back().val_pairs, 2u);
+        // The learning rate decays by lr_decay per epoch.
+        EXPECT_DOUBLE_EQ(r.epochs[2].learning_rate, o.learning_rate * 0.99 * 0.99);
+    }
+}
+
+TEST(Trainer, SameSeedSameLossesAndWeights) {
+    const auto train = fixtures::synthetic_pairs(6, 80, 0.3, 3);
+    const fs::path dir = test::scratch_dir();
+    TrainOptions o = fixtures::tiny_options("pointdsc", dir / "a");
+    const TrainResult a = train_on(o, train, {});
+    o.out = dir / "b";
+    const TrainResult b = train_on(o, train, {});
+    o.out = dir / "c";
+    o.seed = 1;
+    const TrainResult c = train_on(o, train, {});
+    ASSERT_EQ(a.epochs.size(), b.epochs.size());
+    for (size_t e = 0; e < a.epochs.size(); ++e) {
+        EXPECT_EQ(a.epochs[e].step_losses, b.epochs[e].step_losses) << "epoch " << e + 1;
+    }
+    EXPECT_NE(a.epochs[0].step_losses, c.epochs[0].step_losses);
+    const auto wa = read_checkpoint(a.last).weights, wb = read_checkpoint(b.last).weights;
+    ASSERT_EQ(wa.size(), wb.size());
+    for (size_t i = 0; i < wa.size(); ++i) EXPECT_TRUE(torch::equal(wa[i].second, wb[i].second));
+    EXPECT_FALSE(fs::exists(a.best));  // no validation split: no best.pt
+}
+
+TEST(Trainer, ResumeContinuesExactlyAsTheUninterruptedRun) {
+    const auto train = fixtures::synthetic_pairs(6, 80, 0.3, 4);
+    const auto val = fixtures::synthetic_pairs(2, 80, 0.3, 5);
+    const fs::path dir = test::scratch_dir();
+    TrainOptions o = fixtures::tiny_options("pointcn", dir / "straight");
+    o.epochs = 3;
+    const TrainResult straight = train_on(o, train, val);
+
+    o.out = dir / "resumed";
+    o.epochs = 2;
+    train_on(o, train, val);
+    o.epochs = 3;
+    EXPECT_THROW(train_on(o, train, val), InvalidArgument);  // the folder holds a run
+    o.resume = true;
+    const TrainResult resumed = train_on(o, train, val);
+    EXPECT_EQ(resumed.start_epoch, 2);
+    ASSERT_EQ(resumed.epochs.size(), 3u);
+    EXPECT_EQ(resumed.epochs[2].step_losses, straight.epochs[2].step_losses);
+    EXPECT_EQ(resumed.epochs[2].val_rr, straight.epochs[2].val_rr);
+    EXPECT_EQ(resumed.epochs[2].val_f1, straight.epochs[2].val_f1);
+    const auto ws = read_checkpoint(straight.last).weights;
+    const auto wr = read_checkpoint(resumed.last).weights;
+    for (size_t i = 0; i < ws.size(); ++i) EXPECT_TRUE(torch::equal(ws[i].second, wr[i].second));
+    EXPECT_EQ(resumed.best_epoch, straight.best_epoch);
+    // The logs hold the whole run, resumed epochs included.
+    const std::string csv = trainer_test_read(dir / "resumed" / "log.csv");
+    EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 4);  // header + 3 epochs
+    const auto log = nlohmann::json::parse(trainer_test_read(dir / "resumed" / "log.json"));
+    EXPECT_EQ(log["epochs"].size(), 3u);
+
+    // Other run-defining options are refused, naming the option.
+    o.batch_size = 2;
+    o.epochs = 4;
+    try {
+        train_on(o, train, val);
+        FAIL() << "no error";
+    } catch (const InvalidArgument& e) {
+        EXPECT_THAT(e.what(), HasSubstr("'batch_size'"));
+    }
+    o.out = dir / "empty";
+    EXPECT_THROW(train_on(o, train, val), IoError);  // nothing to resume
+}
+
+TEST(Trainer, WritesCheckpointsAndLogs) {
+    const auto train = fixtures::synthetic_pairs(4, 64, 0.4, 6);
+    const auto val = fixtures::synthetic_pairs(2, 64, 0.4, 7);
+    const fs::path dir = test::scratch_dir();
+    TrainOptions o = fixtures::tiny_options("pointcn", dir);
+    int calls = 0;
+    const TrainResult r = train_on(o, train, val, [&calls](const EpochRecord&) { ++calls; });
+    EXPECT_EQ(calls, 2);
+    ASSERT_TRUE(fs::exists(r.last));
+    ASSERT_TRUE(fs::exists(r.best));
+    const Checkpoint last = read_checkpoint(r.last);
+    EXPECT_EQ(last.meta["model"], "pointcn");
+    EXPECT_EQ(last.meta["epoch"], 2);
+    EXPECT_FALSE(last.optimizer.empty());
+    const Checkpoint best = read_checkpoint(r.best);
+    EXPECT_EQ(best.meta["epoch"], r.best_epoch);
+    EXPECT_TRUE(best.optimizer.empty());
+
+    const std::string csv = trainer_test_read(dir / "log.csv");
+    EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 3);  // header + 2 epochs
+    EXPECT_THAT(csv, HasSubstr("epoch,learning_rate,loss,classification"));
+    const auto log = nlohmann::json::parse(trainer_test_read(dir / "log.json"));
+    EXPECT_EQ(log["options"]["model"], "pointcn");
+    EXPECT_EQ(log["epochs"][1]["step_losses"].size(), 3u);
+    // pointcn trains with BCE only: the other terms are not computed.
+    EXPECT_TRUE(std::isnan(r.epochs[0].spectral_matching));
+    EXPECT_FALSE(std::isnan(r.epochs[0].classification));
+    for (const auto& e : fs::directory_iterator(dir)) {
+        EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
+    }
+}
+
+TEST(Trainer, LossWeightsSelectTheTrainedTerms) {
+    const auto train = fixtures::synthetic_pairs(4, 64, 0.4, 8);
+    const fs::path dir = test::scratch_dir();
+    TrainOptions o = fixtures::tiny_options("pointdsc", dir / "sm_t");
+    o.epochs = 1;
+    o.steps_per_epoch = 1;
+    o.losses.transformation = 1.0;  // BCE + SM + T
+    const EpochRecord all = train_on(o, train, {}).epochs[0];
+    EXPECT_FALSE(std::isnan(all.classification));
+    EXPECT_FALSE(std::isnan(all.spectral_matching));
+    EXPECT_FALSE(std::isnan(all.transformation));
+    EXPECT_NEAR(all.loss, all.classification + all.spectral_matching + all.transformation, 1e-9);
+    o.out = dir / "bce";
+    o.losses.spectral_matching = 0;
+    o.losses.transformation = 0;  // BCE only
+    const EpochRecord bce = train_on(o, train, {}).epochs[0];
+    EXPECT_TRUE(std::isnan(bce.spectral_matching));
+    EXPECT_TRUE(std::isnan(bce.transformation));
+    EXPECT_DOUBLE_EQ(bce.loss, bce.classification);
+}
+
+TEST(Trainer, BadInputGivesClearErrors) {
+    const fs::path dir = test::scratch_dir();
+    TrainOptions o = fixtures::tiny_options("pointcn", dir / "run");
+    o.dataset = dir / "no-such-dataset";
+    try {
+        train(o);
+        FAIL() << "no error";
+    } catch (const IoError& e) {
+        EXPECT_THAT(e.what(), HasSubstr("no-such-dataset"));
+    }
+    o.model = "pointnet";
+    try {
+        train(o);
+        FAIL() << "no error";
+    } catch (const InvalidArgument& e) {
+        EXPECT_THAT(e.what(), HasSubstr("unknown backbone (known: 3dregnet, pointcn, pointdsc"));
+    }
+    o = fixtures::tiny_options("pointcn", dir / "run2");
+    auto pairs = fixtures::synthetic_pairs(2, 32, 0.5, 9);
+    pairs[1].scene = "7-scenes-redkitchen";
+    try {
+        train_on(o, pairs, {});
+        FAIL() << "no error";
+    } catch (const InvalidArgument& e) {
+        EXPECT_THAT(e.what(), HasSubstr("7-scenes-redkitchen"));
+        EXPECT_THAT(e.what(), HasSubstr("test scene"));
+    }
+    EXPECT_THROW(train_on(o, {}, {}), InvalidArgument);
+    o.optimizer = "lbfgs";
+    EXPECT_THROW(o.validate(), InvalidArgument);
+}
+
+TEST(Trainer, ModelDefaultsFollowTheSpec) {
+    const TrainOptions dsc = TrainOptions::for_model("pointdsc");
+    EXPECT_EQ(dsc.optimizer, "adam");
+    EXPECT_EQ(dsc.learning_rate, 1e-4);
+    EXPECT_EQ(dsc.weight_decay, 1e-6);
+    EXPECT_EQ(dsc.lr_decay, 0.99);
+    EXPECT_EQ(dsc.batch_size, 16u);
+    EXPECT_EQ(dsc.num_correspondences, 1000u);
+    TrainOptions sgd;
+    sgd.set_optimizer("sgd");
+    EXPECT_EQ(sgd.learning_rate, 0.1);
+    EXPECT_EQ(sgd.momentum, 0.8);
+    EXPECT_EQ(sgd.weight_decay, 1e-4);
+}
+
+}  // namespace
+}  // namespace gmf::training
