@@ -33,9 +33,9 @@ std::filesystem::path pair_dir() {
 
 // Loaded once; every stage's input is precomputed so that each benchmark times one stage only.
 struct Inputs {
-    PointCloud src_raw, tgt_raw;          // cloud_bin_6 (source), cloud_bin_0 (target)
-    PointCloud src_voxel, tgt_voxel;      // after voxel_down_sample
-    geometry::Keypoints src_kp, tgt_kp;   // with normals and FPFH
+    PointCloud src_raw, tgt_raw;         // cloud_bin_6 (source), cloud_bin_0 (target)
+    PointCloud src_voxel, tgt_voxel;     // after voxel_down_sample
+    geometry::Keypoints src_kp, tgt_kp;  // with normals and FPFH
     Correspondences matches;
 };
 
@@ -97,6 +97,30 @@ void BM_FPFH(benchmark::State& state) {
     }
 }
 
+// The same two stages through Open3D's C++ API (what gmf wrapped before): separates what our
+// own code gains from what the Python layer costs.
+void BM_NormalsOpen3dCpp(benchmark::State& state) {
+    const Inputs& in = inputs();
+    const geometry::NormalOptions n = normal_options();
+    PointCloud a = in.src_voxel, b = in.tgt_voxel;
+    for (auto _ : state) {
+        geometry::detail::estimate_normals_open3d(a, n);
+        geometry::detail::estimate_normals_open3d(b, n);
+        benchmark::DoNotOptimize(a.normals.data());
+        benchmark::DoNotOptimize(b.normals.data());
+    }
+}
+
+void BM_FPFHOpen3dCpp(benchmark::State& state) {
+    const Inputs& in = inputs();
+    for (auto _ : state) {
+        geometry::Descriptors a = geometry::detail::compute_fpfh_open3d(in.src_kp.cloud);
+        geometry::Descriptors b = geometry::detail::compute_fpfh_open3d(in.tgt_kp.cloud);
+        benchmark::DoNotOptimize(a.data());
+        benchmark::DoNotOptimize(b.data());
+    }
+}
+
 // voxel + normals + FPFH for both clouds, as the pipeline calls it (fpfh_keypoints).
 void BM_Features(benchmark::State& state) {
     const Inputs& in = inputs();
@@ -145,6 +169,8 @@ void BM_Ransac50k(benchmark::State& state) {
 BENCHMARK(BM_Voxel)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Normals)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_FPFH)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_NormalsOpen3dCpp)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_FPFHOpen3dCpp)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Features)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Match)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_FeaturesAndMatch)->Unit(benchmark::kMillisecond)->UseRealTime();

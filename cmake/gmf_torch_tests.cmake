@@ -7,6 +7,12 @@ file(GLOB_RECURSE GMF_TORCH_TEST_SOURCES CONFIGURE_DEPENDS
      ${PROJECT_SOURCE_DIR}/tests/training/*_test.cpp
      ${PROJECT_SOURCE_DIR}/tests/*_torch_test.cpp)
 list(REMOVE_DUPLICATES GMF_TORCH_TEST_SOURCES)
+# A local build may leave out sources another change has broken, e.g. -DGMF_TORCH_TESTS_EXCLUDE=
+# "tests/training/" (a regex on the path); empty (the default) builds them all.
+set(GMF_TORCH_TESTS_EXCLUDE "" CACHE STRING "Regex of torch test sources to leave out")
+if(GMF_TORCH_TESTS_EXCLUDE)
+  list(FILTER GMF_TORCH_TEST_SOURCES EXCLUDE REGEX "${GMF_TORCH_TESTS_EXCLUDE}")
+endif()
 
 add_executable(gmf_torch_tests ${GMF_TORCH_TEST_SOURCES} ${PROJECT_SOURCE_DIR}/tests/test_data.cpp)
 target_include_directories(gmf_torch_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)

@@ -33,8 +33,8 @@ std::vector<Estimator> estimators() {
 
 // A failure that is reported, not a transform: valid false, a reason naming `expect`, the
 // identity, a mask of the input's length without inliers.
-void expect_refused(const RegistrationResult& r, const Correspondences& c, const std::string& expect,
-                    const std::string& context) {
+void expect_refused(const RegistrationResult& r, const Correspondences& c,
+                    const std::string& expect, const std::string& context) {
     EXPECT_FALSE(r.valid) << context;
     EXPECT_NE(r.reason.find(expect), std::string::npos)
         << context << ": reason \"" << r.reason << "\" lacks \"" << expect << "\"";

@@ -8,8 +8,8 @@
 
 #include "estimators/test_scene.hpp"
 #include "gmf/core/error.hpp"
-#include "gmf/io/correspondence_file.hpp"
 #include "gmf/correspondence/labels.hpp"
+#include "gmf/io/correspondence_file.hpp"
 
 namespace gmf::estimators {
 namespace {

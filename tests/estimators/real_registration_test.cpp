@@ -109,10 +109,10 @@ TEST(RealRegistration, RansacOnMacCorrespondences) {
     const double te = test::translation_error_m(r.T_tgt_src, T_gt);
     std::size_t tp = 0;
     for (std::size_t i = 0; i < c.size(); ++i) tp += r.inlier_mask[i] && labels[i];
-    std::cout << "[ MAC 24-59 ] 5678 correspondences, 3.7% inliers: RANSAC RE " << re
-              << " deg, TE " << te * 100 << " cm, " << r.num_inliers << " inliers (" << tp
-              << " true), " << r.iterations << " iterations, " << ms << " ms, "
-              << omp_get_max_threads() << " threads\n";
+    std::cout << "[ MAC 24-59 ] 5678 correspondences, 3.7% inliers: RANSAC RE " << re << " deg, TE "
+              << te * 100 << " cm, " << r.num_inliers << " inliers (" << tp << " true), "
+              << r.iterations << " iterations, " << ms << " ms, " << omp_get_max_threads()
+              << " threads\n";
     EXPECT_LT(re, 15.0);
     EXPECT_LT(te, 0.30);
     // Most of what RANSAC calls an inlier is one (precision), and it finds most true ones.

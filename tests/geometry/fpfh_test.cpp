@@ -2,6 +2,7 @@
 #include "gmf/geometry/fpfh.hpp"
 
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -10,6 +11,8 @@
 #include "gmf/core/error.hpp"
 #include "gmf/geometry/normals.hpp"
 #include "gmf/geometry/voxel.hpp"
+#include "gmf/io/ply.hpp"
+#include "test_data.hpp"
 
 namespace gmf::geometry {
 namespace {
@@ -74,9 +77,9 @@ TEST(FPFH, InvariantToRigidMotion) {
     // The normals agree to round-off (~1e-11), but the descriptor is a histogram: a pair feature
     // that lies within round-off of a bin edge can land in the neighbouring bin after the motion.
     // One such move shifts 100 / n_neighbours (~1.3 of a raw row norm of ~350) between two bins
-    // of that point's SPFH, and spreads less to its neighbours' FPFH. Measured here: 111 of 8438
-    // rows differ by more than 1e-4, the worst by 0.008 (the 1.3 move). So: almost every row is
-    // equal, and none moves by more than a few such steps.
+    // of that point's SPFH, and spreads less to its neighbours' FPFH. Measured here: 75 of 8438
+    // rows differ by more than 1e-4, the worst by 0.0065 (one such move). So: almost every row
+    // is equal, and none moves by more than a few such steps.
     std::size_t equal = 0;
     float worst = 0.0f;
     for (Eigen::Index i = 0; i < fa.rows(); ++i) {
@@ -90,6 +93,62 @@ TEST(FPFH, InvariantToRigidMotion) {
     EXPECT_GT((fa.row(0) - fa.row(fa.rows() / 2)).norm(), 1e-2f);
 }
 
+float worst_row_difference(const Descriptors& a, const Descriptors& b) {
+    return a.rows() == 0 ? 0.0f : (a - b).cwiseAbs().maxCoeff();
+}
+
+TEST(FPFH, MatchesOpen3dOnARealFragmentForAnyThreadCount) {
+    const auto path = test::real_data(
+        "3dmatch_fragments_redkitchen/geotransformer_demo_pair_0_6/cloud_bin_0.ply");
+    GMF_REQUIRE_DATA(path);
+    PointCloud cloud = voxel_down_sample(io::read_ply(path), 0.05);
+    estimate_normals(cloud);
+    // Given the same normals, our FPFH is Open3D's: same neighbourhoods, same angle expressions,
+    // same bins; only the summation order of the weighted mean may differ (float output).
+    const Descriptors ours = compute_fpfh(cloud), ref = detail::compute_fpfh_open3d(cloud);
+    ASSERT_EQ(ours.rows(), ref.rows());
+    EXPECT_LT(worst_row_difference(ours, ref), 1e-6f);
+    FPFHOptions raw;
+    raw.l2_normalize = false;
+    EXPECT_LT(
+        worst_row_difference(compute_fpfh(cloud, raw), detail::compute_fpfh_open3d(cloud, raw)),
+        1e-4f);  // raw rows have norm ~350
+    const int saved = omp_get_max_threads();
+    omp_set_num_threads(1);
+    const Descriptors one = compute_fpfh(cloud);
+    omp_set_num_threads(std::max(2, saved));
+    const Descriptors many = compute_fpfh(cloud);
+    omp_set_num_threads(saved);
+    EXPECT_EQ(worst_row_difference(one, many), 0.0f);
+    EXPECT_EQ(worst_row_difference(one, ours), 0.0f);
+}
+
+TEST(FPFH, SameResultWhenNeighbourListsAreNotKept) {
+    // Past its memory bound compute_fpfh searches the neighbourhoods again in the second pass
+    // instead of keeping them; a bound of 0 forces that path.
+    PointCloud cloud = voxel_down_sample(test::make_scene(27, 30000, 0.002), 0.05);
+    estimate_normals(cloud);
+    FPFHOptions raw;
+    raw.l2_normalize = false;
+    const Descriptors kept = compute_fpfh(cloud, raw);
+    const Descriptors searched = detail::compute_fpfh(cloud, raw, 0);
+    ASSERT_EQ(kept.rows(), searched.rows());
+    EXPECT_EQ(worst_row_difference(kept, searched), 0.0f);
+    EXPECT_GT(kept.row(0).norm(), 100.0f);
+    // The default bound keeps ~100 MB of lists: 2^23 entries, so a 5 cm fragment is far inside it.
+    EXPECT_LT(cloud.size() * std::size_t(raw.feature_max_nn), std::size_t(1) << 23);
+}
+
+TEST(FPFH, IsolatedPointsGetZeroRows) {
+    PointCloud c;
+    c.points = {{0, 0, 0}, {5, 0, 0}, {5.1, 0, 0}, {5, 0.1, 0}};
+    c.normals.assign(4, Eigen::Vector3d(0, 0, 1));
+    const Descriptors f = compute_fpfh(c);
+    EXPECT_EQ(f.row(0).norm(), 0.0f);  // nothing within 0.25 m
+    for (int i = 1; i < 4; ++i) EXPECT_NEAR(f.row(i).norm(), 1.0f, 1e-6f);
+    EXPECT_EQ(worst_row_difference(f, detail::compute_fpfh_open3d(c)), 0.0f);
+}
+
 TEST(FPFH, BadInput) {
     PointCloud empty;
     EXPECT_THROW(fpfh_keypoints(empty), InvalidArgument);
@@ -100,8 +159,12 @@ TEST(FPFH, BadInput) {
     PointCloud two;
     two.points = {{0, 0, 0}, {1, 0, 0}};
     EXPECT_THROW(fpfh_keypoints(two), InvalidArgument);
-    // compute_fpfh needs normals.
+    // compute_fpfh needs normals, finite ones.
     EXPECT_THROW(compute_fpfh(test::make_scene(25, 100)), InvalidArgument);
+    PointCloud bad_normal = test::make_scene(25, 100);
+    bad_normal.normals.assign(bad_normal.size(), Eigen::Vector3d(0, 0, 1));
+    bad_normal.normals[7].x() = std::nan("");
+    EXPECT_THROW(compute_fpfh(bad_normal), InvalidArgument);
     FPFHOptions o;
     o.feature_radius = -1;
     EXPECT_THROW(o.validate(), InvalidArgument);

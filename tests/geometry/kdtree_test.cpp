@@ -75,6 +75,44 @@ TEST(KDTree3, RadiusMatchesBruteForce) {
     }
 }
 
+TEST(KDTree3, HybridIsTheNearestWithinTheRadius) {
+    const auto pts = random_points(6, 3000);
+    const KDTree3 tree(pts);
+    Rng rng(7);
+    std::vector<std::uint32_t> idx(500, 7);  // stale content and capacity must not leak through
+    std::vector<double> d2;
+    std::size_t full = 0, partial = 0;
+    for (int trial = 0; trial < 60; ++trial) {
+        const Eigen::Vector3d q(rng.uniform(-1.1, 1.1), rng.uniform(-1.1, 1.1),
+                                rng.uniform(-1.1, 1.1));
+        const double r = rng.uniform(0.05, 0.3);
+        const int max_nn = 1 + int(rng.index(40));
+        const std::size_t found = tree.hybrid(q, r, max_nn, &idx, &d2);
+        // Expected: the brute-force nearest, cut at max_nn and at distance < r.
+        std::vector<std::int64_t> expect = brute_knn(pts, q, std::size_t(max_nn));
+        while (!expect.empty() && !((pts[std::size_t(expect.back())] - q).norm() < r)) {
+            expect.pop_back();
+        }
+        ASSERT_EQ(found, expect.size());
+        ASSERT_EQ(idx.size(), found);
+        ASSERT_EQ(d2.size(), found);
+        for (std::size_t i = 0; i < found; ++i) {
+            EXPECT_EQ(std::int64_t(idx[i]), expect[i]);
+            EXPECT_NEAR(d2[i], (pts[idx[i]] - q).squaredNorm(), 1e-15);
+        }
+        (found == std::size_t(max_nn) ? full : partial) += 1;
+    }
+    // Both limits were exercised: some queries hit max_nn, others ran out of radius.
+    EXPECT_GT(full, 5u);
+    EXPECT_GT(partial, 5u);
+    EXPECT_THROW(tree.hybrid({0, 0, 0}, 0.1, 0, &idx, &d2), InvalidArgument);
+    EXPECT_THROW(tree.hybrid({0, 0, 0}, -0.1, 3, &idx, &d2), InvalidArgument);
+    EXPECT_THROW(tree.hybrid({0, 0, 0}, std::nan(""), 3, &idx, &d2), InvalidArgument);
+    const std::vector<Eigen::Vector3d> none;
+    EXPECT_EQ(KDTree3(none).hybrid({0, 0, 0}, 1.0, 5, &idx, &d2), 0u);
+    EXPECT_TRUE(idx.empty());
+}
+
 TEST(KDTree3, KLargerThanSizeAndEmptyTree) {
     const std::vector<Eigen::Vector3d> three = {{0, 0, 0}, {1, 0, 0}, {0, 2, 0}};
     const KDTree3 tree(three);

@@ -2,11 +2,16 @@
 #include "gmf/geometry/normals.hpp"
 
 #include <gtest/gtest.h>
+#include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "estimators/test_scene.hpp"
 #include "gmf/core/error.hpp"
+#include "gmf/geometry/voxel.hpp"
+#include "gmf/io/ply.hpp"
+#include "test_data.hpp"
 
 namespace gmf::geometry {
 namespace {
@@ -87,6 +92,49 @@ TEST(EstimateNormals, BadInput) {
     o = {};
     o.orient_towards.x() = std::nan("");
     EXPECT_THROW(estimate_normals(c, o), InvalidArgument);
+}
+
+TEST(EstimateNormals, FewNeighboursGetTheFallback) {
+    // An isolated point and a pair: fewer than 3 points span no plane.
+    PointCloud c;
+    c.points = {{0, 0, 5}, {3, 0, 5}, {3.01, 0, 5}};
+    NormalOptions o;
+    o.orient_towards = {0, 0, 10};
+    estimate_normals(c, o);
+    for (const auto& n : c.normals) EXPECT_EQ(n, Eigen::Vector3d(0, 0, 1));
+    o.orient_towards = {0, 0, 0};  // below: the fallback is flipped like any normal
+    estimate_normals(c, o);
+    for (const auto& n : c.normals) EXPECT_EQ(n, Eigen::Vector3d(0, 0, -1));
+}
+
+TEST(EstimateNormals, MatchesOpen3dOnARealFragmentForAnyThreadCount) {
+    const auto path = test::real_data(
+        "3dmatch_fragments_redkitchen/geotransformer_demo_pair_0_6/cloud_bin_0.ply");
+    GMF_REQUIRE_DATA(path);
+    const PointCloud cloud = voxel_down_sample(io::read_ply(path), 0.05);
+    ASSERT_GT(cloud.size(), 4000u);
+    PointCloud ours = cloud, ref = cloud;
+    estimate_normals(ours);
+    detail::estimate_normals_open3d(ref);
+    // Same neighbourhoods, same orientation; the two eigen-solvers agree to ~2e-8 rad.
+    double worst = 0.0;
+    for (std::size_t i = 0; i < cloud.size(); ++i) {
+        const double dot = ours.normals[i].dot(ref.normals[i]);
+        ASSERT_GT(dot, 0.0) << "normal " << i << " has the other sign";
+        worst = std::max(worst, std::acos(std::min(1.0, dot)));
+    }
+    EXPECT_LT(worst, 1e-6);
+    // The result is a function of the points only, not of the thread count.
+    const int saved = omp_get_max_threads();
+    omp_set_num_threads(1);
+    PointCloud one = cloud;
+    estimate_normals(one);
+    omp_set_num_threads(std::max(2, saved));
+    PointCloud many = cloud;
+    estimate_normals(many);
+    omp_set_num_threads(saved);
+    EXPECT_EQ(one.normals, many.normals);
+    EXPECT_EQ(one.normals, ours.normals);
 }
 
 }  // namespace

@@ -85,11 +85,9 @@ RegistrationResult icp_refine(const PointCloud& src, const PointCloud& tgt,
     const reg::RegistrationResult r =
         options.point_to_plane
             ? reg::RegistrationICP(o3d_src, o3d_tgt, options.max_correspondence_distance, init,
-                                   reg::TransformationEstimationPointToPlane(),
-                                   criteria)
+                                   reg::TransformationEstimationPointToPlane(), criteria)
             : reg::RegistrationICP(o3d_src, o3d_tgt, options.max_correspondence_distance, init,
-                                   reg::TransformationEstimationPointToPoint(false),
-                                   criteria);
+                                   reg::TransformationEstimationPointToPoint(false), criteria);
     RegistrationResult result;
     result.T_tgt_src = r.transformation_;
     result.num_inliers = r.correspondence_set_.size();

@@ -5,6 +5,7 @@
 #include <open3d/geometry/PointCloud.h>
 #include <open3d/pipelines/registration/Feature.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -45,7 +46,8 @@ void check_cloud(const PointCloud& cloud, const char* what) {
 // compute_fpfh's extra requirement: normals, all finite (a NaN angle has no bin).
 void check_normals(const PointCloud& cloud, const char* what) {
     if (!cloud.has_normals()) {
-        throw InvalidArgument(std::string(what) + ": the cloud has no normals (call estimate_normals)");
+        throw InvalidArgument(std::string(what) +
+                              ": the cloud has no normals (call estimate_normals)");
     }
     for (std::size_t i = 0; i < cloud.size(); ++i) {
         if (!cloud.normals[i].allFinite()) {
@@ -67,6 +69,16 @@ int clamp_bin(double x) {
     return b < 0 ? 0 : (b >= kBins ? kBins - 1 : b);
 }
 
+// Open3D puts the frame at the second point iff acos(c1) > acos(c2), c = |cos| of the angle
+// between normal and line. acos is decreasing, so that is c1 < c2, except that when c1 and c2
+// are a few ulps apart both acos round to the same double and Open3D keeps the first point. Such
+// near-ties are common (neighbours on a plane share almost the same normal), so they are decided
+// by acos itself; |d acos / dc| >= 1 makes any gap above 1e-14 decisive without it.
+bool frame_at_second(double c1, double c2) {
+    if (!(c1 < c2)) return false;
+    return c2 - c1 > 1e-14 || std::acos(c1) > std::acos(c2);
+}
+
 // Adds the pair feature of (p, n) -> (q, m) to a 33-bin SPFH with weight `incr`. The Darboux
 // frame sits at the end whose normal is closer to parallel with the connecting line, v = d x u,
 // w = u x v (Open3D's signs); a zero-length pair or one whose line is parallel to u counts as
@@ -81,7 +93,7 @@ void add_pair(const Eigen::Vector3d& p, const Eigen::Vector3d& n, const Eigen::V
         const Eigen::Vector3d* u = &n;
         const Eigen::Vector3d* other = &m;
         double phi_candidate = a1;
-        if (std::abs(a1) < std::abs(a2)) {
+        if (frame_at_second(std::abs(a1), std::abs(a2))) {
             u = &m;
             other = &n;
             d = -d;
@@ -128,6 +140,13 @@ void FPFHOptions::validate() const {
 }
 
 Descriptors compute_fpfh(const PointCloud& cloud_with_normals, const FPFHOptions& options) {
+    return detail::compute_fpfh(cloud_with_normals, options, kMaxStoredNeighbours);
+}
+
+namespace detail {
+
+Descriptors compute_fpfh(const PointCloud& cloud_with_normals, const FPFHOptions& options,
+                         std::size_t max_stored_neighbours) {
     options.validate();
     check_cloud(cloud_with_normals, "compute_fpfh");
     check_normals(cloud_with_normals, "compute_fpfh");
@@ -140,7 +159,7 @@ Descriptors compute_fpfh(const PointCloud& cloud_with_normals, const FPFHOptions
     const KDTree3 tree(pts);
 
     const std::size_t stride = std::min<std::size_t>(std::size_t(max_nn), n);
-    const bool keep = n * stride <= kMaxStoredNeighbours;
+    const bool keep = n * stride <= max_stored_neighbours;
     std::vector<std::uint32_t> table_idx(keep ? n * stride : 0);
     std::vector<double> table_d2(keep ? n * stride : 0);
     std::vector<std::uint32_t> count(n, 0);
@@ -165,7 +184,8 @@ Descriptors compute_fpfh(const PointCloud& cloud_with_normals, const FPFHOptions
             if (c < 2) continue;
             const double incr = 100.0 / double(c - 1);
             double* h = &spfh[k * kFPFHDim];
-            for (std::size_t j = 1; j < c; ++j) add_pair(pts[k], nrm[k], pts[idx[j]], nrm[idx[j]], incr, h);
+            for (std::size_t j = 1; j < c; ++j)
+                add_pair(pts[k], nrm[k], pts[idx[j]], nrm[idx[j]], incr, h);
         }
         // FPFH: own SPFH + the 1/d^2-weighted neighbours' SPFHs, each part rescaled to sum 100.
 #pragma omp for schedule(dynamic, 64)
@@ -205,8 +225,6 @@ Descriptors compute_fpfh(const PointCloud& cloud_with_normals, const FPFHOptions
     }
     return out;
 }
-
-namespace detail {
 
 Descriptors compute_fpfh_open3d(const PointCloud& cloud_with_normals, const FPFHOptions& options) {
     options.validate();

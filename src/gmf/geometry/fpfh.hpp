@@ -45,6 +45,12 @@ struct Keypoints {
 Descriptors compute_fpfh(const PointCloud& cloud_with_normals, const FPFHOptions& options = {});
 
 namespace detail {
+// compute_fpfh with its memory bound as a parameter: the neighbour lists are kept between the
+// two passes only while points x min(feature_max_nn, points) <= max_stored_neighbours (12 bytes
+// an entry; compute_fpfh uses 2^23), else the second pass searches again. Same result either way.
+Descriptors compute_fpfh(const PointCloud& cloud_with_normals, const FPFHOptions& options,
+                         std::size_t max_stored_neighbours);
+
 // compute_fpfh through Open3D's ComputeFPFHFeature: the reference of the tests and the baseline of
 // bench/gmf_bench.cpp. Same arguments, checks and normalisation.
 Descriptors compute_fpfh_open3d(const PointCloud& cloud_with_normals,

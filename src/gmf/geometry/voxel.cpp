@@ -24,7 +24,8 @@ struct Order {
 
 void mark_starts(Order* order, const std::vector<std::uint64_t>& sorted_keys) {
     for (std::size_t i = 0; i < sorted_keys.size(); ++i) {
-        if (i == 0 || sorted_keys[i] != sorted_keys[i - 1]) order->start.push_back(std::uint32_t(i));
+        if (i == 0 || sorted_keys[i] != sorted_keys[i - 1])
+            order->start.push_back(std::uint32_t(i));
     }
     order->start.push_back(std::uint32_t(sorted_keys.size()));
 }

@@ -38,6 +38,7 @@ constexpr int kFormatVersion = 1;
 constexpr double kMatchMin = 0.3;  // spec §6: 3DMatch > 30%, 3DLoMatch 10-30%
 constexpr double kLoMatchMin = 0.1;
 constexpr double kInstanceMargin = 0.03;  // m around a repeated instance's box
+constexpr double kShellMargin = 0.05;     // m: closer to a wall, floor or ceiling is "shell"
 
 struct SceneStats {
     std::string name, split;
@@ -152,12 +153,14 @@ SceneStats make_scene(const fs::path& out, const SynthOptions& o, int index,
     std::vector<PointCloud> clouds(n);
     std::vector<std::unique_ptr<synth::NeighbourGrid>> grids(n);
     std::vector<std::vector<int>> counts(n);
+    std::vector<std::vector<std::uint8_t>> masks(n);
     for (int k = 0; k < n; ++k) {
         clouds[k] = fragments[k].cloud;
         for (auto& p : clouds[k].points) p = rounded_to_float(p);
         grids[k] = std::make_unique<synth::NeighbourGrid>(clouds[k].points, o.overlap_radius);
         counts[k] =
             synth::instance_counts(scene.repeated, clouds[k], fragments[k].pose, kInstanceMargin);
+        masks[k] = synth::furniture_mask(scene, clouds[k], fragments[k].pose, kShellMargin);
     }
     const int min_points = std::max(1, int(o.repeated_min_area / (o.voxel_size * o.voxel_size)));
     std::vector<PairRecord> match, lomatch;
@@ -172,9 +175,10 @@ SceneStats make_scene(const fs::path& out, const SynthOptions& o, int index,
             std::vector<Eigen::Vector3d> pts;
             pts.reserve(ov.overlap_i.size());
             for (std::size_t k : ov.overlap_i) pts.push_back(clouds[i].points[k]);
-            const synth::AliasOverlap alias = synth::alias_overlap(
-                scene.repeated, clouds[j], fragments[j].pose, counts[j], *grids[i],
-                fragments[i].pose, counts[i], ov.ratio_j, min_points);
+            const synth::AliasOverlap alias =
+                synth::alias_overlap(scene.repeated, clouds[j], masks[j], fragments[j].pose,
+                                     counts[j], *grids[i], fragments[i].pose, counts[i], T,
+                                     min_points);
             PairRecord rec{i,
                            j,
                            ov.overlap,
@@ -353,8 +357,9 @@ SynthSummary generate_synthetic_dataset(const fs::path& out, const SynthOptions&
         {"repeated",
          "pairs.csv column alias: the best wrong transform that maps one copy of a row of "
          "identical furniture onto another (copy a seen by bin j, copy b by bin i), scored by the "
-         "share of bin-j points it registers within the overlap radius, divided by that share "
-         "under the ground truth; repeated = alias >= repeated_alias_min"},
+         "number of bin-j furniture points (farther than 5 cm from walls, floor and ceiling) it "
+         "registers within the overlap radius, divided by that number under the ground truth; "
+         "repeated = alias >= repeated_alias_min"},
         {"splits", split_lists},
         {"scenes", scenes},
         {"counts",

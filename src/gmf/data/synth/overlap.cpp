@@ -75,13 +75,47 @@ std::vector<int> instance_counts(const std::vector<RepeatedInstance>& instances,
     return counts;
 }
 
+std::vector<std::uint8_t> furniture_mask(const Scene& scene, const PointCloud& cloud,
+                                         const Eigen::Matrix4d& T_world_cloud, double margin) {
+    std::vector<std::uint8_t> mask(cloud.size(), 1);
+    const auto& o = scene.outline;
+    for (std::size_t k = 0; k < cloud.size(); ++k) {
+        const Eigen::Vector3d p = apply(T_world_cloud, cloud.points[k]);
+        if (p.z() < margin || p.z() > scene.ceiling - margin) {
+            mask[k] = 0;
+            continue;
+        }
+        for (std::size_t w = 0; w < o.size(); ++w) {
+            const Eigen::Vector2d a = o[w], d = o[(w + 1) % o.size()] - a;
+            const double t = std::clamp((p.head<2>() - a).dot(d) / d.squaredNorm(), 0.0, 1.0);
+            if ((a + t * d - p.head<2>()).norm() < margin) {
+                mask[k] = 0;
+                break;
+            }
+        }
+    }
+    return mask;
+}
+
 AliasOverlap alias_overlap(const std::vector<RepeatedInstance>& instances,
-                           const PointCloud& cloud_j, const Eigen::Matrix4d& pose_j,
-                           const std::vector<int>& counts_j, const NeighbourGrid& grid_i,
-                           const Eigen::Matrix4d& pose_i, const std::vector<int>& counts_i,
-                           double true_ratio_j, int min_points) {
+                           const PointCloud& cloud_j, const std::vector<std::uint8_t>& mask_j,
+                           const Eigen::Matrix4d& pose_j, const std::vector<int>& counts_j,
+                           const NeighbourGrid& grid_i, const Eigen::Matrix4d& pose_i,
+                           const std::vector<int>& counts_i, const Eigen::Matrix4d& T_i_j,
+                           int min_points) {
+    if (mask_j.size() != cloud_j.size())
+        throw InvalidArgument("alias_overlap: mask of " + std::to_string(mask_j.size()) +
+                              " entries for a cloud of " + std::to_string(cloud_j.size()));
+    auto registered = [&](const Eigen::Matrix4d& T) {
+        std::size_t n = 0;
+        for (std::size_t k = 0; k < cloud_j.size(); ++k) {
+            if (mask_j[k] && grid_i.has_neighbour(apply(T, cloud_j.points[k]))) ++n;
+        }
+        return n;
+    };
     AliasOverlap best;
-    if (!(true_ratio_j > 0.0)) return best;
+    std::size_t truth = 0;
+    bool have_truth = false;
     const Eigen::Matrix4d inv_pose_i = inverse_rigid(pose_i);
     for (std::size_t a = 0; a < instances.size(); ++a) {
         if (counts_j[a] < min_points) continue;
@@ -90,7 +124,13 @@ AliasOverlap alias_overlap(const std::vector<RepeatedInstance>& instances,
                 continue;
             const Eigen::Matrix4d A = (instances[b].pose * instances[a].pose.inverse()).matrix();
             const Eigen::Matrix4d T = inv_pose_i * A * pose_j;
-            const double ratio = covered(cloud_j, grid_i, T, nullptr) / true_ratio_j;
+            const std::size_t n = registered(T);
+            if (n < std::size_t(min_points)) continue;
+            if (!have_truth) {
+                truth = std::max<std::size_t>(1, registered(T_i_j));
+                have_truth = true;
+            }
+            const double ratio = double(n) / double(truth);
             if (ratio > best.ratio) best = {ratio, int(a), int(b), T};
         }
     }

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <vector>
 
 #include "gmf/core/point_cloud.hpp"
@@ -45,14 +46,21 @@ std::vector<int> instance_counts(const std::vector<RepeatedInstance>& instances,
                                  const PointCloud& cloud, const Eigen::Matrix4d& T_world_cloud,
                                  double margin, const std::vector<std::size_t>* subset = nullptr);
 
+// 1 for the points of `cloud` (posed by T_world_cloud) off the room shell, 0 for those within
+// `margin` of the floor, the ceiling or a wall (and what lies flat on them: baseboards, posters,
+// door leaves). Shell points are the planes every descriptor confuses; the rest is the furniture
+// that lets geometry tell places apart.
+std::vector<std::uint8_t> furniture_mask(const Scene& scene, const PointCloud& cloud,
+                                         const Eigen::Matrix4d& T_world_cloud, double margin);
+
 // The strongest wrong answer repeated geometry offers a structure-only matcher. For copies a != b
 // of one group with a seen by fragment j and b by fragment i (each with >= min_points points),
 // the alias T' = T_cam_i^-1 A_ab T_world_j, where A_ab = pose_b pose_a^-1 moves copy a onto copy
-// b, registers j's view of a onto i's view of b (and, for a row along a wall, the wall and floor
-// with it). `ratio` is the fraction of fragment j's points with a fragment-i point within the grid
-// radius under T' divided by the same fraction under the ground truth (PairOverlap::ratio_j):
-// near 1 when the alias explains the pair as well as the truth does. Pairs without such copies
-// get ratio 0 and a = b = -1.
+// b, registers j's view of a onto i's view of b. Counting only the furniture points of j
+// (mask_j = furniture_mask), `ratio` = (points with a fragment-i point within the grid radius
+// under T') / (the same under the ground truth T_i_j, at least 1): >= 1 when the alias explains
+// the furniture as well as the truth does. Without such copies (or with fewer than min_points
+// alias-registered points) ratio is 0 and a = b = -1.
 struct AliasOverlap {
     double ratio = 0.0;
     int a = -1;  // instance seen by j
@@ -61,9 +69,10 @@ struct AliasOverlap {
 };
 
 AliasOverlap alias_overlap(const std::vector<RepeatedInstance>& instances,
-                           const PointCloud& cloud_j, const Eigen::Matrix4d& pose_j,
-                           const std::vector<int>& counts_j, const NeighbourGrid& grid_i,
-                           const Eigen::Matrix4d& pose_i, const std::vector<int>& counts_i,
-                           double true_ratio_j, int min_points);
+                           const PointCloud& cloud_j, const std::vector<std::uint8_t>& mask_j,
+                           const Eigen::Matrix4d& pose_j, const std::vector<int>& counts_j,
+                           const NeighbourGrid& grid_i, const Eigen::Matrix4d& pose_i,
+                           const std::vector<int>& counts_i, const Eigen::Matrix4d& T_i_j,
+                           int min_points);
 
 }  // namespace gmf::data::synth

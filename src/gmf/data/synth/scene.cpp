@@ -35,9 +35,12 @@ class Builder {
     void build() {
         shell();
         for (int k = 0, n = 1 + int(rng_.uniform(0, 2)); k < n; ++k) door();
+        row_wall_.assign(walls_.size(), false);
         const int groups = 1 + int(rng_.index(std::uint64_t(opt_.repeated_groups)));
         for (int g = 0; g < groups; ++g) repeated_row();
-        for (std::size_t w = 0; w < walls_.size(); ++w) fill_wall(walls_[w]);
+        for (std::size_t w = 0; w < walls_.size(); ++w) {
+            if (!row_wall_[w]) fill_wall(walls_[w]);
+        }
         const int free_objects = int(std::lround(opt_.clutter * rng_.uniform(1.0, 4.0)));
         for (int k = 0; k < free_objects; ++k) free_object();
         for (int k = 0, n = 2 + int(rng_.uniform(0, 5)); k < n; ++k) poster();
@@ -201,37 +204,42 @@ class Builder {
         scene_.repeated.push_back(inst);
     }
 
-    // repeated_min..repeated_max copies of one template side by side along a wall, each with its
-    // own paint; a row that fits nowhere loses copies down to two.
+    // Up to repeated_max copies of one template side by side along a wall (as many as the wall
+    // takes, at least repeated_min, else down to two), each with its own paint. The row's wall
+    // gets no other furniture: a kitchen run or a library wall, where the copies are most of what
+    // a camera facing it sees, so that geometry alone cannot tell which copy it looks at.
     void repeated_row() {
         const double pick = rng_.uniform();
         const FurnitureKind kind = pick < 0.45   ? FurnitureKind::kCabinet
                                    : pick < 0.85 ? FurnitureKind::kShelf
                                                  : FurnitureKind::kDesk;
         const FurnitureTemplate t = make_furniture(kind, scene_.ceiling, rng_);
-        const double gap = rng_.uniform() < 0.4 ? 0.01 : rng_.uniform(0.05, 0.4);
-        int n = opt_.repeated_min +
-                int(rng_.index(std::uint64_t(opt_.repeated_max - opt_.repeated_min + 1)));
-        for (; n >= 2; --n) {
-            const double total = n * t.size.x() + (n - 1) * gap;
+        const double gap = rng_.uniform() < 0.4 ? 0.01 : rng_.uniform(0.05, 0.3);
+        const double pitch = t.size.x() + gap;
+        for (int need = opt_.repeated_min; need >= 2; --need) {
             for (int attempt = 0; attempt < 12; ++attempt) {
-                const Wall& w = walls_[rng_.index(walls_.size())];
-                if (w.length < total + 0.2) continue;
+                const std::size_t wi = rng_.index(walls_.size());
+                const Wall& w = walls_[wi];
+                const int fit = int((w.length - 0.2 + gap) / pitch);
+                if (fit < need) continue;
+                const int n = std::min(fit, opt_.repeated_max);
+                const double total = n * pitch - gap;
                 const double t0 = rng_.uniform(0.1, w.length - total - 0.1);
                 std::vector<Rect> rects;
                 for (int k = 0; k < n; ++k) {
-                    rects.push_back(footprint(wall_pose(w, t0 + k * (t.size.x() + gap)), t.size));
+                    rects.push_back(footprint(wall_pose(w, t0 + k * pitch), t.size));
                 }
                 if (!std::all_of(rects.begin(), rects.end(),
                                  [&](const Rect& r) { return is_free(r); }))
                     continue;
                 const int group = next_group_++;
                 for (int k = 0; k < n; ++k) {
-                    const Eigen::Isometry3d pose = wall_pose(w, t0 + k * (t.size.x() + gap));
+                    const Eigen::Isometry3d pose = wall_pose(w, t0 + k * pitch);
                     place_furniture(t, pose, palette(), scene_.mesh);
                     occupied_.push_back(rects[k]);
                     add_instance(group, pose, t.size);
                 }
+                row_wall_[wi] = true;
                 return;
             }
         }
@@ -332,6 +340,7 @@ class Builder {
     Scene& scene_;
     Rng& rng_;
     std::vector<Wall> walls_;
+    std::vector<bool> row_wall_;  // walls holding a repeated row
     std::vector<Rect> occupied_;
     Rect main_;
     int next_group_ = 0;
