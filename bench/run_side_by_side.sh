@@ -56,13 +56,19 @@ try:
 except OSError:
     pass
 load = os.getloadavg()[0]
-print(f"machine: {cpu}, {os.cpu_count()} cores, load average {load:.1f}; "
-      f"OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS')}; {rounds} rounds; "
-      f"keypoints {doc['info']['keypoints'][0]} / {doc['info']['keypoints'][1]}")
-print("| stage | ours ms | Open3D Python ms | ratio |")
-print("|---|---:|---:|---:|")
+threads = os.environ.get("OMP_NUM_THREADS")
+machine = f"{cpu}, {os.cpu_count()} cores, load {load:.1f}"
+print(f"machine: {machine}; OMP_NUM_THREADS={threads}; {rounds} rounds of (gmf_bench x3, "
+      f"Open3D Python x3); keypoints {doc['info']['keypoints'][0]} / {doc['info']['keypoints'][1]}; "
+      f"Open3D {doc['open3d']}")
+print("| stage | ours ms | Open3D Python ms | ratio | machine | threads |")
+print("|---|---:|---:|---:|---|---:|")
 for name, b, k in rows:
     if b in ours and k in theirs:
         a, o = statistics.median(ours[b]), statistics.median(theirs[k])
-        print(f"| {name} | {a:.1f} | {o:.1f} | {a / o:.2f} |")
+        print(f"| {name} | {a:.1f} | {o:.1f} | {a / o:.2f} | {machine} | {threads} |")
+cpp = [(n, b) for n, b in (("normals", "BM_NormalsOpen3dCpp"), ("FPFH", "BM_FPFHOpen3dCpp")) if b in ours]
+if cpp:
+    print("Open3D through its C++ API, same run (gmf_bench): " +
+          ", ".join(f"{n} {statistics.median(ours[b]):.1f} ms" for n, b in cpp))
 PY

@@ -7,7 +7,8 @@ file(GLOB_RECURSE GMF_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}
 list(FILTER GMF_TEST_SOURCES EXCLUDE REGEX "(_torch_test\\.cpp|/models/.*|/training/.*)$")
 add_executable(gmf_tests ${GMF_TEST_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/test_data.cpp)
 target_include_directories(gmf_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(gmf_tests PRIVATE gmf_core GTest::gtest_main GTest::gmock)
+# The image tests encode with libpng/libjpeg directly to check our decoders.
+target_link_libraries(gmf_tests PRIVATE gmf_core GTest::gtest_main GTest::gmock PNG::PNG JPEG::JPEG)
 target_compile_definitions(gmf_tests PRIVATE
   GMF_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
   GMF_BINARY="$<TARGET_FILE:gmf>")

@@ -4,12 +4,13 @@
 // (forward + BCE backward + Adam) at N = 1000, batch 16, on 2 threads.
 //
 //   gmf_torch_bench --table [--sizes=1000,5000,20000,50000] [--dense-sizes=1000,5000]
-//                   [--repetitions=3] [--threads=2]
+//                   [--repetitions=3] [--threads=2] [--no-train] [--json]
 //       runs every configuration in its own process (peak RSS is per process: VmHWM) and
 //       prints a markdown table.
 //   gmf_torch_bench --compare=CASE.pt
 //       runs both forms on a case written by scripts/pointdsc_reference_bench.py --save and
 //       prints the differences to its outputs.
+//   gmf_torch_bench --breakdown=N       the tiled form's stages timed one by one.
 //   gmf_torch_bench [--benchmark_* flags]       plain Google Benchmark.
 //
 // Inputs: $GMF_BENCH_INPUTS/case_n<N>.pt when set (the reference script's --write-inputs, so both
@@ -18,7 +19,9 @@
 // $GMF_SHARED_DIR) when present, else the reference initialisation.
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -248,14 +251,28 @@ TableRow run_child(const std::string& exe, const std::string& name, int repetiti
     return row;
 }
 
+void print_row_json(const std::string& config, int64_t n, const std::string& form,
+                    const TableRow& r) {
+    nlohmann::json j = {{"config", config}, {"n", n}, {"form", form},
+                        {"median_ms", r.median_ms}, {"min_ms", r.min_ms}, {"runs", r.runs},
+                        {"cpu_ms", r.cpu_ms}, {"peak_rss_MiB", r.peak_rss_mib}};
+    if (r.density >= 0) j["beta_density"] = r.density;
+    if (r.beta_mib >= 0) j["beta_MiB"] = r.beta_mib;
+    std::printf("%s\n", j.dump().c_str());
+    std::fflush(stdout);
+}
+
 int run_table(int argc, char** argv) {
     const std::string exe = fs::read_symlink("/proc/self/exe").string();
     const auto sizes = parse_sizes(flag_value(argc, argv, "sizes", "1000,5000,20000,50000"));
     const auto dense_sizes = parse_sizes(flag_value(argc, argv, "dense-sizes", "1000,5000"));
     const int repetitions = std::stoi(flag_value(argc, argv, "repetitions", "3"));
     const std::string threads = flag_value(argc, argv, "threads", "2");
-    std::printf("| N | form | median ms | min ms | runs | peak RSS MiB | β density | β stored MiB |\n");
-    std::printf("|---|---|---|---|---|---|---|---|\n");
+    const bool json = has_flag(argc, argv, "json");
+    if (!json) {
+        std::printf("| N | form | median ms | min ms | runs | peak RSS MiB | β density | β stored MiB |\n");
+        std::printf("|---|---|---|---|---|---|---|---|\n");
+    }
     for (const int64_t n : sizes) {
         for (const bool tiled : {false, true}) {
             if (!tiled && std::find(dense_sizes.begin(), dense_sizes.end(), n) == dense_sizes.end()) {
@@ -266,8 +283,13 @@ int run_table(int argc, char** argv) {
             // Slow configurations get fewer repetitions.
             const int reps = n >= 20000 ? 1 : repetitions;
             const TableRow r = run_child(exe, name, reps, threads);
+            const std::string form = tiled ? "tiled" : "dense";
+            if (json) {
+                print_row_json("infer", n, form, r);
+                continue;
+            }
             std::printf("| %ld | %s | %.1f | %.1f | %d | %.0f | %s | %s |\n", static_cast<long>(n),
-                        tiled ? "tiled" : "dense", r.median_ms, r.min_ms, r.runs, r.peak_rss_mib,
+                        form.c_str(), r.median_ms, r.min_ms, r.runs, r.peak_rss_mib,
                         r.density >= 0 ? std::to_string(r.density).substr(0, 6).c_str() : "",
                         r.beta_mib >= 0 ? std::to_string(static_cast<int64_t>(r.beta_mib)).c_str()
                                         : "");
@@ -278,9 +300,13 @@ int run_table(int argc, char** argv) {
         const TableRow r =
             run_child(exe, "BM_PointDSCTrainStep/batch:16/n:1000/process_time/real_time",
                       repetitions, threads);
-        std::printf("\n| train step (fwd + BCE bwd + Adam), batch 16 × N 1000 | median ms %.1f | "
-                    "min ms %.1f | runs %d | peak RSS MiB %.0f |\n",
-                    r.median_ms, r.min_ms, r.runs, r.peak_rss_mib);
+        if (json) {
+            print_row_json("train_step", 1000, "dense", r);
+        } else {
+            std::printf("\n| train step (fwd + BCE bwd + Adam), batch 16 × N 1000 | median ms %.1f | "
+                        "min ms %.1f | runs %d | peak RSS MiB %.0f |\n",
+                        r.median_ms, r.min_ms, r.runs, r.peak_rss_mib);
+        }
     }
     return 0;
 }
@@ -328,6 +354,59 @@ int run_compare(const std::string& path) {
     return 0;
 }
 
+// --breakdown=N: the tiled form's stages, timed one by one (wall and process CPU, ms).
+int run_breakdown(int64_t n, int repetitions) {
+    const BenchSet set = bench_set(n);
+    const BackboneInput in = bench_input(set);
+    PointDSC model = bench_model(PointDSCEvaluation::kTiled);
+    model->eval();
+    torch::NoGradGuard no_grad;
+    const auto cpu_ms = [] {
+        timespec t{};
+        clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+        return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
+    };
+    const auto wall_ms = [] {
+        return std::chrono::duration<double, std::milli>(
+                   std::chrono::steady_clock::now().time_since_epoch())
+            .count();
+    };
+    std::printf("| stage (N = %ld, tiled) | wall ms | cpu ms |\n|---|---|---|\n",
+                static_cast<long>(n));
+    for (int rep = 0; rep <= repetitions; ++rep) {
+        std::vector<std::pair<std::string, std::pair<double, double>>> rows;
+        double w = wall_ms(), c = cpu_ms();
+        const auto lap = [&](const std::string& name) {
+            const double w1 = wall_ms(), c1 = cpu_ms();
+            rows.push_back({name, {w1 - w, c1 - c}});
+            w = w1;
+            c = c1;
+        };
+        const CompatibilityGraph graph = model->compatibility_graph(in);
+        lap("β graph (row tiles)");
+        const torch::Tensor feat = model->encoder->forward(in.corr.permute({0, 2, 1}), graph);
+        lap("encoder: 12 × (PointCN + tiled NonLocal)");
+        const torch::Tensor logits = model->classification->forward(feat).squeeze(1);
+        const torch::Tensor normed = torch::nn::functional::normalize(
+            feat.permute({0, 2, 1}), torch::nn::functional::NormalizeFuncOptions().dim(-1));
+        lap("head + normalise");
+        const auto max_seeds = static_cast<int64_t>(static_cast<double>(n) * 0.1);
+        const torch::Tensor seeds =
+            pick_seeds_from_points(in.src[0], logits[0], model->options.solver().nms_radius, max_seeds);
+        lap("NMS (row-wise)");
+        const SeedSolution sol = solve_seeds(logits[0], normed[0], in.src[0], in.tgt[0],
+                                             torch::Tensor(), model->sigma, model->sigma_spat,
+                                             model->options.solver());
+        lap("whole solver (NMS again + kNN + SM + SVD + hypotheses + refine)");
+        benchmark::DoNotOptimize(sol.final_trans.data_ptr());
+        if (rep == 0) continue;  // warm-up
+        for (const auto& [name, t] : rows) {
+            std::printf("| %s | %.1f | %.1f |\n", name.c_str(), t.first, t.second);
+        }
+    }
+    return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -335,6 +414,10 @@ int main(int argc, char** argv) {
     if (has_flag(argc, argv, "table")) return run_table(argc, argv);
     at::set_num_threads(threads);
     if (has_flag(argc, argv, "compare")) return run_compare(flag_value(argc, argv, "compare", ""));
+    if (has_flag(argc, argv, "breakdown")) {
+        return run_breakdown(std::stoll(flag_value(argc, argv, "breakdown", "5000")),
+                             std::stoi(flag_value(argc, argv, "repetitions", "1")));
+    }
     // Google Benchmark rejects flags it does not know: drop ours.
     std::vector<char*> args;
     for (int i = 0; i < argc; ++i) {

@@ -229,10 +229,12 @@ TEST(TiledPointDSC, InferenceMatchesTheDenseForm) {
     PointDSC tiled(PointDSCOptions().num_layers(4).tiling(tiling));
     tiled->eval();
     torch::NoGradGuard no_grad;
-    for (const auto& [name, p] : dense->named_parameters()) {
-        tiled->named_parameters()[name].copy_(p);
+    for (const auto& item : dense->named_parameters()) {
+        tiled->named_parameters()[item.key()].copy_(item.value());
     }
-    for (const auto& [name, b] : dense->named_buffers()) tiled->named_buffers()[name].copy_(b);
+    for (const auto& item : dense->named_buffers()) {
+        tiled->named_buffers()[item.key()].copy_(item.value());
+    }
     EXPECT_TRUE(tiled->uses_tiled(in));
     EXPECT_FALSE(dense->uses_tiled(in));
     const PointDSCInference a = dense->infer_detailed(in);

@@ -333,7 +333,7 @@ TEST_F(parity_pointdsc, TiledAndDenseFormsAgree) {
 
 // kAuto under NoGradGuard on the CPU is the tiled form: what `gmf evaluate` runs.
 TEST_F(parity_pointdsc, AutoEvaluationIsTiledAtInference) {
-    PointDSC model(PointDSCOptions());
+    PointDSC model{PointDSCOptions()};
     load_state_dict(*model, f().weights, "weights.pt");
     model->eval();
     torch::NoGradGuard no_grad;

@@ -71,12 +71,12 @@ int clamp_bin(double x) {
 
 // Open3D puts the frame at the second point iff acos(c1) > acos(c2), c = |cos| of the angle
 // between normal and line. acos is decreasing, so that is c1 < c2, except that when c1 and c2
-// are a few ulps apart both acos round to the same double and Open3D keeps the first point. Such
-// near-ties are common (neighbours on a plane share almost the same normal), so they are decided
-// by acos itself; |d acos / dc| >= 1 makes any gap above 1e-14 decisive without it.
+// are a few ulps apart both acos may round to the same double and Open3D keeps the first point.
+// Such near-ties are common (neighbours on a plane share almost the same normal), so they are
+// decided by acos itself; |d acos / dc| >= 1 makes any gap above 1e-14 decisive without it.
 bool frame_at_second(double c1, double c2) {
-    if (!(c1 < c2)) return false;
-    return c2 - c1 > 1e-14 || std::acos(c1) > std::acos(c2);
+    if (std::abs(c2 - c1) <= 1e-14) return std::acos(c1) > std::acos(c2);
+    return c1 < c2;
 }
 
 // Adds the pair feature of (p, n) -> (q, m) to a 33-bin SPFH with weight `incr`. The Darboux
