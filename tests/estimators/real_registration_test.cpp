@@ -28,6 +28,19 @@ namespace gmf::estimators {
 namespace {
 
 constexpr const char* kPair06 = "3dmatch_fragments_redkitchen/geotransformer_demo_pair_0_6";
+constexpr const char* kGtLog = "3dmatch_fragments_redkitchen/benchmarks/3DMatch/gt.log";
+
+// The gt.log entry (i, j): p_i = T p_j. Fails the test when the entry is missing.
+io::GtLogEntry gt_log_entry(int i, int j) {
+    const auto entries = io::read_gt_log(test::real_data(kGtLog));
+    const auto it = std::find_if(entries.begin(), entries.end(),
+                                 [&](const io::GtLogEntry& e) { return e.i == i && e.j == j; });
+    if (it == entries.end()) {
+        ADD_FAILURE() << "gt.log has no (" << i << ", " << j << ") entry";
+        return {};
+    }
+    return *it;
+}
 
 double ms_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -61,15 +74,11 @@ Fit fit_of(const PointCloud& src, const geometry::KDTree3& tgt, const Eigen::Mat
 // The gt.log entry (0, 6) is the published ground truth of the pair, and it does align it.
 TEST(RealRegistration, GtLogAlignsPair0And6) {
     const auto dir = test::real_data(kPair06);
-    const auto log = test::real_data("3dmatch_fragments_redkitchen/benchmarks/3DMatch/gt.log");
     GMF_REQUIRE_DATA(dir);
-    GMF_REQUIRE_DATA(log);
-    const auto entries = io::read_gt_log(log);
-    const auto it = std::find_if(entries.begin(), entries.end(),
-                                 [](const io::GtLogEntry& e) { return e.i == 0 && e.j == 6; });
-    ASSERT_NE(it, entries.end()) << "gt.log has no (0, 6) entry";
-    EXPECT_EQ(it->n, 60);
-    const Eigen::Matrix4d T = it->T;
+    GMF_REQUIRE_DATA(test::real_data(kGtLog));
+    const io::GtLogEntry entry = gt_log_entry(0, 6);
+    EXPECT_EQ(entry.n, 60);
+    const Eigen::Matrix4d T = entry.T;
     // GeoTransformer's gt.npy is the same matrix (SOURCES.md).
     EXPECT_LT((T - test::read_matrix4_txt((dir / "gt_T_0_6.txt").string())).cwiseAbs().maxCoeff(),
               1e-8);
@@ -132,11 +141,13 @@ TEST(RealRegistration, RansacOnMacCorrespondences) {
 TEST(RealRegistration, FpfhNnRansacOnGeoTransformerPair0And6) {
     const auto dir = test::real_data(kPair06);
     GMF_REQUIRE_DATA(dir);
+    GMF_REQUIRE_DATA(test::real_data(kGtLog));
     const PointCloud tgt_raw = io::read_ply(dir / "cloud_bin_0.ply");
     const PointCloud src_raw = io::read_ply(dir / "cloud_bin_6.ply");
     ASSERT_EQ(tgt_raw.size(), 18977u);
     ASSERT_EQ(src_raw.size(), 15953u);
-    const Eigen::Matrix4d T_gt = test::read_matrix4_txt((dir / "gt_T_0_6.txt").string());
+    // spec §6 measures against gt.log (p_0 = T p_6: bin 6 is the source).
+    const Eigen::Matrix4d T_gt = gt_log_entry(0, 6).T;
 
     auto t0 = std::chrono::steady_clock::now();
     const geometry::Keypoints src = geometry::fpfh_keypoints(src_raw);

@@ -113,7 +113,9 @@ AttentionCase attention_case(int64_t batch, int64_t heads, int64_t d, int64_t n,
 }
 
 // The tiled form against the dense one for sparse tiles, dense tiles and a mix, with tile and
-// key-block sizes that do not divide N, several heads, D without and with a vector tail.
+// key-block sizes that do not divide N, several heads, D without and with a vector tail. Both are
+// float32 evaluations of the same sums in different orders: each is compared with a float64
+// evaluation, and the tiled one must be as accurate as the dense one (within a small factor).
 TEST(TiledAttention, EqualsTheDenseFormWithinFloat32Rounding) {
     const TiledCase c = cube_case(2, 700, 4);
     const torch::Tensor sigma = torch::full({1}, 0.1f);
@@ -121,6 +123,10 @@ TEST(TiledAttention, EqualsTheDenseFormWithinFloat32Rounding) {
     for (const int64_t d : {128, 12}) {
         const AttentionCase a = attention_case(2, 2, d, 700, 2.0, 5);
         const torch::Tensor dense = compatibility_attention(a.q, a.k, a.v, beta);
+        const torch::Tensor exact =
+            compatibility_attention(a.q.to(torch::kFloat64), a.k.to(torch::kFloat64),
+                                    a.v.to(torch::kFloat64), beta.to(torch::kFloat64));
+        const double dense_err = normwise(dense, exact);
         for (const double max_density : {1.0, 0.0, 0.083}) {
             CompatibilityTiling tiling;
             tiling.tile_rows = 45;
@@ -129,8 +135,12 @@ TEST(TiledAttention, EqualsTheDenseFormWithinFloat32Rounding) {
             const CompatibilityGraph g = CompatibilityGraph::build(c.src, c.tgt, sigma, tiling);
             const torch::Tensor tiled = tiled_compatibility_attention(a.q, a.k, a.v, g);
             ASSERT_EQ(tiled.sizes(), dense.sizes());
-            EXPECT_LT(normwise(tiled, dense), 1e-5) << "d " << d << " max density " << max_density
-                                                    << " dense tiles " << g.dense_tiles();
+            const double err = normwise(tiled, exact);
+            std::printf("[tiled] D %ld, %ld of %ld tiles dense: tiled %.3g, dense %.3g (vs float64)\n",
+                        static_cast<long>(d), static_cast<long>(g.dense_tiles()),
+                        static_cast<long>(2 * g.tiles(0).size()), err, dense_err);
+            EXPECT_LT(err, 3 * dense_err + 1e-6);
+            EXPECT_LT(normwise(tiled, dense), 1e-4);  // the parity tolerance
         }
     }
 }

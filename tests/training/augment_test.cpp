@@ -39,7 +39,8 @@ TEST(Augment, BoundsDeterminismAndDisabling) {
     for (int k = 0; k < 20; ++k) {
         const Eigen::Matrix4d T = random_rigid_transform(a, 6.28, 0.5);
         EXPECT_TRUE(T.isApprox(random_rigid_transform(b, 6.28, 0.5)));
-        EXPECT_LE(T.topRightCorner<3, 1>().cwiseAbs().maxCoeff(), 0.5);
+        const double t_max = T.topRightCorner<3, 1>().cwiseAbs().maxCoeff();
+        EXPECT_LE(t_max, 0.5);
     }
     const auto pairs = fixtures::synthetic_pairs(1, 30, 0.5, 2);
     AugmentOptions o;

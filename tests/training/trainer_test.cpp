@@ -21,12 +21,6 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-double trainer_test_mean(const std::vector<double>& v) {
-    double s = 0;
-    for (double x : v) s += x;
-    return s / static_cast<double>(v.size());
-}
-
 std::string trainer_test_read(const fs::path& p) {
     std::ifstream in(p);
     std::stringstream ss;
@@ -35,14 +29,19 @@ std::string trainer_test_read(const fs::path& p) {
 }
 
 TEST(Trainer, AFewStepsReduceTheLossOfEveryBackbone) {
-    const auto train = fixtures::synthetic_pairs(8, 96, 0.35, 1);
-    const auto val = fixtures::synthetic_pairs(2, 96, 0.35, 2);
+    // Four pairs of 64 correspondences, all of them in every batch and no augmentation: the
+    // same batch each step, which 30 Adam steps must fit much better than the first ones did.
+    const auto train = fixtures::synthetic_pairs(4, 64, 0.35, 1);
+    const auto val = fixtures::synthetic_pairs(2, 64, 0.35, 2);
     for (const char* model : {"pointcn", "pointdsc", "3dregnet"}) {
         const fs::path dir = test::scratch_dir() / model;
         TrainOptions o = fixtures::tiny_options(model, dir);
-        o.epochs = 4;
+        o.augment.enabled = false;
+        o.learning_rate = 3e-3;
+        o.epochs = 3;
+        o.steps_per_epoch = 10;
         const TrainResult r = train_on(o, train, val);
-        ASSERT_EQ(r.epochs.size(), 4u) << model;
+        ASSERT_EQ(r.epochs.size(), 3u) << model;
         EXPECT_EQ(r.epochs.front().skipped_steps, 0u) << model;
         EXPECT_LT(r.epochs.back().loss, 0.8 * r.epochs.front().loss) << model;
         EXPECT_TRUE(r.epochs.back().validated);
@@ -159,7 +158,8 @@ TEST(Trainer, LossWeightsSelectTheTrainedTerms) {
     EXPECT_FALSE(std::isnan(all.classification));
     EXPECT_FALSE(std::isnan(all.spectral_matching));
     EXPECT_FALSE(std::isnan(all.transformation));
-    EXPECT_NEAR(all.loss, all.classification + all.spectral_matching + all.transformation, 1e-9);
+    // The total is summed in float32.
+    EXPECT_NEAR(all.loss, all.classification + all.spectral_matching + all.transformation, 1e-6);
     o.out = dir / "bce";
     o.losses.spectral_matching = 0;
     o.losses.transformation = 0;  // BCE only

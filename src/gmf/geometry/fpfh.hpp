@@ -31,7 +31,8 @@ struct Keypoints {
 };
 
 // FPFH of every point of a cloud that already has normals (N x 33, float). Only the feature_*
-// and l2_normalize fields are used. No normals, a non-finite point or an empty cloud throw
+// and l2_normalize fields are used; L2 normalisation is over the whole 33-d row (spec §6), after
+// the raw histogram is complete. No normals, a non-finite point or normal, or an empty cloud throw
 // InvalidArgument.
 //
 // Open3D's definition (ComputeFPFHFeature), computed by our own code: the neighbourhood of a point
@@ -40,8 +41,10 @@ struct Keypoints {
 // 100; its FPFH is its own SPFH plus the 1/d^2-weighted mean of its neighbours' SPFHs (rescaled to
 // sum 100 per part), so each raw part sums to 200. A point without neighbours gets a zero row.
 // One neighbour search per point (Open3D does two), in parallel; the result does not depend on the
-// thread count. It equals Open3D's up to round-off, except where a pair angle lies within
-// round-off of a bin edge (a few rows in ten thousand; tests/geometry/fpfh_test.cpp).
+// thread count. Given the same normals it equals Open3D's to float round-off
+// (tests/geometry/fpfh_test.cpp). Like any histogram it is discontinuous: a pair angle on a bin
+// edge, or a pair whose two normals make almost the same angle with the line between them (the
+// frame then changes ends), can move a count under a perturbation of ~1e-8.
 Descriptors compute_fpfh(const PointCloud& cloud_with_normals, const FPFHOptions& options = {});
 
 namespace detail {

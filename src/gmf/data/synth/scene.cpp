@@ -63,7 +63,7 @@ class Builder {
     }
 
     void shell() {
-        const double W = rng_.uniform(4.0, 7.0), D = rng_.uniform(3.5, 6.0);
+        const double W = rng_.uniform(4.5, 8.0), D = rng_.uniform(4.0, 6.5);
         const double H = rng_.uniform(2.5, 3.1);
         scene_.ceiling = H;
         auto& o = scene_.outline;

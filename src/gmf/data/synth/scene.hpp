@@ -21,7 +21,8 @@ struct SceneOptions {
     int repeated_groups = 2;  // rows of identical furniture per scene: 1..repeated_groups
     int repeated_min = 3;     // instances per row, drawn in [repeated_min, repeated_max]
     int repeated_max = 5;
-    double free_radius = 0.5;  // metres: the disc around the room centre kept free for the camera
+    double free_radius = 0.9;  // metres: kept free around the camera path (a camera right in front
+                               // of a pillar sees one plane, which no real fragment is)
 
     void validate() const;
 };

@@ -10,11 +10,13 @@ namespace gmf::models::kernels {
 
 namespace {
 
-// The AVX2 forms are used when the CPU has AVX2. They are compiled with target("avx2") only, not
-// "fma": without FMA the compiler cannot contract a*b + c, so both forms round exactly as torch's
-// elementwise kernels do.
+// Rounding as torch's kernels: its norm over the last dimension accumulates acc + x² with a fused
+// multiply-add on CPUs with AVX2 + FMA (its AVX2 kernels are built with -mfma), so
+// ‖d‖ = sqrt(fma(dz, dz, fma(dy, dy, dx·dx))); on other CPUs its default kernel rounds each product
+// and sum. The elementwise steps of β (subtract, square, divide, 1 − x, max 0) are separate torch
+// kernels: no fusion there, and none here.
 bool pair_kernels_have_avx2() {
-    static const bool has = __builtin_cpu_supports("avx2");
+    static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
     return has;
 }
 
@@ -25,39 +27,48 @@ inline float pair_distance_scalar(const PointsSoA& p, int64_t i, int64_t j) {
     return std::sqrt(dx * dx + dy * dy + dz * dz);
 }
 
+// The tails of the AVX2 loops, rounded as the vector lanes are.
+__attribute__((target("avx2,fma"))) inline float pair_distance_fma(const PointsSoA& p, int64_t i,
+                                                                   int64_t j) {
+    const float dx = p.x[i] - p.x[j];
+    const float dy = p.y[i] - p.y[j];
+    const float dz = p.z[i] - p.z[j];
+    return std::sqrt(std::fma(dz, dz, std::fma(dy, dy, dx * dx)));
+}
+
 inline float pair_beta_scalar(float dp, float dq, float sigma_d2) {
     const float diff = dp - dq;
     const float b = 1.0f - diff * diff / sigma_d2;
     return b > 0.0f ? b : 0.0f;
 }
 
-__attribute__((target("avx2"))) inline __m256 pair_distance8(const PointsSoA& p, __m256 xi,
-                                                             __m256 yi, __m256 zi, int64_t j) {
+__attribute__((target("avx2,fma"))) inline __m256 pair_distance8(const PointsSoA& p, __m256 xi,
+                                                                 __m256 yi, __m256 zi,
+                                                                 int64_t j) {
     const __m256 dx = _mm256_sub_ps(xi, _mm256_loadu_ps(p.x.data() + j));
     const __m256 dy = _mm256_sub_ps(yi, _mm256_loadu_ps(p.y.data() + j));
     const __m256 dz = _mm256_sub_ps(zi, _mm256_loadu_ps(p.z.data() + j));
-    const __m256 ss = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
-                                    _mm256_mul_ps(dz, dz));
+    const __m256 ss = _mm256_fmadd_ps(dz, dz, _mm256_fmadd_ps(dy, dy, _mm256_mul_ps(dx, dx)));
     return _mm256_sqrt_ps(ss);
 }
 
-__attribute__((target("avx2"))) inline __m256 pair_beta8(__m256 dp, __m256 dq, __m256 s2) {
+__attribute__((target("avx2,fma"))) inline __m256 pair_beta8(__m256 dp, __m256 dq, __m256 s2) {
     const __m256 diff = _mm256_sub_ps(dp, dq);
     const __m256 b = _mm256_sub_ps(_mm256_set1_ps(1.0f),
                                    _mm256_div_ps(_mm256_mul_ps(diff, diff), s2));
     return _mm256_max_ps(b, _mm256_setzero_ps());
 }
 
-__attribute__((target("avx2"))) void distance_row_avx2(const PointsSoA& p, int64_t i, float* out) {
+__attribute__((target("avx2,fma"))) void distance_row_avx2(const PointsSoA& p, int64_t i, float* out) {
     const int64_t n = p.size();
     const __m256 xi = _mm256_set1_ps(p.x[i]), yi = _mm256_set1_ps(p.y[i]),
                  zi = _mm256_set1_ps(p.z[i]);
     int64_t j = 0;
     for (; j + 8 <= n; j += 8) _mm256_storeu_ps(out + j, pair_distance8(p, xi, yi, zi, j));
-    for (; j < n; ++j) out[j] = pair_distance_scalar(p, i, j);
+    for (; j < n; ++j) out[j] = pair_distance_fma(p, i, j);
 }
 
-__attribute__((target("avx2"))) void compatibility_row_avx2(const PointsSoA& src,
+__attribute__((target("avx2,fma"))) void compatibility_row_avx2(const PointsSoA& src,
                                                             const PointsSoA& tgt, int64_t i,
                                                             float sigma_d2, float* out) {
     const int64_t n = src.size();
@@ -73,13 +84,13 @@ __attribute__((target("avx2"))) void compatibility_row_avx2(const PointsSoA& src
         _mm256_storeu_ps(out + j, pair_beta8(dp, dq, s2));
     }
     for (; j < n; ++j) {
-        out[j] = pair_beta_scalar(pair_distance_scalar(src, i, j), pair_distance_scalar(tgt, i, j),
+        out[j] = pair_beta_scalar(pair_distance_fma(src, i, j), pair_distance_fma(tgt, i, j),
                                   sigma_d2);
     }
 }
 
 // compatibility_row fused with the selection of β > 0 (8 pairs per step, most with no entry).
-__attribute__((target("avx2"))) void compatibility_row_sparse_avx2(const PointsSoA& src,
+__attribute__((target("avx2,fma"))) void compatibility_row_sparse_avx2(const PointsSoA& src,
                                                                    const PointsSoA& tgt, int64_t i,
                                                                    float sigma_d2,
                                                                    std::vector<int32_t>& col,
@@ -108,8 +119,8 @@ __attribute__((target("avx2"))) void compatibility_row_sparse_avx2(const PointsS
         }
     }
     for (; j < n; ++j) {
-        const float beta = pair_beta_scalar(pair_distance_scalar(src, i, j),
-                                            pair_distance_scalar(tgt, i, j), sigma_d2);
+        const float beta = pair_beta_scalar(pair_distance_fma(src, i, j),
+                                            pair_distance_fma(tgt, i, j), sigma_d2);
         if (beta > 0.0f) {
             col.push_back(static_cast<int32_t>(j));
             val.push_back(beta);
@@ -119,7 +130,7 @@ __attribute__((target("avx2"))) void compatibility_row_sparse_avx2(const PointsS
 
 // Whether some j in [begin, end) scores higher than s_i within the radius; it returns at the
 // first such j, so a suppressed point (most of them) stops early.
-__attribute__((target("avx2"))) bool suppressed_avx2(const PointsSoA& p, const float* scores,
+__attribute__((target("avx2,fma"))) bool suppressed_avx2(const PointsSoA& p, const float* scores,
                                                      int64_t i, float radius, int64_t begin,
                                                      int64_t end) {
     const __m256 xi = _mm256_set1_ps(p.x[i]), yi = _mm256_set1_ps(p.y[i]),
@@ -134,7 +145,7 @@ __attribute__((target("avx2"))) bool suppressed_avx2(const PointsSoA& p, const f
         if (_mm256_movemask_ps(_mm256_and_ps(higher, near)) != 0) return true;
     }
     for (; j < end; ++j) {
-        if (scores[j] > scores[i] && pair_distance_scalar(p, i, j) < radius) return true;
+        if (scores[j] > scores[i] && pair_distance_fma(p, i, j) < radius) return true;
     }
     return false;
 }

@@ -1,11 +1,12 @@
 // SPDX-License-Identifier: MIT
 // Row kernels over all pairs of one correspondence set, for the memory-bounded PointDSC path:
 // one row of the distance matrix, of the spatial compatibility β, and the NMS local-maximum test,
-// each in O(N) memory instead of the reference's N×N tensors. They use exactly the float32
-// operations, in the same order, of pairwise_distance and spatial_compatibility (geometry.hpp):
-// ‖x_i − x_j‖ = sqrt((dx² + dy²) + dz²) and β = max(1 − (d^P − d^Q)² / σ_d², 0), all IEEE
-// operations without contraction, so a tiled result equals the dense one bit for bit
-// (tests/models/nonlocal_tiled_test.cpp checks it). Torch-free: raw float arrays only.
+// each in O(N) memory instead of the reference's N×N tensors. They round exactly as torch's kernels
+// for pairwise_distance and spatial_compatibility (geometry.hpp) do: ‖x_i − x_j‖ =
+// sqrt(fma(dz, dz, fma(dy, dy, dx·dx))) on CPUs with AVX2 + FMA (torch's norm kernel fuses there),
+// sqrt((dx² + dy²) + dz²) elsewhere, and β = max(1 − (d^P − d^Q)² / σ_d², 0) step by step, so a
+// tiled result equals the dense one bit for bit (tests/models/nonlocal_tiled_test.cpp checks it).
+// Torch-free: raw float arrays only.
 #pragma once
 
 #include <cstdint>

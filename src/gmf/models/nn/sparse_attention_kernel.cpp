@@ -215,8 +215,154 @@ struct AttentionOpsAvx2 {
     }
 };
 
+// AVX-512F forms for d a multiple of 16 (twice the AVX2 width; 32 registers hold a 128-channel
+// accumulator whole).
+__attribute__((target("avx512f"))) inline __m512 attention_exp16(__m512 x) {
+    const __m512 lowest = _mm512_set1_ps(-87.3365f);
+    const __mmask16 keep = _mm512_cmp_ps_mask(x, lowest, _CMP_GE_OQ);
+    x = _mm512_max_ps(x, lowest);
+    const __m512 n = _mm512_roundscale_ps(_mm512_mul_ps(x, _mm512_set1_ps(1.44269504088896341f)),
+                                          _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+    __m512 r = _mm512_fnmadd_ps(n, _mm512_set1_ps(0.693359375f), x);
+    r = _mm512_fnmadd_ps(n, _mm512_set1_ps(-2.12194440e-4f), r);
+    __m512 y = _mm512_set1_ps(1.9875691500e-4f);
+    y = _mm512_fmadd_ps(y, r, _mm512_set1_ps(1.3981999507e-3f));
+    y = _mm512_fmadd_ps(y, r, _mm512_set1_ps(8.3334519073e-3f));
+    y = _mm512_fmadd_ps(y, r, _mm512_set1_ps(4.1665795894e-2f));
+    y = _mm512_fmadd_ps(y, r, _mm512_set1_ps(1.6666665459e-1f));
+    y = _mm512_fmadd_ps(y, r, _mm512_set1_ps(5.0000001201e-1f));
+    y = _mm512_fmadd_ps(y, _mm512_mul_ps(r, r), _mm512_add_ps(r, _mm512_set1_ps(1.0f)));
+    const __m512i e = _mm512_slli_epi32(
+        _mm512_add_epi32(_mm512_cvtps_epi32(n), _mm512_set1_epi32(127)), 23);
+    return _mm512_maskz_mov_ps(keep, _mm512_mul_ps(y, _mm512_castsi512_ps(e)));
+}
+
+// The two 8-lane halves of v, added.
+__attribute__((target("avx512f"))) inline __m256 attention_fold16(__m512 v) {
+    return _mm256_add_ps(_mm512_castps512_ps256(v),
+                         _mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(v), 1)));
+}
+
+// [Σa, Σb, Σc, Σd] of four 16-lane vectors.
+__attribute__((target("avx512f"))) inline __m128 attention_hsum4x16(__m512 a, __m512 b, __m512 c,
+                                                                   __m512 d) {
+    const __m256 h = _mm256_hadd_ps(_mm256_hadd_ps(attention_fold16(a), attention_fold16(b)),
+                                    _mm256_hadd_ps(attention_fold16(c), attention_fold16(d)));
+    return _mm_add_ps(_mm256_castps256_ps128(h), _mm256_extractf128_ps(h, 1));
+}
+
+struct AttentionOpsAvx512 {
+    __attribute__((target("avx512f"))) static float logits(const float* q, const float* k,
+                                                          int64_t d, const int32_t* col,
+                                                          const float* val, int64_t cnt,
+                                                          float scale, float* out) {
+        __m128 mv = _mm_set1_ps(kAttentionNegInf);
+        const __m128 sv = _mm_set1_ps(scale);
+        int64_t e = 0;
+        for (; e + 4 <= cnt; e += 4) {
+            const float* k0 = k + static_cast<int64_t>(col[e]) * d;
+            const float* k1 = k + static_cast<int64_t>(col[e + 1]) * d;
+            const float* k2 = k + static_cast<int64_t>(col[e + 2]) * d;
+            const float* k3 = k + static_cast<int64_t>(col[e + 3]) * d;
+            __m512 a0 = _mm512_setzero_ps(), a1 = a0, a2 = a0, a3 = a0;
+            __m512 b0 = a0, b1 = a0, b2 = a0, b3 = a0;
+            int64_t c = 0;
+            for (; c + 32 <= d; c += 32) {
+                const __m512 qa = _mm512_loadu_ps(q + c);
+                const __m512 qb = _mm512_loadu_ps(q + c + 16);
+                a0 = _mm512_fmadd_ps(qa, _mm512_loadu_ps(k0 + c), a0);
+                a1 = _mm512_fmadd_ps(qa, _mm512_loadu_ps(k1 + c), a1);
+                a2 = _mm512_fmadd_ps(qa, _mm512_loadu_ps(k2 + c), a2);
+                a3 = _mm512_fmadd_ps(qa, _mm512_loadu_ps(k3 + c), a3);
+                b0 = _mm512_fmadd_ps(qb, _mm512_loadu_ps(k0 + c + 16), b0);
+                b1 = _mm512_fmadd_ps(qb, _mm512_loadu_ps(k1 + c + 16), b1);
+                b2 = _mm512_fmadd_ps(qb, _mm512_loadu_ps(k2 + c + 16), b2);
+                b3 = _mm512_fmadd_ps(qb, _mm512_loadu_ps(k3 + c + 16), b3);
+            }
+            for (; c < d; c += 16) {
+                const __m512 qa = _mm512_loadu_ps(q + c);
+                a0 = _mm512_fmadd_ps(qa, _mm512_loadu_ps(k0 + c), a0);
+                a1 = _mm512_fmadd_ps(qa, _mm512_loadu_ps(k1 + c), a1);
+                a2 = _mm512_fmadd_ps(qa, _mm512_loadu_ps(k2 + c), a2);
+                a3 = _mm512_fmadd_ps(qa, _mm512_loadu_ps(k3 + c), a3);
+            }
+            const __m128 dots = attention_hsum4x16(_mm512_add_ps(a0, b0), _mm512_add_ps(a1, b1),
+                                                   _mm512_add_ps(a2, b2), _mm512_add_ps(a3, b3));
+            const __m128 l = _mm_mul_ps(_mm_loadu_ps(val + e), _mm_div_ps(dots, sv));
+            _mm_storeu_ps(out + e, l);
+            mv = _mm_max_ps(mv, l);
+        }
+        alignas(16) float m4[4];
+        _mm_store_ps(m4, mv);
+        float m = std::max(std::max(m4[0], m4[1]), std::max(m4[2], m4[3]));
+        for (; e < cnt; ++e) {
+            const float* kr = k + static_cast<int64_t>(col[e]) * d;
+            __m512 a = _mm512_setzero_ps();
+            for (int64_t c = 0; c < d; c += 16) {
+                a = _mm512_fmadd_ps(_mm512_loadu_ps(q + c), _mm512_loadu_ps(kr + c), a);
+            }
+            out[e] = val[e] * (_mm512_reduce_add_ps(a) / scale);
+            m = std::max(m, out[e]);
+        }
+        return m;
+    }
+
+    __attribute__((target("avx512f"))) static double exp_weights(float* w, int64_t cnt, float m,
+                                                                float c) {
+        const __m512 mv = _mm512_set1_ps(m);
+        const __m512 cv = _mm512_set1_ps(c);
+        __m512 z = _mm512_setzero_ps();
+        int64_t e = 0;
+        for (; e + 16 <= cnt; e += 16) {
+            const __m512 x = attention_exp16(_mm512_sub_ps(_mm512_loadu_ps(w + e), mv));
+            z = _mm512_add_ps(z, x);
+            _mm512_storeu_ps(w + e, _mm512_sub_ps(x, cv));
+        }
+        if (e < cnt) {  // the tail under a mask
+            const auto tail = static_cast<__mmask16>((1u << (cnt - e)) - 1);
+            const __m512 x = _mm512_maskz_mov_ps(
+                tail, attention_exp16(_mm512_sub_ps(_mm512_maskz_loadu_ps(tail, w + e), mv)));
+            z = _mm512_add_ps(z, x);
+            _mm512_mask_storeu_ps(w + e, tail, _mm512_sub_ps(x, cv));
+        }
+        return _mm512_reduce_add_ps(z);
+    }
+
+    __attribute__((target("avx512f"))) static void accumulate(float* acc, const float* v,
+                                                             int64_t d, const int32_t* col,
+                                                             const float* w, int64_t cnt) {
+        int64_t c0 = 0;
+        // 128 channels (8 registers) of the accumulator stay in registers over all entries.
+        for (; c0 + 128 <= d; c0 += 128) {
+            __m512 r[8];
+            for (int i = 0; i < 8; ++i) r[i] = _mm512_loadu_ps(acc + c0 + 16 * i);
+            for (int64_t e = 0; e < cnt; ++e) {
+                const float* vr = v + static_cast<int64_t>(col[e]) * d + c0;
+                const __m512 we = _mm512_set1_ps(w[e]);
+                for (int i = 0; i < 8; ++i) {
+                    r[i] = _mm512_fmadd_ps(we, _mm512_loadu_ps(vr + 16 * i), r[i]);
+                }
+            }
+            for (int i = 0; i < 8; ++i) _mm512_storeu_ps(acc + c0 + 16 * i, r[i]);
+        }
+        for (; c0 < d; c0 += 16) {
+            __m512 r0 = _mm512_loadu_ps(acc + c0);
+            for (int64_t e = 0; e < cnt; ++e) {
+                const float* vr = v + static_cast<int64_t>(col[e]) * d + c0;
+                r0 = _mm512_fmadd_ps(_mm512_set1_ps(w[e]), _mm512_loadu_ps(vr), r0);
+            }
+            _mm512_storeu_ps(acc + c0, r0);
+        }
+    }
+};
+
 bool attention_cpu_has_avx2_fma() {
     static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+    return has;
+}
+
+bool attention_cpu_has_avx512f() {
+    static const bool has = __builtin_cpu_supports("avx512f");
     return has;
 }
 
@@ -322,17 +468,42 @@ void sparse_attention_rows_impl(const float* q, const KeyValues& kv, const Spars
 
 }  // namespace
 
-bool sparse_attention_vectorised() { return attention_cpu_has_avx2_fma(); }
+SparseAttentionIsa sparse_attention_best_isa(int64_t d) {
+    if (attention_cpu_has_avx512f() && d % 16 == 0) return SparseAttentionIsa::kAvx512;
+    if (attention_cpu_has_avx2_fma() && d % 8 == 0) return SparseAttentionIsa::kAvx2;
+    return SparseAttentionIsa::kScalar;
+}
+
+bool sparse_attention_supported(SparseAttentionIsa isa, int64_t d) {
+    switch (isa) {
+        case SparseAttentionIsa::kBest:
+        case SparseAttentionIsa::kScalar:
+            return true;
+        case SparseAttentionIsa::kAvx2:
+            return attention_cpu_has_avx2_fma() && d % 8 == 0;
+        case SparseAttentionIsa::kAvx512:
+            return attention_cpu_has_avx512f() && d % 16 == 0;
+    }
+    return false;
+}
 
 void sparse_attention_rows(const float* q, const KeyValues& kv, const SparseRows& rows,
                            float scale, int64_t key_block, float* out,
-                           SparseAttentionScratch& scratch) {
+                           SparseAttentionScratch& scratch, SparseAttentionIsa isa) {
     if (rows.num_rows <= 0) return;
-    if (attention_cpu_has_avx2_fma() && kv.d % 8 == 0) {
-        sparse_attention_rows_impl<AttentionOpsAvx2>(q, kv, rows, scale, key_block, out, scratch);
-    } else {
-        sparse_attention_rows_impl<AttentionOpsScalar>(q, kv, rows, scale, key_block, out,
-                                                       scratch);
+    if (isa == SparseAttentionIsa::kBest || !sparse_attention_supported(isa, kv.d)) {
+        isa = sparse_attention_best_isa(kv.d);
+    }
+    switch (isa) {
+        case SparseAttentionIsa::kAvx512:
+            return sparse_attention_rows_impl<AttentionOpsAvx512>(q, kv, rows, scale, key_block,
+                                                                  out, scratch);
+        case SparseAttentionIsa::kAvx2:
+            return sparse_attention_rows_impl<AttentionOpsAvx2>(q, kv, rows, scale, key_block, out,
+                                                                scratch);
+        default:
+            return sparse_attention_rows_impl<AttentionOpsScalar>(q, kv, rows, scale, key_block,
+                                                                  out, scratch);
     }
 }
 

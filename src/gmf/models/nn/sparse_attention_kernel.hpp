@@ -53,13 +53,18 @@ struct SparseAttentionScratch {
     std::vector<int64_t> cursor;
 };
 
+// Instruction set of the kernel: kBest picks AVX-512F when the CPU has it and d % 16 == 0, else
+// AVX2 + FMA when d % 8 == 0, else scalar code. The others force one (tests and benchmarks);
+// one the CPU or d does not support falls back to kBest.
+enum class SparseAttentionIsa { kBest, kScalar, kAvx2, kAvx512 };
+SparseAttentionIsa sparse_attention_best_isa(int64_t d);
+bool sparse_attention_supported(SparseAttentionIsa isa, int64_t d);
+
 // out[r] = message of query row r (q [num_rows, d] row-major, out the same) under the formula
 // above; `scale` = √D as float32. Single-threaded: callers run row blocks in parallel.
 void sparse_attention_rows(const float* q, const KeyValues& kv, const SparseRows& rows,
                            float scale, int64_t key_block, float* out,
-                           SparseAttentionScratch& scratch);
-
-// Whether the vectorised (AVX2 + FMA) form is in use on this CPU.
-bool sparse_attention_vectorised();
+                           SparseAttentionScratch& scratch,
+                           SparseAttentionIsa isa = SparseAttentionIsa::kBest);
 
 }  // namespace gmf::models::kernels
