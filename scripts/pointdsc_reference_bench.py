@@ -278,13 +278,16 @@ def child(args):
         row.update({"config": "infer", "n": n})
     for _ in range(args.warmup):
         run()
-    times = []
+    times, cpu = [], []
     for _ in range(args.repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         run()
         times.append((time.perf_counter() - t0) * 1e3)
+        cpu.append((time.process_time() - c0) * 1e3)
+    # cpu_ms: process CPU time (all threads) of the median run; on a loaded machine it is the
+    # steadier measure of the work done.
     row.update({"median_ms": statistics.median(times), "min_ms": min(times), "runs": len(times),
-                "peak_rss_MiB": peak_rss_mib()})
+                "cpu_ms": statistics.median(cpu), "peak_rss_MiB": peak_rss_mib()})
     print(json.dumps(row), flush=True)
 
 
@@ -340,14 +343,14 @@ def main():
         for row in rows:
             print(json.dumps(row))
         return
-    print("| config | N | median ms | min ms | runs | peak RSS MiB |")
-    print("|---|---|---|---|---|---|")
+    print("| config | N | median ms | min ms | cpu ms | runs | peak RSS MiB |")
+    print("|---|---|---|---|---|---|---|")
     for row in rows:
         if "error" in row:
-            print(f"| {row['config']} | failed ({row['error']}) | | | | |")
+            print(f"| {row['config']} | failed ({row['error']}) | | | | | |")
             continue
         print(f"| {row['config']} | {row['n']} | {row['median_ms']:.1f} | {row['min_ms']:.1f} | "
-              f"{row['runs']} | {row['peak_rss_MiB']:.0f} |")
+              f"{row['cpu_ms']:.1f} | {row['runs']} | {row['peak_rss_MiB']:.0f} |")
 
 
 if __name__ == "__main__":

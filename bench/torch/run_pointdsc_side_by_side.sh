@@ -12,8 +12,9 @@
 # 1000,5000), REF_SIZES (reference; "1000 5000"; N = 20000 needs ~8 GB), REPEAT (3 per process),
 # THREADS (2). Sizes above 5000 run in the first round only. Both sides run with glibc told to keep
 # freed memory (MALLOC_MMAP_MAX_=0 MALLOC_TRIM_THRESHOLD_=68719476736), the setting of the
-# reference numbers in issue 3; gmf links tcmalloc, which ignores it. Needs /usr/bin/python3 with
-# python3-torch.
+# reference numbers in issue 3; gmf links tcmalloc, which ignores it. OMP_WAIT_POLICY (default
+# passive) applies to both: on a shared machine libgomp's spinning threads get preempted and both
+# sides' times then measure the scheduler. Needs /usr/bin/python3 with python3-torch.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/../.." && pwd)"
 build="${1:-$root/build}"
@@ -28,6 +29,7 @@ threads="${THREADS:-2}"
 /usr/bin/python3 -c "import torch" 2>/dev/null ||
     { echo "run_pointdsc_side_by_side.sh: /usr/bin/python3 cannot import torch (apt-get install python3-torch)" >&2; exit 1; }
 export MALLOC_MMAP_MAX_=0 MALLOC_TRIM_THRESHOLD_=68719476736 OMP_NUM_THREADS="$threads"
+export OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-passive}"
 
 out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
@@ -64,20 +66,25 @@ def med(key, field="median_ms"):
 def fmt(x, digits=0):
     return "—" if x is None else f"{x:.{digits}f}"
 cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
-print(f"machine: {cpu}, {os.cpu_count()} CPUs, {threads} threads; load {open('/proc/loadavg').read().split()[:3]}")
-print("| N | ours dense ms | ours tiled ms | reference ms | ours tiled peak RSS MiB | ours dense peak RSS MiB | reference peak RSS MiB | β density | reference / tiled | rounds |")
+print(f"machine: {cpu}, {os.cpu_count()} CPUs, {threads} threads, OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY')}; "
+      f"load after the runs {open('/proc/loadavg').read().split()[:3]}")
+print("wall ms (process CPU ms in parentheses), medians over rounds of per-process medians")
+print("| N | ours dense | ours tiled | reference | ours tiled peak RSS MiB | ours dense peak RSS MiB | reference peak RSS MiB | β density | reference / tiled (wall, CPU) | rounds |")
 print("|---|---|---|---|---|---|---|---|---|---|")
 for n in sorted({k[1] for k in runs if k[0] == "infer"}):
     dense, tiled, ref = (med(("infer", n, f)) for f in ("dense", "tiled", "reference"))
+    cd, ct, cr = (med(("infer", n, f), "cpu_ms") for f in ("dense", "tiled", "reference"))
+    both = lambda w, c: "—" if w is None else f"{w:.0f} ({c:.0f})"
     dens = med(("infer", n, "tiled"), "beta_density") if runs.get(("infer", n, "tiled")) and "beta_density" in runs[("infer", n, "tiled")][0] else None
-    ratio = f"{ref / tiled:.1f}×" if ref and tiled else "—"
+    ratio = f"{ref / tiled:.1f}×, {cr / ct:.1f}×" if ref and tiled else "—"
     count = max(len(runs.get(("infer", n, f), [])) for f in ("dense", "tiled", "reference"))
-    print(f"| {n} | {fmt(dense)} | {fmt(tiled)} | {fmt(ref)} | {fmt(med(('infer', n, 'tiled'), 'peak_rss_MiB'))} | "
+    print(f"| {n} | {both(dense, cd)} | {both(tiled, ct)} | {both(ref, cr)} | {fmt(med(('infer', n, 'tiled'), 'peak_rss_MiB'))} | "
           f"{fmt(med(('infer', n, 'dense'), 'peak_rss_MiB'))} | {fmt(med(('infer', n, 'reference'), 'peak_rss_MiB'))} | "
           f"{fmt(dens, 4) if dens is not None else '—'} | {ratio} | {count} |")
 ours, ref = med(("train_step", 1000, "dense")), med(("train_step", 1000, "reference"))
 print()
-print(f"train step (forward + BCE backward + Adam), batch 16 × N 1000: ours {fmt(ours)} ms "
-      f"(peak RSS {fmt(med(('train_step', 1000, 'dense'), 'peak_rss_MiB'))} MiB), reference {fmt(ref)} ms "
+co, cr = med(("train_step", 1000, "dense"), "cpu_ms"), med(("train_step", 1000, "reference"), "cpu_ms")
+print(f"train step (forward + BCE backward + Adam), batch 16 × N 1000: ours {fmt(ours)} ms (CPU {fmt(co)}) "
+      f"(peak RSS {fmt(med(('train_step', 1000, 'dense'), 'peak_rss_MiB'))} MiB), reference {fmt(ref)} ms (CPU {fmt(cr)}) "
       f"(peak RSS {fmt(med(('train_step', 1000, 'reference'), 'peak_rss_MiB'))} MiB)")
 PY

@@ -53,15 +53,15 @@ struct DGRSolution {
 
 // Everything forward computes, for GMF and tests.
 struct DGRForward {
-    torch::Tensor logits;            // [B, N]
-    torch::Tensor features;          // [B, C, N] decoder features (tr_channels[0] = 64) per corr.
-    sparse::ResUNetOutput network;   // the voxel-level outputs, bottleneck included
-    torch::Tensor inverse;           // [B·N] voxel of each correspondence (batch-major)
-    int64_t num_voxels = 0;          // M, 6-D voxels over the batch
+    torch::Tensor logits;           // [B, N]
+    torch::Tensor features;         // [B, C, N] decoder features (tr_channels[0] = 64) per corr.
+    sparse::ResUNetOutput network;  // the voxel-level outputs, bottleneck included
+    torch::Tensor inverse;          // [B·N] voxel of each correspondence (batch-major)
+    int64_t num_voxels = 0;         // M, 6-D voxels over the batch
 };
 
 class DGRImpl : public torch::nn::Cloneable<DGRImpl>, public Backbone {
-public:
+   public:
     explicit DGRImpl(const DGROptions& options = {});
 
     void reset() override;

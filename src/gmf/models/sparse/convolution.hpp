@@ -38,7 +38,7 @@ struct SparseConvolutionOptions {
 };
 
 class SparseConvolutionImpl : public torch::nn::Cloneable<SparseConvolutionImpl> {
-public:
+   public:
     explicit SparseConvolutionImpl(const SparseConvolutionOptions& options);
 
     void reset() override;
@@ -71,7 +71,7 @@ struct SparseBatchNormOptions {
 // statistics are those of the M sites (not of a dense grid with zeros). The submodule is named
 // `bn`, as in ME's MinkowskiBatchNorm (`norm1.bn.running_mean`, ...).
 class SparseBatchNormImpl : public torch::nn::Cloneable<SparseBatchNormImpl> {
-public:
+   public:
     explicit SparseBatchNormImpl(const SparseBatchNormOptions& options);
     void reset() override;
     SparseTensor forward(const SparseTensor& x);

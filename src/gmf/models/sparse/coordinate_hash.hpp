@@ -21,7 +21,7 @@ namespace gmf::models::sparse {
 // key(c + δ) = key(c) + delta(δ) word by word (two's complement), since no field then borrows from
 // or carries into its neighbour.
 class KeyPacking {
-public:
+   public:
     KeyPacking() = default;
     // lo/hi: inclusive bounds per column. Throws InvalidArgument if the sizes differ or lo > hi.
     KeyPacking(const std::vector<int64_t>& lo, const std::vector<int64_t>& hi);
@@ -34,7 +34,7 @@ public:
     // key(c + offset) − key(c), word by word; offset has one entry per column.
     void delta(const int64_t* offset, uint64_t* out) const;
 
-private:
+   private:
     std::vector<int64_t> lo_, hi_;
     std::vector<int> word_, shift_;
     int words_ = 0;
@@ -43,7 +43,7 @@ private:
 // Linear probing over packed keys of a fixed word count; values are row indices >= 0. The table
 // keeps at most half of its slots full.
 class CoordinateHash {
-public:
+   public:
     CoordinateHash(int words, int64_t expected_size);
 
     // Stores key -> value unless the key is present; returns the value stored for the key (the
@@ -70,7 +70,7 @@ public:
     int64_t size() const { return size_; }
     int words() const { return words_; }
 
-private:
+   private:
     // splitmix64's finaliser: packed keys of neighbouring sites differ in low bits only.
     static uint64_t mix(uint64_t x) {
         x ^= x >> 30;

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Sparse coordinate sets, quantisation, strided coordinates and kernel maps: the index side of the
+// Sparse coordinate sets, quantisation and strided coordinates: the index side of the
 // generalised sparse convolution (issue 3 item 4; MinkowskiEngine's CoordinateMap and
 // kernel_region, re-derived from its documented behaviour). Torch-free: these are integer
 // operations on the CPU; the convolution moves the resulting index lists to the feature device.
@@ -22,6 +22,8 @@ struct CoordinateSet {
         return dimension > 0 ? static_cast<int64_t>(coords.size()) / columns() : 0;
     }
     const int32_t* row(int64_t i) const { return coords.data() + i * columns(); }
+    // Per column, the smallest and largest value (INT32_MAX / INT32_MIN for an empty set).
+    void bounds(std::vector<int64_t>& lo, std::vector<int64_t>& hi) const;
     // Throws InvalidArgument naming `what` when shapes, strides or alignment are wrong or a row
     // repeats.
     void validate(const char* what) const;
@@ -44,44 +46,10 @@ Quantization quantize(const double* points, const int64_t* batch, int64_t n, int
 // Integer rows (n × (1 + dimension)) to unique rows at stride 1, first-occurrence order.
 Quantization unique_rows(const std::vector<int32_t>& rows, int dimension);
 
-// A hyper-cube kernel (MinkowskiEngine's RegionType.HYPER_CUBE).
-struct KernelRegion {
-    std::vector<int64_t> kernel_size;  // D entries, >= 1
-    std::vector<int64_t> dilation;     // D entries, >= 1
-
-    KernelRegion(int dimension, int64_t size, int64_t dilation_ = 1);
-    int dimension() const { return static_cast<int>(kernel_size.size()); }
-    int64_t volume() const;
-    // The spatial offset of kernel index k for a tensor stride s. Axis 0 varies fastest; an odd
-    // size is centred, (i − ⌊n/2⌋)·dilation·s, an even one is not, i·dilation·s (ME's order and
-    // rule, so ME kernels [K, C_in, C_out] index the same offsets).
-    void offset(int64_t k, const std::vector<int64_t>& tensor_stride, int64_t* out) const;
-};
-
-// Index pairs grouped by kernel offset: pair p says in row in[p] contributes to out row out[p]
-// through offset k, for p in [begin[k], begin[k + 1]). Within one offset the pairs are sorted by
-// out row; the order does not depend on the thread count.
-struct KernelMap {
-    int64_t volume = 0;
-    std::vector<int64_t> begin;  // volume + 1
-    std::vector<int64_t> in;
-    std::vector<int64_t> out;
-    int64_t num_pairs() const { return static_cast<int64_t>(in.size()); }
-};
-
 // The coarser set for a convolution of stride `stride` (per axis): tensor stride
 // in.tensor_stride · stride, rows floor(x / s) · s with s the new tensor stride, deduplicated in
 // first-occurrence order (ME's stride_coordinate).
 CoordinateSet strided(const CoordinateSet& in, const std::vector<int64_t>& stride);
-
-// For each out row o and offset k: the in row at o + region.offset(k, in.tensor_stride), when it
-// exists (ME's kernel_map for a convolution).
-KernelMap kernel_map(const CoordinateSet& in, const CoordinateSet& out, const KernelRegion& region);
-
-// The same pairs with in and out exchanged, for a transposed convolution (ME builds the map of a
-// transposed convolution as the map of the strided convolution it undoes, with in/out swapped).
-// The pairs of each offset are re-sorted by their new out row.
-KernelMap swap_in_out(const KernelMap& map);
 
 // floor(a / b) for b > 0, also for negative a.
 inline int64_t floor_div(int64_t a, int64_t b) {

@@ -39,7 +39,7 @@ struct BasicBlockOptions {
 
 // The reference's BasicBlockBN; names conv1, norm1, conv2, norm2 as in its state_dict.
 class BasicBlockImpl : public torch::nn::Cloneable<BasicBlockImpl> {
-public:
+   public:
     explicit BasicBlockImpl(const BasicBlockOptions& options);
     void reset() override;
     SparseTensor forward(const SparseTensor& x);
@@ -72,7 +72,7 @@ struct ResUNetOutput {
 };
 
 class ResUNetImpl : public torch::nn::Cloneable<ResUNetImpl> {
-public:
+   public:
     explicit ResUNetImpl(const ResUNetOptions& options = {});
     void reset() override;
 

@@ -15,7 +15,7 @@
 #include <tuple>
 #include <vector>
 
-#include "gmf/models/sparse/coordinates.hpp"
+#include "gmf/models/sparse/kernel_map.hpp"
 
 namespace gmf::models::sparse {
 
@@ -29,7 +29,7 @@ struct DeviceKernelMap {
 };
 
 class CoordinateManager {
-public:
+   public:
     explicit CoordinateManager(int dimension);
 
     int dimension() const { return dimension_; }
@@ -50,7 +50,7 @@ public:
                                       const KernelRegion& region, bool transposed,
                                       const torch::Device& device);
 
-private:
+   private:
     using MapKey = std::tuple<std::vector<int64_t>, std::vector<int64_t>, std::vector<int64_t>,
                               std::vector<int64_t>, bool, std::string>;
     int dimension_;
@@ -59,7 +59,7 @@ private:
 };
 
 class SparseTensor {
-public:
+   public:
     SparseTensor() = default;
     // features [M, C] with M = coordinates->size(); throws InvalidArgument otherwise.
     SparseTensor(torch::Tensor features, std::shared_ptr<const CoordinateSet> coordinates,
@@ -78,7 +78,7 @@ public:
     // The same sites with other features [M, C'].
     SparseTensor with_features(torch::Tensor features) const;
 
-private:
+   private:
     torch::Tensor features_;
     std::shared_ptr<const CoordinateSet> coordinates_;
     std::shared_ptr<CoordinateManager> manager_;
