@@ -47,6 +47,9 @@ void add_synth(CLI::App& app) {
     cmd->add_option("--repeated-groups", o.scene.repeated_groups,
                     "at most this many rows of identical, differently painted furniture per scene")
         ->capture_default_str();
+    cmd->add_option("--repeated-groups-min", o.scene.repeated_groups_min,
+                    "at least this many such rows per scene (0 allows scenes without any)")
+        ->capture_default_str();
     cmd->add_option("--depth-noise", o.sensor.noise_scale,
                     "multiplier of the Kinect axial depth-noise model")
         ->capture_default_str();

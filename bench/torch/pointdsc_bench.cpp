@@ -21,8 +21,8 @@
 
 #include <chrono>
 #include <cstdio>
-#include <ctime>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "gmf/models/backbones/pointdsc.hpp"
+#include "gmf/models/nn/geometry.hpp"
 #include "gmf/models/state_dict.hpp"
 
 namespace {
@@ -126,7 +127,8 @@ void BM_PointDSCInfer(benchmark::State& state) {
         state.counters["beta_density"] = warm.graph->density();
         state.counters["beta_MiB"] = static_cast<double>(warm.graph->stored_bytes()) / (1 << 20);
     }
-    state.counters["inliers"] = static_cast<double>(warm.sets[0].initial_labels.sum().item<int64_t>());
+    state.counters["inliers"] =
+        static_cast<double>(warm.sets[0].initial_labels.sum().item<int64_t>());
     warm = PointDSCInference();
     for (auto _ : state) {
         BackboneOutput out = model->infer(in);
@@ -163,8 +165,7 @@ void BM_PointDSCTrainStep(benchmark::State& state) {
     const auto step = [&] {
         adam.zero_grad();
         const BackboneOutput out = model->forward(in);
-        const torch::Tensor loss =
-            torch::binary_cross_entropy_with_logits(out.logits, set.labels);
+        const torch::Tensor loss = torch::binary_cross_entropy_with_logits(out.logits, set.labels);
         loss.backward();
         adam.step();
         return loss.item<double>();
@@ -221,8 +222,8 @@ struct TableRow {
 // Runs one benchmark in a child process and reads its JSON report.
 TableRow run_child(const std::string& exe, const std::string& name, int repetitions,
                    const std::string& threads) {
-    const std::string cmd = "'" + exe + "' --threads=" + threads + " --benchmark_filter='^" +
-                            name + "$' --benchmark_repetitions=" + std::to_string(repetitions) +
+    const std::string cmd = "'" + exe + "' --threads=" + threads + " --benchmark_filter='^" + name +
+                            "$' --benchmark_repetitions=" + std::to_string(repetitions) +
                             " --benchmark_format=json 2>/dev/null";
     TableRow row;
     row.name = name;
@@ -234,17 +235,19 @@ TableRow run_child(const std::string& exe, const std::string& name, int repetiti
     if (pclose(pipe) != 0 || text.empty()) return row;
     const nlohmann::json report = nlohmann::json::parse(text, nullptr, false);
     if (report.is_discarded()) return row;
-    std::vector<double> times;
+    std::vector<double> times, cpu;
     for (const auto& b : report["benchmarks"]) {
         if (b.value("run_type", "") != "iteration") continue;
         times.push_back(b["real_time"].get<double>());
-        row.cpu_ms = b["cpu_time"].get<double>();
+        cpu.push_back(b["cpu_time"].get<double>());
         row.peak_rss_mib = std::max(row.peak_rss_mib, b.value("peak_rss_MiB", -1.0));
         row.density = b.value("beta_density", -1.0);
         row.beta_mib = b.value("beta_MiB", -1.0);
     }
     if (times.empty()) return row;
     std::sort(times.begin(), times.end());
+    std::sort(cpu.begin(), cpu.end());
+    row.cpu_ms = cpu[cpu.size() / 2];
     row.runs = static_cast<int>(times.size());
     row.min_ms = times.front();
     row.median_ms = times[times.size() / 2];
@@ -253,8 +256,9 @@ TableRow run_child(const std::string& exe, const std::string& name, int repetiti
 
 void print_row_json(const std::string& config, int64_t n, const std::string& form,
                     const TableRow& r) {
-    nlohmann::json j = {{"config", config}, {"n", n}, {"form", form},
-                        {"median_ms", r.median_ms}, {"min_ms", r.min_ms}, {"runs", r.runs},
+    nlohmann::json j = {{"config", config},   {"n", n},
+                        {"form", form},       {"median_ms", r.median_ms},
+                        {"min_ms", r.min_ms}, {"runs", r.runs},
                         {"cpu_ms", r.cpu_ms}, {"peak_rss_MiB", r.peak_rss_mib}};
     if (r.density >= 0) j["beta_density"] = r.density;
     if (r.beta_mib >= 0) j["beta_MiB"] = r.beta_mib;
@@ -270,12 +274,14 @@ int run_table(int argc, char** argv) {
     const std::string threads = flag_value(argc, argv, "threads", "2");
     const bool json = has_flag(argc, argv, "json");
     if (!json) {
-        std::printf("| N | form | median ms | min ms | runs | peak RSS MiB | β density | β stored MiB |\n");
+        std::printf(
+            "| N | form | median ms | min ms | runs | peak RSS MiB | β density | β stored MiB |\n");
         std::printf("|---|---|---|---|---|---|---|---|\n");
     }
     for (const int64_t n : sizes) {
         for (const bool tiled : {false, true}) {
-            if (!tiled && std::find(dense_sizes.begin(), dense_sizes.end(), n) == dense_sizes.end()) {
+            if (!tiled &&
+                std::find(dense_sizes.begin(), dense_sizes.end(), n) == dense_sizes.end()) {
                 continue;
             }
             const std::string name = "BM_PointDSCInfer/tiled:" + std::to_string(tiled ? 1 : 0) +
@@ -288,11 +294,11 @@ int run_table(int argc, char** argv) {
                 print_row_json("infer", n, form, r);
                 continue;
             }
-            std::printf("| %ld | %s | %.1f | %.1f | %d | %.0f | %s | %s |\n", static_cast<long>(n),
-                        form.c_str(), r.median_ms, r.min_ms, r.runs, r.peak_rss_mib,
-                        r.density >= 0 ? std::to_string(r.density).substr(0, 6).c_str() : "",
-                        r.beta_mib >= 0 ? std::to_string(static_cast<int64_t>(r.beta_mib)).c_str()
-                                        : "");
+            std::printf(
+                "| %ld | %s | %.1f | %.1f | %d | %.0f | %s | %s |\n", static_cast<long>(n),
+                form.c_str(), r.median_ms, r.min_ms, r.runs, r.peak_rss_mib,
+                r.density >= 0 ? std::to_string(r.density).substr(0, 6).c_str() : "",
+                r.beta_mib >= 0 ? std::to_string(static_cast<int64_t>(r.beta_mib)).c_str() : "");
             std::fflush(stdout);
         }
     }
@@ -303,9 +309,10 @@ int run_table(int argc, char** argv) {
         if (json) {
             print_row_json("train_step", 1000, "dense", r);
         } else {
-            std::printf("\n| train step (fwd + BCE bwd + Adam), batch 16 × N 1000 | median ms %.1f | "
-                        "min ms %.1f | runs %d | peak RSS MiB %.0f |\n",
-                        r.median_ms, r.min_ms, r.runs, r.peak_rss_mib);
+            std::printf(
+                "\n| train step (fwd + BCE bwd + Adam), batch 16 × N 1000 | median ms %.1f | "
+                "min ms %.1f | runs %d | peak RSS MiB %.0f |\n",
+                r.median_ms, r.min_ms, r.runs, r.peak_rss_mib);
         }
     }
     return 0;
@@ -332,7 +339,8 @@ int run_compare(const std::string& path) {
     const torch::Tensor ref_seeds = std::get<0>(get("seeds").sort());
     torch::NoGradGuard no_grad;
     for (const bool tiled : {false, true}) {
-        PointDSC model = bench_model(tiled ? PointDSCEvaluation::kTiled : PointDSCEvaluation::kDense);
+        PointDSC model =
+            bench_model(tiled ? PointDSCEvaluation::kTiled : PointDSCEvaluation::kDense);
         model->eval();
         const PointDSCInference out = model->infer_detailed(in);
         const auto rel = [](const torch::Tensor& a, const torch::Tensor& b) {
@@ -349,7 +357,7 @@ int run_compare(const std::string& path) {
             (sol.final_trans - ref_T.reshape({4, 4})).abs().max().item<double>(),
             torch::equal(std::get<0>(sol.seeds.sort()), ref_seeds.reshape({-1})) ? "yes" : "NO",
             torch::equal(sol.initial_labels, ref_labels.reshape({-1}).to(torch::kBool)) ? "yes"
-                                                                                         : "NO");
+                                                                                        : "NO");
     }
     return 0;
 }
@@ -391,12 +399,30 @@ int run_breakdown(int64_t n, int repetitions) {
             feat.permute({0, 2, 1}), torch::nn::functional::NormalizeFuncOptions().dim(-1));
         lap("head + normalise");
         const auto max_seeds = static_cast<int64_t>(static_cast<double>(n) * 0.1);
-        const torch::Tensor seeds =
-            pick_seeds_from_points(in.src[0], logits[0], model->options.solver().nms_radius, max_seeds);
+        const torch::Tensor seeds = pick_seeds_from_points(
+            in.src[0], logits[0], model->options.solver().nms_radius, max_seeds);
         lap("NMS (row-wise)");
-        const SeedSolution sol = solve_seeds(logits[0], normed[0], in.src[0], in.tgt[0],
-                                             torch::Tensor(), model->sigma, model->sigma_spat,
-                                             model->options.solver());
+        const SeedSolverOptions& so = model->options.solver();
+        const torch::Tensor knn = feature_knn(normed[0], seeds, so.k, so.tile_elements);
+        lap("  solver: seeds' feature kNN");
+        const torch::Tensor M = local_consistency(normed[0], in.src[0], in.tgt[0], knn,
+                                                  model->sigma, model->sigma_spat);
+        lap("  solver: local M (S × k × k)");
+        const torch::Tensor eig = leading_eigenvector(M, so.num_iterations);
+        lap("  solver: power iteration");
+        const int64_t s = seeds.size(0);
+        const torch::Tensor flat = knn.reshape({-1});
+        const torch::Tensor hyp = weighted_procrustes(
+            in.src[0].index_select(0, flat).view({s, so.k, 3}),
+            in.tgt[0].index_select(0, flat).view({s, so.k, 3}), eig / (eig.sum(-1, true) + 1e-6));
+        lap("  solver: weighted SVD per seed");
+        const torch::Tensor refined = post_refinement(hyp[0], in.src[0], in.tgt[0],
+                                                      so.refine_threshold, so.refine_iterations);
+        lap("  solver: post-refinement");
+        benchmark::DoNotOptimize(refined.data_ptr());
+        const SeedSolution sol =
+            solve_seeds(logits[0], normed[0], in.src[0], in.tgt[0], torch::Tensor(), model->sigma,
+                        model->sigma_spat, model->options.solver());
         lap("whole solver (NMS again + kNN + SM + SVD + hypotheses + refine)");
         benchmark::DoNotOptimize(sol.final_trans.data_ptr());
         if (rep == 0) continue;  // warm-up

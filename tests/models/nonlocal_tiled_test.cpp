@@ -14,6 +14,7 @@
 #include "gmf/models/nn/geometry.hpp"
 #include "gmf/models/nn/nonlocal_block.hpp"
 #include "gmf/models/nn/pair_kernels.hpp"
+#include "gmf/models/nn/sparse_attention_kernel.hpp"
 #include "gmf/models/nn/tiled_attention.hpp"
 
 namespace gmf::models {
@@ -136,9 +137,10 @@ TEST(TiledAttention, EqualsTheDenseFormWithinFloat32Rounding) {
             const torch::Tensor tiled = tiled_compatibility_attention(a.q, a.k, a.v, g);
             ASSERT_EQ(tiled.sizes(), dense.sizes());
             const double err = normwise(tiled, exact);
-            std::printf("[tiled] D %ld, %ld of %ld tiles dense: tiled %.3g, dense %.3g (vs float64)\n",
-                        static_cast<long>(d), static_cast<long>(g.dense_tiles()),
-                        static_cast<long>(2 * g.tiles(0).size()), err, dense_err);
+            std::printf(
+                "[tiled] D %ld, %ld of %ld tiles dense: tiled %.3g, dense %.3g (vs float64)\n",
+                static_cast<long>(d), static_cast<long>(g.dense_tiles()),
+                static_cast<long>(2 * g.tiles(0).size()), err, dense_err);
             EXPECT_LT(err, 3 * dense_err + 1e-6);
             EXPECT_LT(normwise(tiled, dense), 1e-4);  // the parity tolerance
         }
@@ -156,22 +158,65 @@ TEST(TiledAttention, RowsDominatedByIncompatibleKeysStayAccurate) {
         torch::manual_seed(7);
         const torch::Tensor dir = torch::randn({1, 1, 16, 1});
         const torch::Tensor q = dir.expand({1, 1, 16, 400}) * 30;
-        const torch::Tensor k = -dir.expand({1, 1, 16, 400}) * 30 + 0.1 * torch::randn({1, 1, 16, 400});
+        const torch::Tensor k =
+            -dir.expand({1, 1, 16, 400}) * 30 + 0.1 * torch::randn({1, 1, 16, 400});
         const torch::Tensor v = torch::randn({1, 1, 16, 400}) + 3;
         const torch::Tensor beta = dense_beta(c, sigma_d);
-        const torch::Tensor reference = compatibility_attention(
-            q.to(torch::kFloat64), k.to(torch::kFloat64), v.to(torch::kFloat64),
-            beta.to(torch::kFloat64));
+        const torch::Tensor reference =
+            compatibility_attention(q.to(torch::kFloat64), k.to(torch::kFloat64),
+                                    v.to(torch::kFloat64), beta.to(torch::kFloat64));
         CompatibilityTiling tiling;
         tiling.max_sparse_density = 1.0;
         tiling.tile_rows = 64;
         const CompatibilityGraph g = CompatibilityGraph::build(c.src, c.tgt, sigma, tiling);
         const double err = normwise(tiled_compatibility_attention(q, k, v, g), reference);
-        const double dense_err =
-            normwise(compatibility_attention(q, k, v, beta), reference);
+        const double dense_err = normwise(compatibility_attention(q, k, v, beta), reference);
         std::printf("[tiled] σ_d %.1f density %.3f: tiled %.3g, dense float32 %.3g\n", sigma_d,
                     g.density(), err, dense_err);
         EXPECT_LT(err, 1e-5);
+    }
+}
+
+// The raw kernel in each instruction set this CPU has (scalar, AVX2 + FMA, AVX-512F) on one tile
+// of 3DMatch-like rows, against float64 evaluated from the same entries.
+TEST(SparseAttentionKernel, EveryInstructionSetGivesTheSameMessages) {
+    const TiledCase c = cube_case(1, 333, 16);
+    CompatibilityTiling tiling;
+    tiling.tile_rows = 333;
+    const CompatibilityGraph g =
+        CompatibilityGraph::build(c.src, c.tgt, torch::full({1}, 0.1f), tiling);
+    const CompatibilityTile& tile = g.tiles(0).at(0);
+    const torch::Tensor beta = g.to_dense()[0].to(torch::kFloat64);
+    for (const int64_t d : {128, 48, 20}) {
+        torch::manual_seed(17);
+        const torch::Tensor q = torch::randn({333, d}) * 2, k = torch::randn({333, d}) * 2;
+        const torch::Tensor v = torch::randn({333, d});
+        const torch::Tensor v_sum = v.to(torch::kFloat64).sum(0).to(torch::kFloat32);
+        const torch::Tensor logits =
+            beta * q.to(torch::kFloat64).matmul(k.to(torch::kFloat64).t()) / std::sqrt(double(d));
+        const torch::Tensor exact = torch::softmax(logits, -1).matmul(v.to(torch::kFloat64));
+        kernels::KeyValues kv;
+        kv.k = k.data_ptr<float>();
+        kv.v = v.data_ptr<float>();
+        kv.v_sum = v_sum.data_ptr<float>();
+        kv.n = 333;
+        kv.d = d;
+        kernels::SparseRows rows;
+        rows.num_rows = 333;
+        rows.row_ptr = tile.row_ptr.data();
+        rows.col = tile.col.data();
+        rows.val = tile.val.data();
+        for (const auto isa :
+             {kernels::SparseAttentionIsa::kScalar, kernels::SparseAttentionIsa::kAvx2,
+              kernels::SparseAttentionIsa::kAvx512}) {
+            if (!kernels::sparse_attention_supported(isa, d)) continue;
+            torch::Tensor out = torch::empty({333, d});
+            kernels::SparseAttentionScratch scratch;
+            kernels::sparse_attention_rows(q.data_ptr<float>(), kv, rows,
+                                           static_cast<float>(std::sqrt(double(d))), 64,
+                                           out.data_ptr<float>(), scratch, isa);
+            EXPECT_LT(normwise(out, exact), 2e-6) << "d " << d << " isa " << static_cast<int>(isa);
+        }
     }
 }
 
@@ -184,8 +229,7 @@ TEST(TiledAttention, RefusesInputsThatNeedGradients) {
                 ::testing::ThrowsMessage<InvalidArgument>(::testing::HasSubstr("no backward")));
     torch::NoGradGuard no_grad;
     EXPECT_NO_THROW(tiled_compatibility_attention(a.q, a.k, a.v, g));
-    EXPECT_THROW(tiled_compatibility_attention(a.q.narrow(3, 0, 49), a.k, a.v, g),
-                 InvalidArgument);
+    EXPECT_THROW(tiled_compatibility_attention(a.q.narrow(3, 0, 49), a.k, a.v, g), InvalidArgument);
 }
 
 TEST(TiledSolver, RowwiseNmsPicksTheSameSeeds) {

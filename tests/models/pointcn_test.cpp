@@ -141,6 +141,19 @@ TEST(WeightedSVD, RecoversTheTransformFromInlierLogits) {
               1e-4);
 }
 
+TEST(WeightedSVD, EqualsTheNeighbourhoodProcrustesWithoutItsNxNMatrix) {
+    // The O(N) form must compute what nn/geometry's weighted_procrustes (diag(w), O(N²)) does,
+    // gradients included.
+    const BackboneInput in = pointcn_input(2, 50, 9);
+    const torch::Tensor logits = torch::randn({2, 50}, torch::requires_grad());
+    const torch::Tensor fast = weighted_svd_transform(in, logits);
+    const torch::Tensor ref = weighted_procrustes(in.src, in.tgt, inlier_weights(logits));
+    EXPECT_LT((fast - ref).abs().max().item<double>(), 1e-5);
+    const torch::Tensor g_fast = torch::autograd::grad({fast.sum()}, {logits})[0];
+    const torch::Tensor g_ref = torch::autograd::grad({ref.sum()}, {logits})[0];
+    EXPECT_LT((g_fast - g_ref).abs().max().item<double>(), 1e-3);
+}
+
 TEST(WeightedSVD, TooLittleSupportIsAnInvalidSetNotAnError) {
     const KnownSet s = known_set(30, 10);
     BackboneOutput out;

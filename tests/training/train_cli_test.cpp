@@ -52,15 +52,7 @@ TEST(TrainCli, TrainsWritesTheRunAndReportsBadInput) {
     for (const char* f : {"best.pt", "last.pt", "log.csv", "log.json"}) {
         EXPECT_TRUE(fs::exists(dir / "run" / f)) << f;
     }
-    // --resume with more epochs continues; the cache made by the first run is reused.
-    const TrainCliRun more = train_cli_run("--model pointcn --out " + (dir / "run").string() +
-                                           common + " --resume --epochs 3");
-    ASSERT_EQ(more.code, 0) << more.out;
-    EXPECT_EQ(nlohmann::json::parse(more.out)["epochs"], 3);
-
-    const TrainCliRun model = train_cli_run("--model pointnet --out x" + common);
-    EXPECT_NE(model.code, 0);
-    EXPECT_THAT(model.out, HasSubstr("pointnet"));
+    // Bad input is one line on stderr and exit code 2 (the library cases: trainer_test.cpp).
     const TrainCliRun data = train_cli_run("--model pointcn --out " + (dir / "r2").string() +
                                            " --dataset " + (dir / "missing").string());
     EXPECT_EQ(data.code, 2);

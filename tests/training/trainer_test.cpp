@@ -121,8 +121,11 @@ TEST(Trainer, WritesCheckpointsAndLogs) {
     const fs::path dir = test::scratch_dir();
     TrainOptions o = fixtures::tiny_options("pointcn", dir);
     int calls = 0;
+    const int threads_before = at::get_num_threads();
+    o.threads = threads_before + 1;
     const TrainResult r = train_on(o, train, val, [&calls](const EpochRecord&) { ++calls; });
     EXPECT_EQ(calls, 2);
+    EXPECT_EQ(at::get_num_threads(), threads_before);  // the caller's setting is restored
     ASSERT_TRUE(fs::exists(r.last));
     ASSERT_TRUE(fs::exists(r.best));
     const Checkpoint last = read_checkpoint(r.last);

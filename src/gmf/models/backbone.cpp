@@ -60,6 +60,29 @@ std::map<std::string, BackboneFactory>& registry() {
     return r;
 }
 
+// weighted_procrustes (nn/geometry.hpp) without its N×N diag(w): the same centroids (Σw + 1e-6),
+// H = Σ w_i a_i b_iᵀ and reflection fix, in O(N) memory, for sets of all correspondences (N up
+// to 50 000 at test time) rather than PointDSC's 40-point neighbourhoods.
+torch::Tensor backbone_weighted_kabsch(const torch::Tensor& a, const torch::Tensor& b,
+                                       const torch::Tensor& w) {
+    const torch::Tensor weights = torch::clamp_min(w, 0.0).unsqueeze(2);  // [S, n, 1]
+    const torch::Tensor denom = weights.sum(1, /*keepdim=*/true) + 1e-6;
+    const torch::Tensor ca = (a * weights).sum(1, /*keepdim=*/true) / denom;  // [S, 1, 3]
+    const torch::Tensor cb = (b * weights).sum(1, /*keepdim=*/true) / denom;
+    const torch::Tensor H = ((a - ca) * weights).transpose(1, 2).matmul(b - cb);  // [S, 3, 3]
+    auto [U, S, V] = torch::svd(H);
+    const torch::Tensor Ut = U.transpose(1, 2);
+    const torch::Tensor det = torch::det(V.matmul(Ut));
+    // diag(1, 1, det) as a product, not an in-place copy, so autograd sees it.
+    const torch::Tensor ones = torch::ones_like(det);
+    const torch::Tensor D = torch::diag_embed(torch::stack({ones, ones, det}, 1));
+    const torch::Tensor R = V.matmul(D).matmul(Ut);
+    const torch::Tensor t = cb.transpose(1, 2) - R.matmul(ca.transpose(1, 2));  // [S, 3, 1]
+    const torch::Tensor bottom = torch::zeros({a.size(0), 1, 4}, a.options());
+    bottom.select(2, 3).fill_(1.0);
+    return torch::cat({torch::cat({R, t}, 2), bottom}, 1);
+}
+
 // Residuals ‖T p − q‖ in float64 -> [B, N] bool under τ; false everywhere for invalid sets.
 torch::Tensor residual_mask(const BackboneInput& input, const torch::Tensor& T64, double tau,
                             const std::vector<SolverStatus>& status) {
@@ -156,7 +179,7 @@ torch::Tensor inlier_weights(const torch::Tensor& logits) {
 }
 
 torch::Tensor weighted_svd_transform(const BackboneInput& input, const torch::Tensor& logits) {
-    return weighted_procrustes(input.src, input.tgt, inlier_weights(logits));
+    return backbone_weighted_kabsch(input.src, input.tgt, inlier_weights(logits));
 }
 
 void solve_weighted_svd(const BackboneInput& input, const WeightedSVDOptions& options,
@@ -165,8 +188,8 @@ void solve_weighted_svd(const BackboneInput& input, const WeightedSVDOptions& op
     torch::NoGradGuard no_grad;
     const torch::Tensor w = inlier_weights(out->logits.detach()).to(torch::kFloat64);
     // float64 as DGR's solver: float32 Procrustes on metre-scale scenes loses ~1e-5 m.
-    torch::Tensor T = weighted_procrustes(input.src.to(torch::kFloat64),
-                                          input.tgt.to(torch::kFloat64), w);
+    torch::Tensor T = backbone_weighted_kabsch(input.src.to(torch::kFloat64),
+                                               input.tgt.to(torch::kFloat64), w);
     const torch::Tensor support = (w > 0).sum(1).cpu();
     const torch::Tensor finite = torch::isfinite(T).flatten(1).all(1).cpu();
     out->status.clear();

@@ -14,6 +14,16 @@ torch::Device inference_device(torch::nn::Module& m) {
 
 }  // namespace
 
+ScopedTorchThreads::ScopedTorchThreads(int n) {
+    if (n <= 0) return;
+    previous_ = at::get_num_threads();
+    at::set_num_threads(n);
+}
+
+ScopedTorchThreads::~ScopedTorchThreads() {
+    if (previous_ > 0) at::set_num_threads(previous_);
+}
+
 estimators::RegistrationResult to_registration_result(const models::BackboneOutput& out,
                                                       int64_t b) {
     estimators::RegistrationResult r;

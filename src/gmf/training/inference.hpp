@@ -12,6 +12,19 @@
 
 namespace gmf::training {
 
+// Sets LibTorch's intra-op thread count for a scope and restores the previous one, so a library
+// call with its own `threads` option leaves the process as it found it. n <= 0: no change.
+class ScopedTorchThreads {
+   public:
+    explicit ScopedTorchThreads(int n);
+    ~ScopedTorchThreads();
+    ScopedTorchThreads(const ScopedTorchThreads&) = delete;
+    ScopedTorchThreads& operator=(const ScopedTorchThreads&) = delete;
+
+   private:
+    int previous_ = 0;
+};
+
 // Set b of an infer() output: T (float64), the solver's inlier mask, valid/reason.
 estimators::RegistrationResult to_registration_result(const models::BackboneOutput& out,
                                                       int64_t b = 0);

@@ -41,11 +41,11 @@ CorrespondenceEstimator make_learned_estimator(const LearnedEstimatorOptions& op
         throw InvalidArgument("LearnedEstimatorOptions.device = '" + options.device +
                               "': not a device (cpu, cuda:0, ...)");
     }
-    // LibTorch starts with 1 intra-op thread on these machines (docs/toolchain.md §1).
+    // LibTorch starts with 1 intra-op thread on these machines (docs/toolchain.md §1); each call
+    // runs on `threads` and restores the caller's setting.
     const int threads = options.threads > 0
                             ? options.threads
                             : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-    at::set_num_threads(threads);
     models::BackboneConfig fallback;
     fallback.num_layers = options.num_layers;
     fallback.num_channels = options.num_channels;
@@ -55,8 +55,9 @@ CorrespondenceEstimator make_learned_estimator(const LearnedEstimatorOptions& op
         load_backbone(options.model, options.weights, fallback);
     backbone->module().to(device);
     auto mutex = std::make_shared<std::mutex>();
-    return [backbone, mutex](const Correspondences& c) {
+    return [backbone, mutex, threads](const Correspondences& c) {
         std::lock_guard<std::mutex> lock(*mutex);
+        const ScopedTorchThreads scoped(threads);
         return infer_correspondences(*backbone, c);
     };
 }

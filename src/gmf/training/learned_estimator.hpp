@@ -23,7 +23,7 @@ struct LearnedEstimatorOptions {
     double sigma_d = 0.10;
     int64_t num_layers = 12;
     int64_t num_channels = 128;
-    int threads = 0;             // LibTorch intra-op threads; 0 = the hardware's cores
+    int threads = 0;             // LibTorch intra-op threads of each call; 0 = all cores
     std::string device = "cpu";  // a torch::Device string
     void validate() const;       // throws InvalidArgument naming the field
 };

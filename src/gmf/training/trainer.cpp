@@ -18,6 +18,7 @@
 #include "gmf/models/backbone.hpp"
 #include "gmf/training/batch.hpp"
 #include "gmf/training/checkpoint.hpp"
+#include "gmf/training/inference.hpp"
 #include "gmf/training/losses.hpp"
 #include "gmf/training/train_transform.hpp"
 #include "gmf/training/validation.hpp"
@@ -261,7 +262,7 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
     if (train_pairs.empty()) throw InvalidArgument("train: no training pairs");
     trainer_reject_test_scenes(train_pairs, "training");
     trainer_reject_test_scenes(val_pairs, "validation");
-    if (options.threads > 0) at::set_num_threads(options.threads);
+    const ScopedTorchThreads threads(options.threads);
 
     TrainResult result;
     result.train_pairs = train_pairs.size();

@@ -56,7 +56,7 @@ struct TrainOptions {
     AugmentOptions augment;
     std::size_t val_correspondences = 1000;  // per val pair; 0 = all
     std::uint64_t seed = 0;                  // initial weights, batches, augmentation
-    int threads = 2;                         // LibTorch intra-op threads; 0 = leave as is
+    int threads = 2;                         // LibTorch threads while training; 0 = as is
     bool resume = false;                     // continue from <out>/last.pt
     bool progress = true;                    // a bar on stderr
 

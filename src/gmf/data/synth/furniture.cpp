@@ -222,6 +222,15 @@ FurnitureTemplate make_furniture(FurnitureKind kind, double ceiling, Rng& rng) {
     return t;
 }
 
+Eigen::AlignedBox3d part_bounds(const FurnitureTemplate& t) {
+    Eigen::AlignedBox3d box;
+    for (const Part& part : t.parts) {
+        box.extend(part.lo);
+        box.extend(part.hi);
+    }
+    return box;
+}
+
 void place_furniture(const FurnitureTemplate& t, const Eigen::Isometry3d& pose,
                      const std::vector<int>& palette, Mesh& mesh) {
     for (const Part& part : t.parts) {

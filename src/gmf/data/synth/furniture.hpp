@@ -35,6 +35,10 @@ struct FurnitureTemplate {
 // A random template of `kind`; `ceiling` bounds heights (pillars reach it).
 FurnitureTemplate make_furniture(FurnitureKind kind, double ceiling, Rng& rng);
 
+// The local bounding box of the template's parts (it can exceed `size`: a desk's clutter stands on
+// its top, a cabinet's top overhangs its body).
+Eigen::AlignedBox3d part_bounds(const FurnitureTemplate& t);
+
 // Adds the template's boxes to `mesh`: `pose` maps local to world and palette[slot] is the
 // material index of each slot.
 void place_furniture(const FurnitureTemplate& t, const Eigen::Isometry3d& pose,

@@ -87,22 +87,25 @@ struct PairRecord {
     bool repeated;
     Eigen::Matrix4d T;
     synth::Matrix6d info;
+    Eigen::Matrix4d T_alias;  // AliasOverlap::T_i_j, meaningful when alias > 0
 };
 
 void write_benchmark(const fs::path& dir, const std::vector<PairRecord>& pairs, int n,
                      const std::vector<io::OverlapEntry>& all_overlaps) {
     fs::create_directories(dir);
-    std::vector<io::GtLogEntry> log;
+    std::vector<io::GtLogEntry> log, alias_log;
     std::vector<io::GtInfoEntry> info;
     std::ostringstream csv;
     csv << "i,j,overlap,repeated,alias\n";
     for (const PairRecord& p : pairs) {
         log.push_back({p.i, p.j, n, p.T});
         info.push_back({p.i, p.j, n, p.info});
+        if (p.alias > 0) alias_log.push_back({p.i, p.j, n, p.T_alias});
         csv << p.i << ',' << p.j << ',' << fmt(p.overlap) << ',' << (p.repeated ? 1 : 0) << ','
             << fmt(p.alias) << '\n';
     }
     io::write_gt_log(dir / "gt.log", log);
+    io::write_gt_log(dir / "alias.log", alias_log);
     io::write_gt_info(dir / "gt.info", info);
     io::write_gt_overlap(dir / "gt_overlap.log", all_overlaps);
     io::write_file_atomic(dir / "pairs.csv", csv.str());
@@ -179,13 +182,16 @@ SceneStats make_scene(const fs::path& out, const SynthOptions& o, int index,
                 synth::alias_overlap(scene.repeated, clouds[j], masks[j], fragments[j].pose,
                                      counts[j], *grids[i], fragments[i].pose, counts[i], T,
                                      min_points);
+            // The flag follows the value pairs.csv holds (6 decimals), so readers agree with it.
+            const double alias_ratio = std::round(alias.ratio * 1e6) / 1e6;
             PairRecord rec{i,
                            j,
                            ov.overlap,
-                           alias.ratio,
-                           alias.ratio >= o.repeated_alias_min,
+                           alias_ratio,
+                           alias_ratio >= o.repeated_alias_min,
                            T,
-                           synth::information_matrix(pts)};
+                           synth::information_matrix(pts),
+                           alias.T_i_j};
             (ov.overlap > kMatchMin ? match : lomatch).push_back(rec);
             stats.repeated_pairs += rec.repeated ? 1 : 0;
         }
@@ -219,6 +225,7 @@ nlohmann::json options_json(const SynthOptions& o) {
             {"repeated_alias_min", o.repeated_alias_min},
             {"scene",
              {{"clutter", s.clutter},
+              {"repeated_groups_min", s.repeated_groups_min},
               {"repeated_groups", s.repeated_groups},
               {"repeated_min", s.repeated_min},
               {"repeated_max", s.repeated_max},

@@ -10,6 +10,7 @@
 // OUT/<split>/fragments/<scene>/camera-intrinsics.txt
 // OUT/<split>/benchmarks/{3DMatch,3DLoMatch}/<scene>/{gt.log,gt.info,gt_overlap.log,pairs.csv}
 //   pairs.csv: i,j,overlap,repeated,alias (synth::alias_overlap)
+//   alias.log: gt.log-style, the alias transform of every pair with alias > 0
 #pragma once
 
 #include <cstdint>
@@ -41,7 +42,7 @@ struct SynthOptions {
     double repeated_min_area = 0.08;  // m^2: visible area that makes an instance count as seen
     // A pair is "repeated" when a copy-to-copy alias registers at least this share of what the
     // ground truth registers (synth::alias_overlap; pairs.csv column alias).
-    double repeated_alias_min = 0.5;
+    double repeated_alias_min = 1.0;
     synth::SceneOptions scene;        // room contents: clutter, repeated rows
     synth::SensorOptions sensor;      // depth noise, dropout, range, colour noise
 

@@ -9,6 +9,8 @@ namespace gmf::data::synth {
 
 namespace {
 
+constexpr double kEdgeEps = 1e-9;  // barycentric units
+
 struct ScreenVertex {
     double u, v, inv_z;
 };
@@ -48,7 +50,9 @@ void raster_triangle(const ScreenVertex& a, const ScreenVertex& b, const ScreenV
         double w0 = edge(b, c, x0, y), w1 = edge(c, a, x0, y), w2 = edge(a, b, x0, y);
         for (int x = x0; x <= x1; ++x, w0 += dw0, w1 += dw1, w2 += dw2) {
             const double b0 = w0 * inv_area, b1 = w1 * inv_area, b2 = w2 * inv_area;
-            if (b0 < 0 || b1 < 0 || b2 < 0) continue;
+            // A pixel centre on an edge two triangles share must not fall through both: the
+            // incremental edge functions carry rounding, so accept a hair outside.
+            if (b0 < -kEdgeEps || b1 < -kEdgeEps || b2 < -kEdgeEps) continue;
             // 1/z is affine in screen space, z is not: interpolate 1/z (perspective-correct).
             const double inv_z = b0 * a.inv_z + b1 * b.inv_z + b2 * c.inv_z;
             if (!(inv_z > 0)) continue;

@@ -36,7 +36,9 @@ class Builder {
         shell();
         for (int k = 0, n = 1 + int(rng_.uniform(0, 2)); k < n; ++k) door();
         row_wall_.assign(walls_.size(), false);
-        const int groups = 1 + int(rng_.index(std::uint64_t(opt_.repeated_groups)));
+        const int groups =
+            opt_.repeated_groups_min +
+            int(rng_.index(std::uint64_t(opt_.repeated_groups - opt_.repeated_groups_min + 1)));
         for (int g = 0; g < groups; ++g) repeated_row();
         for (std::size_t w = 0; w < walls_.size(); ++w) {
             if (!row_wall_[w]) fill_wall(walls_[w]);
@@ -196,11 +198,12 @@ class Builder {
         return FurnitureKind::kBoxes;
     }
 
-    void add_instance(int group, const Eigen::Isometry3d& pose, const V3& size) {
+    void add_instance(int group, const Eigen::Isometry3d& pose, const FurnitureTemplate& t) {
+        const Eigen::AlignedBox3d box = part_bounds(t);
         RepeatedInstance inst;
         inst.group = group;
-        inst.pose = pose * Eigen::Translation3d(0.5 * size);
-        inst.half = 0.5 * size;
+        inst.pose = pose * Eigen::Translation3d(box.center());
+        inst.half = 0.5 * box.sizes();
         scene_.repeated.push_back(inst);
     }
 
@@ -214,7 +217,7 @@ class Builder {
                                    : pick < 0.85 ? FurnitureKind::kShelf
                                                  : FurnitureKind::kDesk;
         const FurnitureTemplate t = make_furniture(kind, scene_.ceiling, rng_);
-        const double gap = rng_.uniform() < 0.4 ? 0.01 : rng_.uniform(0.05, 0.3);
+        const double gap = rng_.uniform() < 0.6 ? 0.01 : rng_.uniform(0.05, 0.3);
         const double pitch = t.size.x() + gap;
         for (int need = opt_.repeated_min; need >= 2; --need) {
             for (int attempt = 0; attempt < 12; ++attempt) {
@@ -237,7 +240,7 @@ class Builder {
                     const Eigen::Isometry3d pose = wall_pose(w, t0 + k * pitch);
                     place_furniture(t, pose, palette(), scene_.mesh);
                     occupied_.push_back(rects[k]);
-                    add_instance(group, pose, t.size);
+                    add_instance(group, pose, t);
                 }
                 row_wall_[wi] = true;
                 return;
@@ -321,7 +324,7 @@ class Builder {
         }
         if (placed.size() < 2) return;
         const int group = next_group_++;
-        for (const Eigen::Isometry3d& pose : placed) add_instance(group, pose, c.size);
+        for (const Eigen::Isometry3d& pose : placed) add_instance(group, pose, c);
     }
 
     void poster() {
@@ -332,6 +335,12 @@ class Builder {
         const double z = rng_.uniform(0.9, std::max(0.95, scene_.ceiling - height - 0.3));
         FurnitureTemplate f;
         const double depth = rng_.uniform(0.004, 0.03);
+        // Not behind furniture: a poster inside one copy of a row would make it differ from the
+        // others in geometry, not just in paint.
+        const Rect r = footprint(wall_pose(w, t), {width, depth, 0});
+        for (const Rect& o : occupied_) {
+            if (r.overlaps(o, 0.01)) return;
+        }
         f.parts.push_back({{0, 0, z}, {width, depth, z + height}, Slot::kContent});
         place_furniture(f, wall_pose(w, t), palette(), scene_.mesh);
     }
@@ -354,6 +363,9 @@ void SceneOptions::validate() const {
         fail("clutter = " + std::to_string(clutter) + ": must be in (0, 4]");
     if (repeated_groups < 1 || repeated_groups > 8)
         fail("repeated_groups = " + std::to_string(repeated_groups) + ": must be in [1, 8]");
+    if (repeated_groups_min < 0 || repeated_groups_min > repeated_groups)
+        fail("repeated_groups_min = " + std::to_string(repeated_groups_min) +
+             ": must be in [0, repeated_groups]");
     if (repeated_min < 2 || repeated_max < repeated_min || repeated_max > 8)
         fail("repeated_min/max = " + std::to_string(repeated_min) + "/" +
              std::to_string(repeated_max) + ": need 2 <= min <= max <= 8");

@@ -1,9 +1,10 @@
 // SPDX-License-Identifier: MIT
 // Procedural indoor scenes in the spirit of 3DMatch's rooms: a room shell (rectangular or L-shaped,
 // floor, walls, ceiling, baseboards, doors, posters), furniture along the walls and in the free
-// space, and rows of 2-4 identical pieces painted differently, the case where structure-only
-// matching finds consistent wrong correspondences (GMF paper Fig. 1). World frame: z up, the floor
-// at z = 0, metres.
+// space (cabinets, shelves, desks, tables, chairs, sofas, box stacks, pillars), and rows of up to
+// repeated_max identical pieces painted differently along an otherwise bare wall, plus identical
+// chairs around tables: the case where structure-only matching finds consistent wrong
+// correspondences (GMF paper Fig. 1). World frame: z up, the floor at z = 0, metres.
 #pragma once
 
 #include <Eigen/Core>
@@ -17,10 +18,11 @@
 namespace gmf::data::synth {
 
 struct SceneOptions {
-    double clutter = 0.5;     // scales how densely furniture fills the walls and the free space
-    int repeated_groups = 2;  // rows of identical furniture per scene: 1..repeated_groups
+    double clutter = 0.8;     // scales how densely furniture fills the walls and the free space
+    int repeated_groups_min = 2;  // rows of identical furniture per scene, drawn in
+    int repeated_groups = 3;      // [repeated_groups_min, repeated_groups]
     int repeated_min = 3;     // instances per row, drawn in [repeated_min, repeated_max]
-    int repeated_max = 5;
+    int repeated_max = 6;
     double free_radius = 0.9;  // metres: kept free around the camera path (a camera right in front
                                // of a pillar sees one plane, which no real fragment is)
 

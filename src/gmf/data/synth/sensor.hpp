@@ -17,7 +17,10 @@ namespace gmf::data::synth {
 struct SensorOptions {
     double min_depth = 0.4;        // metres: closer returns are invalid
     double max_depth = 4.0;        // metres: farther returns are invalid
-    double noise_scale = 1.0;      // multiplies the axial sigma(z) model above
+    // Multiplies the axial sigma(z) model above. 2.5 is calibrated (docs/synth.md) so that FPFH
+    // matching is as hard as on 3DMatch: it stands in for the errors we do not model (depth
+    // distortion, calibration, TSDF artefacts).
+    double noise_scale = 2.5;
     double disparity_step = 0.0;   // px of disparity at 585 px focal, 7.5 cm baseline; 0 = off
     double grazing_cos = 0.3;      // |cos(incidence)| below which returns start to drop out
     double edge_dropout = 0.6;     // probability of losing a pixel beside a depth jump

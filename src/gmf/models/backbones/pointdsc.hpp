@@ -68,12 +68,12 @@ struct PointDSCOptions {
 
 // Everything inference computes, for tests and diagnostics.
 struct PointDSCInference {
-    torch::Tensor compatibility;     // β [B, N, N] (kDense; undefined when tiled)
+    torch::Tensor compatibility;                      // β [B, N, N] (kDense; undefined when tiled)
     std::shared_ptr<const CompatibilityGraph> graph;  // β in row tiles (kTiled; null when dense)
-    torch::Tensor features;          // F_p [B, C, N]
-    torch::Tensor normed_features;   // [B, N, C] L2-normalised rows of F_p
-    torch::Tensor logits;            // [B, N]
-    std::vector<SeedSolution> sets;  // one per batch item
+    torch::Tensor features;                           // F_p [B, C, N]
+    torch::Tensor normed_features;                    // [B, N, C] L2-normalised rows of F_p
+    torch::Tensor logits;                             // [B, N]
+    std::vector<SeedSolution> sets;                   // one per batch item
 
     // features, logits, final transform, the reference's labels (before post-refinement).
     BackboneOutput output() const;

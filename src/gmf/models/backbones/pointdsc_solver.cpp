@@ -13,19 +13,39 @@ namespace gmf::models {
 
 namespace {
 
-// Residuals ‖R p_i + t − q_i‖ of every hypothesis T [S, 4, 4] on the set: [S, N].
+// Residuals ‖R p_i + t − q_i‖ of every hypothesis T [S, 4, 4] on the set: [S, N]. The reference
+// takes the norm of (R p + t)ᵀ − q over a permuted, strided xyz axis, which is slow; on the CPU the
+// same float32 operations run row by row on the contiguous [S, 3, N] prediction instead
+// (pair_kernels.hpp; torch's norm fuses the squares the same way), giving identical values.
 torch::Tensor hypothesis_residuals(const torch::Tensor& T, const torch::Tensor& src,
                                    const torch::Tensor& tgt) {
     const torch::Tensor R = T.narrow(1, 0, 3).narrow(2, 0, 3);
     const torch::Tensor t = T.narrow(1, 0, 3).narrow(2, 3, 1);
-    const torch::Tensor pred = (torch::einsum("snm,mk->snk", {R, src.t()}) + t).permute({0, 2, 1});
-    return torch::frobenius_norm(pred - tgt.unsqueeze(0), {-1});
+    const torch::Tensor pred = torch::einsum("snm,mk->snk", {R, src.t()}) + t;  // [S, 3, N]
+    if (!pred.device().is_cpu() || pred.scalar_type() != torch::kFloat32) {
+        return torch::frobenius_norm(pred.permute({0, 2, 1}) - tgt.unsqueeze(0), {-1});
+    }
+    const torch::Tensor p = pred.contiguous();
+    const torch::Tensor q = tgt.contiguous();
+    const int64_t s = p.size(0), n = p.size(2);
+    const kernels::PointsSoA target = kernels::to_soa(q.data_ptr<float>(), n);
+    torch::Tensor out = torch::empty({s, n}, p.options());
+    const float* pp = p.data_ptr<float>();
+    float* op = out.data_ptr<float>();
+    at::parallel_for(0, s, 8, [&](int64_t begin, int64_t end) {
+        for (int64_t h = begin; h < end; ++h) {
+            const float* row = pp + h * 3 * n;
+            kernels::residual_row(row, row + n, row + 2 * n, target, op + h * n);
+        }
+    });
+    return out;
 }
 
 // Rows per tile so that rows × n stays within tile_elements (all rows when tile_elements ≤ 0).
 int64_t solver_tile_rows(int64_t rows, int64_t n, int64_t tile_elements) {
     if (tile_elements <= 0) return std::max<int64_t>(rows, 1);
-    return std::clamp<int64_t>(tile_elements / std::max<int64_t>(n, 1), 1, std::max<int64_t>(rows, 1));
+    return std::clamp<int64_t>(tile_elements / std::max<int64_t>(n, 1), 1,
+                               std::max<int64_t>(rows, 1));
 }
 
 torch::Tensor residuals(const torch::Tensor& T, const torch::Tensor& src,
@@ -46,7 +66,8 @@ void SeedSolverOptions::validate() const {
     if (!(seed_ratio > 0 && seed_ratio <= 1)) fail("seed_ratio", seed_ratio, "must be in (0, 1]");
     if (k < 1) fail("k", static_cast<double>(k), "must be >= 1");
     if (num_iterations < 1) fail("num_iterations", static_cast<double>(num_iterations), ">= 1");
-    if (tile_elements < 1) fail("tile_elements", static_cast<double>(tile_elements), "must be >= 1");
+    if (tile_elements < 1)
+        fail("tile_elements", static_cast<double>(tile_elements), "must be >= 1");
     if (refine_iterations < 0) {
         fail("refine_iterations", static_cast<double>(refine_iterations), "must be >= 0");
     }
@@ -65,10 +86,10 @@ torch::Tensor pick_seeds(const torch::Tensor& src_dist, const torch::Tensor& sco
 
 torch::Tensor pick_seeds_from_points(const torch::Tensor& src, const torch::Tensor& scores,
                                      double radius, int64_t max_num) {
-    TORCH_CHECK(src.dim() == 2 && src.size(1) == 3 && scores.dim() == 1 &&
-                    scores.size(0) == src.size(0),
-                "pick_seeds_from_points: src [N, 3] and scores [N], got ", src.sizes(), " and ",
-                scores.sizes());
+    TORCH_CHECK(
+        src.dim() == 2 && src.size(1) == 3 && scores.dim() == 1 && scores.size(0) == src.size(0),
+        "pick_seeds_from_points: src [N, 3] and scores [N], got ", src.sizes(), " and ",
+        scores.sizes());
     const int64_t n = src.size(0);
     const torch::Tensor s = scores.detach().to(torch::kCPU, torch::kFloat32).contiguous();
     const torch::Tensor p = src.detach().to(torch::kCPU, torch::kFloat32).contiguous();
@@ -216,8 +237,8 @@ SeedSolution solve_seeds(const torch::Tensor& logits, const torch::Tensor& norme
     // from the same tile computation as its fitness.
     const int64_t step = solver_tile_rows(s, n, options.tile_elements);
     const auto tile_residuals = [&](int64_t begin) {
-        return hypothesis_residuals(out.seed_trans.narrow(0, begin, std::min(step, s - begin)),
-                                    src, tgt);
+        return hypothesis_residuals(out.seed_trans.narrow(0, begin, std::min(step, s - begin)), src,
+                                    tgt);
     };
     std::vector<torch::Tensor> fitness;
     torch::Tensor last;  // the last tile's residuals, kept for the labels (one tile at small N)
@@ -229,8 +250,7 @@ SeedSolution solve_seeds(const torch::Tensor& logits, const torch::Tensor& norme
     out.best_seed = out.seed_fitness.argmax().item<int64_t>();
     out.initial_trans = out.seed_trans[out.best_seed];
     const int64_t best_tile = out.best_seed / step * step;
-    const torch::Tensor best_dist =
-        best_tile + step >= s ? last : tile_residuals(best_tile);
+    const torch::Tensor best_dist = best_tile + step >= s ? last : tile_residuals(best_tile);
     out.initial_labels = best_dist[out.best_seed - best_tile] < options.inlier_threshold;
 
     out.final_trans = post_refinement(out.initial_trans, src, tgt, options.refine_threshold,

@@ -16,7 +16,7 @@ namespace {
 // One tile's entries, built by one thread into its reusable buffers, then copied to exact size
 // (so no tile keeps vector growth slack: the stored entries are the bulk of the memory).
 void build_compatibility_tile(const kernels::PointsSoA& src, const kernels::PointsSoA& tgt,
-                              float sigma_d2, double max_density, std::vector<float>& scratch,
+                              float sigma_d2, double max_density, kernels::RowScratch& scratch,
                               std::vector<int32_t>& col, std::vector<float>& val,
                               CompatibilityTile& tile) {
     const int64_t n = src.size();
@@ -25,7 +25,7 @@ void build_compatibility_tile(const kernels::PointsSoA& src, const kernels::Poin
     tile.row_ptr.reserve(static_cast<size_t>(tile.end - tile.begin + 1));
     tile.row_ptr.assign(1, 0);
     for (int64_t i = tile.begin; i < tile.end; ++i) {
-        kernels::compatibility_row_sparse(src, tgt, i, sigma_d2, scratch.data(), col, val);
+        kernels::compatibility_row_sparse(src, tgt, i, sigma_d2, scratch, col, val);
         tile.row_ptr.push_back(static_cast<int64_t>(col.size()));
     }
     tile.nonzeros = static_cast<int64_t>(col.size());
@@ -102,7 +102,7 @@ CompatibilityGraph CompatibilityGraph::build(const torch::Tensor& src, const tor
     const auto num_jobs = static_cast<int64_t>(jobs.size());
 #pragma omp parallel num_threads(at::get_num_threads())
     {
-        std::vector<float> scratch(static_cast<size_t>(n));
+        kernels::RowScratch scratch;
         std::vector<int32_t> col;
         std::vector<float> val;
 #pragma omp for schedule(dynamic, 1)
@@ -123,7 +123,8 @@ torch::Tensor CompatibilityGraph::dense_rows(int64_t b, int64_t begin, int64_t e
     float* o = out.data_ptr<float>();
     at::parallel_for(begin, end, 16, [&](int64_t lo, int64_t hi) {
         for (int64_t i = lo; i < hi; ++i) {
-            kernels::compatibility_row(src_[b], tgt_[b], i, sigma_d2_, o + (i - begin) * num_nodes_);
+            kernels::compatibility_row(src_[b], tgt_[b], i, sigma_d2_,
+                                       o + (i - begin) * num_nodes_);
         }
     });
     return out;

@@ -59,16 +59,16 @@ class CompatibilityGraph {
     // The whole [B, N, N] matrix (for tests; O(N²) memory).
     torch::Tensor to_dense() const;
 
-    int64_t nonzeros() const;       // β > 0 entries over all sets (stored or not)
-    double density() const;         // nonzeros / (B N²)
-    int64_t stored_bytes() const;   // memory held by the stored entries
-    int64_t dense_tiles() const;    // tiles evaluated densely
+    int64_t nonzeros() const;      // β > 0 entries over all sets (stored or not)
+    double density() const;        // nonzeros / (B N²)
+    int64_t stored_bytes() const;  // memory held by the stored entries
+    int64_t dense_tiles() const;   // tiles evaluated densely
 
    private:
     int64_t num_nodes_ = 0;
     float sigma_d2_ = 0;
     CompatibilityTiling tiling_;
-    std::vector<kernels::PointsSoA> src_, tgt_;         // per set
+    std::vector<kernels::PointsSoA> src_, tgt_;          // per set
     std::vector<std::vector<CompatibilityTile>> tiles_;  // per set
 };
 

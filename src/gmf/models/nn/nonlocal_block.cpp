@@ -54,7 +54,8 @@ std::array<torch::Tensor, 3> NonLocalBlockImpl::project(const torch::Tensor& fea
 torch::Tensor NonLocalBlockImpl::attention_message(const torch::Tensor& feat,
                                                    const torch::Tensor& compatibility) {
     const auto [q, k, v] = project(feat);
-    return compatibility_attention(q, k, v, compatibility).reshape({feat.size(0), -1, feat.size(2)});
+    return compatibility_attention(q, k, v, compatibility)
+        .reshape({feat.size(0), -1, feat.size(2)});
 }
 
 torch::Tensor NonLocalBlockImpl::attention_message(const torch::Tensor& feat,

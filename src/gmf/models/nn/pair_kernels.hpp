@@ -30,15 +30,25 @@ void distance_row(const PointsSoA& p, int64_t i, float* out);
 void compatibility_row(const PointsSoA& src, const PointsSoA& tgt, int64_t i, float sigma_d2,
                        float* out);
 
+// Reusable per-thread buffers of compatibility_row_sparse (one row, n + 8 entries).
+struct RowScratch {
+    std::vector<float> val;
+    std::vector<int32_t> col;
+};
+
 // Appends the entries of row i with β_ij > 0 (ascending j) to col/val; returns how many.
 int64_t compatibility_row_sparse(const PointsSoA& src, const PointsSoA& tgt, int64_t i,
-                                 float sigma_d2, float* scratch, std::vector<int32_t>& col,
+                                 float sigma_d2, RowScratch& scratch, std::vector<int32_t>& col,
                                  std::vector<float>& val);
+
+// out[j] = ‖p_j − q_j‖ for predicted points p given as three rows px, py, pz [n] and the target
+// set q: the residuals of one hypothesis, rounded as torch's norm of (p − q) over xyz.
+void residual_row(const float* px, const float* py, const float* pz, const PointsSoA& q,
+                  float* out);
 
 // PointDSC's NMS test for point i: true when no j scores strictly higher within distance
 // `radius` (‖p_i − p_j‖ < radius). Equals `all_j (s_i >= s_j || d_ij >= radius)` of the dense
 // relation for finite scores. `scratch` holds n floats.
-bool is_local_max(const PointsSoA& p, const float* scores, int64_t i, float radius,
-                  float* scratch);
+bool is_local_max(const PointsSoA& p, const float* scores, int64_t i, float radius, float* scratch);
 
 }  // namespace gmf::models::kernels

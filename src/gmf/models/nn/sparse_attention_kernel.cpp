@@ -69,9 +69,8 @@ __attribute__((target("avx2,fma"))) inline __m256 attention_exp8(__m256 x) {
     const __m256 lowest = _mm256_set1_ps(-87.3365f);
     const __m256 underflow = _mm256_cmp_ps(x, lowest, _CMP_LT_OQ);
     x = _mm256_max_ps(x, lowest);
-    const __m256 n =
-        _mm256_round_ps(_mm256_mul_ps(x, _mm256_set1_ps(1.44269504088896341f)),
-                        _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+    const __m256 n = _mm256_round_ps(_mm256_mul_ps(x, _mm256_set1_ps(1.44269504088896341f)),
+                                     _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
     __m256 r = _mm256_fnmadd_ps(n, _mm256_set1_ps(0.693359375f), x);
     r = _mm256_fnmadd_ps(n, _mm256_set1_ps(-2.12194440e-4f), r);
     __m256 y = _mm256_set1_ps(1.9875691500e-4f);
@@ -81,8 +80,8 @@ __attribute__((target("avx2,fma"))) inline __m256 attention_exp8(__m256 x) {
     y = _mm256_fmadd_ps(y, r, _mm256_set1_ps(1.6666665459e-1f));
     y = _mm256_fmadd_ps(y, r, _mm256_set1_ps(5.0000001201e-1f));
     y = _mm256_fmadd_ps(y, _mm256_mul_ps(r, r), _mm256_add_ps(r, _mm256_set1_ps(1.0f)));
-    const __m256i e = _mm256_slli_epi32(
-        _mm256_add_epi32(_mm256_cvtps_epi32(n), _mm256_set1_epi32(127)), 23);
+    const __m256i e =
+        _mm256_slli_epi32(_mm256_add_epi32(_mm256_cvtps_epi32(n), _mm256_set1_epi32(127)), 23);
     return _mm256_andnot_ps(underflow, _mm256_mul_ps(y, _mm256_castsi256_ps(e)));
 }
 
@@ -128,8 +127,7 @@ struct AttentionOpsAvx2 {
             a3 = _mm256_add_ps(a3, b3);
             // hadd twice leaves [Σa0, Σa1, Σa2, Σa3] split across the two 128-bit halves.
             const __m256 h = _mm256_hadd_ps(_mm256_hadd_ps(a0, a1), _mm256_hadd_ps(a2, a3));
-            const __m128 dots =
-                _mm_add_ps(_mm256_castps256_ps128(h), _mm256_extractf128_ps(h, 1));
+            const __m128 dots = _mm_add_ps(_mm256_castps256_ps128(h), _mm256_extractf128_ps(h, 1));
             const __m128 l = _mm_mul_ps(_mm_loadu_ps(val + e), _mm_div_ps(dots, sv));
             _mm_storeu_ps(out + e, l);
             mv = _mm_max_ps(mv, l);
@@ -232,8 +230,8 @@ __attribute__((target("avx512f"))) inline __m512 attention_exp16(__m512 x) {
     y = _mm512_fmadd_ps(y, r, _mm512_set1_ps(1.6666665459e-1f));
     y = _mm512_fmadd_ps(y, r, _mm512_set1_ps(5.0000001201e-1f));
     y = _mm512_fmadd_ps(y, _mm512_mul_ps(r, r), _mm512_add_ps(r, _mm512_set1_ps(1.0f)));
-    const __m512i e = _mm512_slli_epi32(
-        _mm512_add_epi32(_mm512_cvtps_epi32(n), _mm512_set1_epi32(127)), 23);
+    const __m512i e =
+        _mm512_slli_epi32(_mm512_add_epi32(_mm512_cvtps_epi32(n), _mm512_set1_epi32(127)), 23);
     return _mm512_maskz_mov_ps(keep, _mm512_mul_ps(y, _mm512_castsi512_ps(e)));
 }
 
@@ -245,7 +243,7 @@ __attribute__((target("avx512f"))) inline __m256 attention_fold16(__m512 v) {
 
 // [Σa, Σb, Σc, Σd] of four 16-lane vectors.
 __attribute__((target("avx512f"))) inline __m128 attention_hsum4x16(__m512 a, __m512 b, __m512 c,
-                                                                   __m512 d) {
+                                                                    __m512 d) {
     const __m256 h = _mm256_hadd_ps(_mm256_hadd_ps(attention_fold16(a), attention_fold16(b)),
                                     _mm256_hadd_ps(attention_fold16(c), attention_fold16(d)));
     return _mm_add_ps(_mm256_castps256_ps128(h), _mm256_extractf128_ps(h, 1));
@@ -253,9 +251,9 @@ __attribute__((target("avx512f"))) inline __m128 attention_hsum4x16(__m512 a, __
 
 struct AttentionOpsAvx512 {
     __attribute__((target("avx512f"))) static float logits(const float* q, const float* k,
-                                                          int64_t d, const int32_t* col,
-                                                          const float* val, int64_t cnt,
-                                                          float scale, float* out) {
+                                                           int64_t d, const int32_t* col,
+                                                           const float* val, int64_t cnt,
+                                                           float scale, float* out) {
         __m128 mv = _mm_set1_ps(kAttentionNegInf);
         const __m128 sv = _mm_set1_ps(scale);
         int64_t e = 0;
@@ -308,7 +306,7 @@ struct AttentionOpsAvx512 {
     }
 
     __attribute__((target("avx512f"))) static double exp_weights(float* w, int64_t cnt, float m,
-                                                                float c) {
+                                                                 float c) {
         const __m512 mv = _mm512_set1_ps(m);
         const __m512 cv = _mm512_set1_ps(c);
         __m512 z = _mm512_setzero_ps();
@@ -328,9 +326,9 @@ struct AttentionOpsAvx512 {
         return _mm512_reduce_add_ps(z);
     }
 
-    __attribute__((target("avx512f"))) static void accumulate(float* acc, const float* v,
-                                                             int64_t d, const int32_t* col,
-                                                             const float* w, int64_t cnt) {
+    __attribute__((target("avx512f"))) static void accumulate(float* acc, const float* v, int64_t d,
+                                                              const int32_t* col, const float* w,
+                                                              int64_t cnt) {
         int64_t c0 = 0;
         // 128 channels (8 registers) of the accumulator stay in registers over all entries.
         for (; c0 + 128 <= d; c0 += 128) {
@@ -487,9 +485,9 @@ bool sparse_attention_supported(SparseAttentionIsa isa, int64_t d) {
     return false;
 }
 
-void sparse_attention_rows(const float* q, const KeyValues& kv, const SparseRows& rows,
-                           float scale, int64_t key_block, float* out,
-                           SparseAttentionScratch& scratch, SparseAttentionIsa isa) {
+void sparse_attention_rows(const float* q, const KeyValues& kv, const SparseRows& rows, float scale,
+                           int64_t key_block, float* out, SparseAttentionScratch& scratch,
+                           SparseAttentionIsa isa) {
     if (rows.num_rows <= 0) return;
     if (isa == SparseAttentionIsa::kBest || !sparse_attention_supported(isa, kv.d)) {
         isa = sparse_attention_best_isa(kv.d);

@@ -62,9 +62,8 @@ bool sparse_attention_supported(SparseAttentionIsa isa, int64_t d);
 
 // out[r] = message of query row r (q [num_rows, d] row-major, out the same) under the formula
 // above; `scale` = √D as float32. Single-threaded: callers run row blocks in parallel.
-void sparse_attention_rows(const float* q, const KeyValues& kv, const SparseRows& rows,
-                           float scale, int64_t key_block, float* out,
-                           SparseAttentionScratch& scratch,
+void sparse_attention_rows(const float* q, const KeyValues& kv, const SparseRows& rows, float scale,
+                           int64_t key_block, float* out, SparseAttentionScratch& scratch,
                            SparseAttentionIsa isa = SparseAttentionIsa::kBest);
 
 }  // namespace gmf::models::kernels

@@ -17,10 +17,10 @@ namespace {
 void check_tiled_attention_input(const torch::Tensor& t, const char* name,
                                  const CompatibilityGraph& graph) {
     if (t.dim() != 4 || t.size(0) != graph.batch_size() || t.size(3) != graph.num_nodes()) {
-        throw InvalidArgument(std::string("tiled_compatibility_attention: ") + name +
-                              " must be [B, H, D, N] with B = " +
-                              std::to_string(graph.batch_size()) +
-                              " and N = " + std::to_string(graph.num_nodes()));
+        throw InvalidArgument(
+            std::string("tiled_compatibility_attention: ") + name +
+            " must be [B, H, D, N] with B = " + std::to_string(graph.batch_size()) +
+            " and N = " + std::to_string(graph.num_nodes()));
     }
     if (!t.device().is_cpu()) {
         throw InvalidArgument(std::string("tiled_compatibility_attention: ") + name + " is on " +
@@ -67,7 +67,8 @@ torch::Tensor tiled_compatibility_attention(const torch::Tensor& q, const torch:
     std::vector<Job> dense_jobs;
     for (int64_t b = 0; b < batch; ++b) {
         for (const CompatibilityTile& t : graph.tiles(b)) {
-            for (int64_t h = 0; h < heads; ++h) (t.dense ? dense_jobs : sparse_jobs).push_back({b, h, &t});
+            for (int64_t h = 0; h < heads; ++h)
+                (t.dense ? dense_jobs : sparse_jobs).push_back({b, h, &t});
         }
     }
 
@@ -108,7 +109,8 @@ torch::Tensor tiled_compatibility_attention(const torch::Tensor& q, const torch:
         const int64_t rows = t.end - t.begin;
         const torch::Tensor beta = graph.dense_rows(job.b, t.begin, t.end);
         const torch::Tensor qr = qt[job.b][job.h].narrow(0, t.begin, rows);
-        const torch::Tensor logits = qr.matmul(kt[job.b][job.h].t()) / std::sqrt(static_cast<double>(d));
+        const torch::Tensor logits =
+            qr.matmul(kt[job.b][job.h].t()) / std::sqrt(static_cast<double>(d));
         const torch::Tensor weight = torch::softmax(beta * logits, -1);
         out[job.b][job.h].narrow(0, t.begin, rows).copy_(weight.matmul(vt[job.b][job.h]));
     }

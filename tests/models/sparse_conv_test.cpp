@@ -258,19 +258,51 @@ TEST(SparseCoordinates, KernelOffsetsFollowMinkowskiOrder) {
     EXPECT_EQ(KernelRegion(6, 3).volume(), 729);
 }
 
+// Large enough for the parallel paths (kernel-map search >= 2^20 probes, offset groups >= 2^25
+// multiply-adds): 1 and 2 threads give bit-identical maps, outputs and gradients.
 TEST(SparseCoordinates, KernelMapDoesNotDependOnTheThreadCount) {
-    const CoordinateSet sites = random_sites({9, 9, 9, 9}, 0.3, 3);
-    const CoordinateSet coarse = strided(sites, {2, 2, 2, 2});
+    const CoordinateSet sites = random_sites({80, 80, 80}, 0.3, 3);
+    const CoordinateSet coarse = strided(sites, {2, 2, 2});
+    ASSERT_GE(coarse.size() * 27, int64_t{1} << 20);
     const int before = omp_get_max_threads();
     omp_set_num_threads(1);
-    const KernelMap one = kernel_map(sites, coarse, KernelRegion(4, 3));
+    const KernelMap one = kernel_map(sites, coarse, KernelRegion(3, 3));
     omp_set_num_threads(2);
-    const KernelMap two = kernel_map(sites, coarse, KernelRegion(4, 3));
+    const KernelMap two = kernel_map(sites, coarse, KernelRegion(3, 3));
     omp_set_num_threads(before);
     EXPECT_GT(one.num_pairs(), sites.size());
     EXPECT_EQ(one.begin, two.begin);
     EXPECT_EQ(one.in, two.in);
     EXPECT_EQ(one.out, two.out);
+}
+
+TEST(SparseConv, ResultDoesNotDependOnTheThreadCount) {
+    torch::manual_seed(13);
+    auto manager = std::make_shared<CoordinateManager>(3);
+    auto sites = manager->insert(random_sites({24, 24, 24}, 0.5, 13));
+    SparseConvolution conv(SparseConvolutionOptions(64, 64, 3, 3));
+    const torch::Tensor f = torch::rand({sites->size(), 64});
+    const torch::Tensor r = torch::rand({sites->size(), 64});
+    const int before = at::get_num_threads();
+    std::vector<torch::Tensor> results;
+    for (const int threads : {1, 2}) {
+        at::set_num_threads(threads);
+        conv->zero_grad();
+        const torch::Tensor x = f.clone().requires_grad_(true);
+        const torch::Tensor y = conv->forward(SparseTensor(x, sites, manager)).features();
+        (y * r).sum().backward();
+        results.push_back(y.detach());
+        results.push_back(x.grad());
+        results.push_back(conv->kernel.grad().clone());
+    }
+    at::set_num_threads(before);
+    const DeviceKernelMap& map =
+        manager->kernel_map(*sites, *sites, KernelRegion(3, 3), false, torch::Device(torch::kCPU));
+    ASSERT_GE(map.num_pairs() * 64 * 64, int64_t{1} << 25);
+    for (int i = 0; i < 3; ++i) {
+        EXPECT_TRUE(torch::equal(results[i], results[i + 3]))
+            << i << ": max diff " << (results[i] - results[i + 3]).abs().max().item<double>();
+    }
 }
 
 TEST(SparseConv, EqualsDenseConv2dOnAFullGrid) {

@@ -5,6 +5,10 @@
 #include <string>
 #include <vector>
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 #include "gmf/core/error.hpp"
 #include "gmf/models/sparse/convolution.hpp"
 
@@ -51,7 +55,17 @@ void conv_for_each_offset(const std::vector<int64_t>& begin, int64_t first, int6
         if (begin[k + 1] > begin[k]) ks.push_back(k);
     }
     if (!parallel || ks.size() < 2) {
+        // One BLAS thread here too: a threaded GEMM may split its sums differently from a
+        // single-threaded one (the kernel gradient's long reductions differed by 4e-4), and the
+        // result must not depend on the thread count. omp_set_num_threads is per calling thread.
+#ifdef _OPENMP
+        const int before = omp_get_max_threads();
+        omp_set_num_threads(1);
+#endif
         for (int64_t k : ks) body(k);
+#ifdef _OPENMP
+        omp_set_num_threads(before);
+#endif
         return;
     }
     // Largest first, so that dynamic scheduling ends balanced.
