@@ -50,8 +50,8 @@ target_link_libraries(gmf_core
 gmf_warnings(gmf_core)
 
 add_executable(gmf ${PROJECT_SOURCE_DIR}/apps/gmf/main.cpp)
-file(GLOB GMF_APP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/apps/gmf/cmd_*.cpp)
-list(FILTER GMF_APP_SOURCES EXCLUDE REGEX "_torch\\.cpp$")  # added by cmake/gmf_torch.cmake
+file(GLOB GMF_APP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/apps/gmf/*.cpp)
+list(FILTER GMF_APP_SOURCES EXCLUDE REGEX "(_torch|/main)\\.cpp$")  # *_torch: cmake/gmf_torch.cmake
 target_sources(gmf PRIVATE ${GMF_APP_SOURCES})
 target_link_libraries(gmf PRIVATE gmf_core CLI11::CLI11)
 if(GMF_TCMALLOC)

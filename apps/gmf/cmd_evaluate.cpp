@@ -33,6 +33,7 @@ void add_evaluate(CLI::App& app) {
         std::size_t max_pairs = 0;
         bool quiet = false;
         pipeline::RegisterOptions options;
+        LearnedFlags learned;
     };
     auto args = std::make_shared<Args>();
     auto* cmd = app.add_subcommand(
@@ -57,8 +58,9 @@ void add_evaluate(CLI::App& app) {
     cmd->add_option("--markdown", args->markdown, "also write the table to this file");
     cmd->add_flag("--quiet", args->quiet, "no progress output");
     add_descriptor_flags(cmd, args->options);
-    add_estimator_flags(cmd, args->options);
+    add_estimator_flags(cmd, args->options, args->learned);
     cmd->callback([args] {
+        bind_learned_method(args->options, args->learned);
         const auto root = data::resolve_split(args->dataset, args->split);
         std::vector<std::string> benches;
         if (args->benchmark == "all") {
@@ -81,7 +83,7 @@ void add_evaluate(CLI::App& app) {
             eopt.progress = !args->quiet;
             const auto result = pipeline::evaluate_dataset(ds, eopt);
             std::string label = args->options.method;
-            if (args->options.method == "ransac") {
+            if (args->options.method == "ransac" && !args->options.estimator) {
                 label += "-" + std::to_string(args->options.ransac.max_iterations / 1000) + "k";
             }
             label += " / " + b;

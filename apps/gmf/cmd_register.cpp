@@ -22,6 +22,7 @@ void add_register(CLI::App& app) {
     struct Args {
         std::string src, tgt, src_image, tgt_image, json, corr, gt, protocol = "3DMatch";
         pipeline::RegisterOptions options;
+        LearnedFlags learned;
     };
     auto args = std::make_shared<Args>();
     auto* cmd = app.add_subcommand(
@@ -43,9 +44,10 @@ void add_register(CLI::App& app) {
                     "success thresholds for --gt: 3DMatch (15°, 30 cm) or KITTI (5°, 60 cm)")
         ->capture_default_str();
     add_descriptor_flags(cmd, args->options);
-    add_estimator_flags(cmd, args->options);
+    add_estimator_flags(cmd, args->options, args->learned);
     cmd->callback([args] {
         const auto protocol = evaluation::Protocol::for_dataset(args->protocol);
+        bind_learned_method(args->options, args->learned);
         args->options.validate();
         // Images are checked even when the method ignores them, so a bad path fails now and
         // not in a later learned run.

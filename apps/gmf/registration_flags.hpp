@@ -10,6 +10,7 @@
 #include "gmf/core/error.hpp"
 #include "gmf/io/point_cloud_io.hpp"
 #include "gmf/pipeline/register_pair.hpp"
+#include "learned_methods.hpp"
 
 namespace gmf::app {
 
@@ -27,10 +28,19 @@ inline void add_descriptor_flags(CLI::App* cmd, pipeline::RegisterOptions& o) {
     cmd->add_option("--seed", o.seed, "seed of sampling and RANSAC")->capture_default_str();
 }
 
-inline void add_estimator_flags(CLI::App* cmd, pipeline::RegisterOptions& o) {
-    cmd->add_option("--method", o.method, "estimator: ransac, fgr or svd")
+// The estimator flags; a learned --method is bound to its --weights by bind_learned_method in the
+// callback (loading a model is too slow and too fallible for a parse-time check).
+inline void add_estimator_flags(CLI::App* cmd, pipeline::RegisterOptions& o, LearnedFlags& learned) {
+    std::string names;
+    for (const auto& n : all_method_names()) names += (names.empty() ? "" : ", ") + n;
+    cmd->add_option("--method,--model", o.method,
+                    "estimator: " + names + " (learned ones need --weights)")
         ->capture_default_str()
-        ->check(CLI::IsMember(pipeline::method_names()));
+        ->check(CLI::IsMember(all_method_names()));
+    cmd->add_option("--weights", learned.weights,
+                    "weights of a learned --method: a `gmf train` checkpoint or a plain state dict");
+    cmd->add_option("--device", learned.device, "torch device of a learned method (cpu, cuda:0)")
+        ->capture_default_str();
     cmd->add_option("--iterations", o.ransac.max_iterations, "RANSAC iterations")
         ->capture_default_str();
     cmd->add_option("--confidence", o.ransac.confidence, "RANSAC stopping confidence")

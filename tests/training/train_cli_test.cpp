@@ -4,11 +4,14 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <fstream>
 #include <cstdio>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "gmf/io/correspondence_file.hpp"
+#include "gmf/training/learned_estimator.hpp"
 #include "test_data.hpp"
 #include "training_fixtures.hpp"
 
@@ -23,9 +26,10 @@ struct TrainCliRun {
     std::string out;  // stdout + stderr
 };
 
-TrainCliRun train_cli_run(const std::string& args) {
+// `gmf VERB ARGS`; out holds stdout + stderr.
+TrainCliRun gmf_cli_run(const std::string& verb, const std::string& args) {
     TrainCliRun r;
-    const std::string cmd = test::gmf_binary() + " train " + args + " 2>&1";
+    const std::string cmd = test::gmf_binary() + " " + verb + " " + args + " 2>&1";
     FILE* pipe = popen(cmd.c_str(), "r");
     if (!pipe) return r;
     std::array<char, 4096> buf{};
@@ -34,6 +38,8 @@ TrainCliRun train_cli_run(const std::string& args) {
     r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
     return r;
 }
+
+TrainCliRun train_cli_run(const std::string& args) { return gmf_cli_run("train", args); }
 
 TEST(TrainCli, TrainsWritesTheRunAndReportsBadInput) {
     const fs::path dir = test::scratch_dir();
@@ -58,6 +64,82 @@ TEST(TrainCli, TrainsWritesTheRunAndReportsBadInput) {
     EXPECT_EQ(data.code, 2);
     EXPECT_THAT(data.out, HasSubstr("gmf: error:"));
     EXPECT_THAT(data.out, HasSubstr("missing: no such dataset folder"));
+}
+
+// The trained checkpoint drives `gmf evaluate --model` and `gmf register --method` (issue 3 item 6):
+// the command's transform is the library's on the same correspondences, and misuse is one line.
+TEST(TrainCli, EvaluateAndRegisterUseTheTrainedWeights) {
+    const fs::path dir = test::scratch_dir();
+    fixtures::write_fragment_dataset(dir / "data", {"train", "val"});
+    const TrainCliRun trained = train_cli_run(
+        "--model pointcn --out " + (dir / "run").string() + " --dataset " +
+        (dir / "data").string() +
+        " --layers 1 --channels 8 --batch-size 1 --correspondences 64 --val-correspondences 64 "
+        "--threads 1 --quiet --epochs 1");
+    ASSERT_EQ(trained.code, 0) << trained.out;
+    const std::string weights = (dir / "run" / "best.pt").string();
+
+    const TrainCliRun eval = gmf_cli_run(
+        "evaluate", "--dataset " + (dir / "data").string() + " --split val --model pointcn" +
+                        " --weights " + weights + " --quiet --json " +
+                        (dir / "eval.json").string());
+    ASSERT_EQ(eval.code, 0) << eval.out;
+    EXPECT_THAT(eval.out, HasSubstr("| pointcn / 3DMatch"));
+    std::ifstream in(dir / "eval.json");
+    const auto ej = nlohmann::json::parse(in);
+    EXPECT_EQ(ej["method"], "pointcn");
+    EXPECT_EQ(ej["pairs"], 1);
+    EXPECT_GE(ej["RR"].get<double>(), 0.0);
+    EXPECT_LE(ej["RR"].get<double>(), 100.0);
+    EXPECT_GT(ej["mean_correspondences"].get<double>(), 0.0);
+
+    // register on a correspondence file = make_learned_estimator on the same set, to 1e-6.
+    const auto pairs = fixtures::synthetic_pairs(1, 120, 0.5, 31);
+    const fs::path corr = dir / "corr.txt";
+    io::write_correspondences(corr, pairs[0].correspondences);
+    const Correspondences read = io::read_correspondences(corr);
+    LearnedEstimatorOptions lo;
+    lo.model = "pointcn";
+    lo.weights = weights;
+    lo.threads = 1;
+    const auto expected = make_learned_estimator(lo)(read);
+    // --corr replaces matching; the clouds are still read (and must be valid), so any small one.
+    const fs::path ply = dir / "p.ply";
+    {
+        std::ofstream f(ply);
+        f << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+             "property float z\nend_header\n0 0 0\n1 0 0\n0 1 0\n";
+    }
+    const TrainCliRun r = gmf_cli_run("register", ply.string() + " " + ply.string() +
+                                                      " --corr " + corr.string() +
+                                                      " --method pointcn --weights " + weights);
+    if (expected.valid) {
+        ASSERT_EQ(r.code, 0) << r.out;
+        const auto rj = nlohmann::json::parse(r.out);
+        for (int row = 0; row < 4; ++row) {
+            for (int col = 0; col < 4; ++col) {
+                EXPECT_NEAR(rj["transform"][row][col].get<double>(),
+                            expected.T_tgt_src(row, col), 1e-6);
+            }
+        }
+        EXPECT_EQ(rj["inliers"].size(), expected.num_inliers);
+    } else {
+        EXPECT_EQ(r.code, 1) << r.out;
+    }
+
+    const TrainCliRun no_weights =
+        gmf_cli_run("register", ply.string() + " " + ply.string() + " --method pointdsc");
+    EXPECT_EQ(no_weights.code, 2);
+    EXPECT_THAT(no_weights.out, HasSubstr("give its weights with --weights"));
+    const TrainCliRun classical = gmf_cli_run(
+        "register", ply.string() + " " + ply.string() + " --method ransac --weights " + weights);
+    EXPECT_EQ(classical.code, 2);
+    EXPECT_THAT(classical.out, HasSubstr("is classical and takes no weights"));
+    const TrainCliRun missing = gmf_cli_run(
+        "evaluate", "--dataset " + (dir / "data").string() +
+                        " --split val --model pointcn --weights " + (dir / "nope.pt").string());
+    EXPECT_EQ(missing.code, 2);
+    EXPECT_THAT(missing.out, HasSubstr("nope.pt"));
 }
 
 }  // namespace

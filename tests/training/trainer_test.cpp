@@ -187,7 +187,7 @@ TEST(Trainer, BadInputGivesClearErrors) {
         train(o);
         FAIL() << "no error";
     } catch (const InvalidArgument& e) {
-        EXPECT_THAT(e.what(), HasSubstr("unknown backbone (known: 3dregnet, pointcn, pointdsc"));
+        EXPECT_THAT(e.what(), HasSubstr("unknown backbone (known: 3dregnet, dgr, pointcn, pointdsc"));
     }
     o = fixtures::tiny_options("pointcn", dir / "run2");
     auto pairs = fixtures::synthetic_pairs(2, 32, 0.5, 9);

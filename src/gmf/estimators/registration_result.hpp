@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -19,5 +20,17 @@ struct RegistrationResult {
     bool valid = false;
     std::string reason;  // why valid is false; empty otherwise
 };
+
+}  // namespace gmf::estimators
+
+namespace gmf {
+struct Correspondences;
+}
+
+namespace gmf::estimators {
+
+// An estimator bound to its settings (a learned backbone with its weights, say), called once per
+// correspondence set; the pipeline runs it in place of a classical method.
+using CorrespondenceEstimator = std::function<RegistrationResult(const Correspondences&)>;
 
 }  // namespace gmf::estimators

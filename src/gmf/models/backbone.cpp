@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "gmf/core/error.hpp"
+#include "gmf/models/backbones/dgr.hpp"
 #include "gmf/models/backbones/pointcn.hpp"
 #include "gmf/models/backbones/pointdsc.hpp"
 #include "gmf/models/backbones/regnet3d.hpp"
@@ -41,9 +42,12 @@ void check_points(const torch::Tensor& t, const std::string& field, int64_t b, i
     require_input(torch::isfinite(t).all().item<bool>(), field, "contains NaN or Inf");
 }
 
-// Built-ins; a later backbone (dgr) adds a line here.
 std::map<std::string, BackboneFactory>& registry() {
     static std::map<std::string, BackboneFactory> r = {
+        {"dgr",
+         [](const BackboneConfig& c) -> std::shared_ptr<Backbone> {
+             return std::make_shared<DGRImpl>(DGROptions::from_config(c));
+         }},
         {"pointdsc",
          [](const BackboneConfig& c) -> std::shared_ptr<Backbone> {
              return std::make_shared<PointDSCImpl>(PointDSCOptions::from_config(c));

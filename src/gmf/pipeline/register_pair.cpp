@@ -20,7 +20,7 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 
 void RegisterOptions::validate() const {
     const auto& names = method_names();
-    if (std::find(names.begin(), names.end(), method) == names.end()) {
+    if (!estimator && std::find(names.begin(), names.end(), method) == names.end()) {
         std::string list;
         for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
         throw InvalidArgument("RegisterOptions.method = '" + method + "': must be one of " + list);
@@ -37,6 +37,7 @@ const std::vector<std::string>& method_names() {
 estimators::RegistrationResult estimate_transform(const Correspondences& c,
                                                   const RegisterOptions& options) {
     options.validate();
+    if (options.estimator) return options.estimator(c);
     if (options.method == "ransac") {
         estimators::RANSACOptions ro = options.ransac;
         ro.seed = options.seed;

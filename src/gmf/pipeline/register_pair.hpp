@@ -29,6 +29,9 @@ struct RegisterOptions {
     bool icp = false;                           // refine the estimate with ICP on the full clouds
     estimators::ICPOptions icp_options;
     std::uint64_t seed = 0;                     // sampling and RANSAC
+    // When set, it estimates the transform instead of `method`'s classical estimator, and
+    // `method` is only its name (a learned backbone: training::make_learned_estimator).
+    estimators::CorrespondenceEstimator estimator;
 
     void validate() const;
 };
@@ -36,7 +39,7 @@ struct RegisterOptions {
 // The classical estimators that `--method` accepts.
 const std::vector<std::string>& method_names();
 
-// Runs options.method on putative correspondences. Throws InvalidArgument for an unknown method;
+// Runs options.estimator, or else options.method, on putative correspondences. Throws InvalidArgument for an unknown method;
 // expected failures (too few correspondences, degenerate geometry) come back as valid = false.
 estimators::RegistrationResult estimate_transform(const Correspondences& c,
                                                   const RegisterOptions& options);

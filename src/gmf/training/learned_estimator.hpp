@@ -30,8 +30,7 @@ struct LearnedEstimatorOptions {
 
 // One call per correspondence set; returns the backbone's transform, its inlier mask (one flag per
 // correspondence) and valid = false with the reason when its solver found none.
-using CorrespondenceEstimator =
-    std::function<estimators::RegistrationResult(const Correspondences&)>;
+using estimators::CorrespondenceEstimator;
 
 // Loads the weights once (IoError/FormatError naming the file, InvalidArgument for an unknown
 // model or a checkpoint of another model) and returns the estimator. Calls are serialised: it

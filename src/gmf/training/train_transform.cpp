@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <vector>
 
+#include "gmf/models/backbones/dgr.hpp"
 #include "gmf/models/backbones/pointdsc.hpp"
 #include "gmf/models/backbones/pointdsc_solver.hpp"
 #include "gmf/models/backbones/regnet3d.hpp"
@@ -71,6 +72,17 @@ torch::Tensor training_transform(models::Backbone& backbone, const models::Backb
         if (regnet->options.solver() == models::RegNet3DSolver::kRegression) {
             return out.T_regressed;
         }
+    }
+    if (auto* dgr = dynamic_cast<models::DGRImpl*>(&backbone)) {
+        // DGR's own weighting (clipped sigmoid) through its float64 Procrustes, as its trainer.
+        const torch::Tensor w = dgr->weights(out.logits);
+        std::vector<torch::Tensor> per_set;
+        for (int64_t b = 0; b < input.batch_size(); ++b) {
+            per_set.push_back(
+                models::weighted_procrustes_torch(input.src[b], input.tgt[b], w[b])
+                    .to(input.src.scalar_type()));
+        }
+        return torch::stack(per_set);
     }
     return models::weighted_svd_transform(input, out.logits);
 }

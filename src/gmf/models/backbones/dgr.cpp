@@ -48,6 +48,15 @@ DGROptions::DGROptions() {
 DGROptions DGROptions::from_config(const BackboneConfig& config) {
     config.validate();
     DGROptions o;
+    // num_channels is C of ResUNetBN2C's widths [C/4, C/2, C, 2C] / decoder [C/2, C/2, C/2, C]:
+    // the default C = 128 is exactly DGR's 32/64/128/256 and 64/64/64/128, and a smaller C gives
+    // a proportionally thinner network (the full one has 236 M parameters; docs/dgr.md).
+    const int64_t c = config.num_channels;
+    if (c < 4 || c % 4 != 0) {
+        throw InvalidArgument("BackboneConfig.num_channels = " + std::to_string(c) +
+                              ": DGR needs a positive multiple of 4 (its widths are C/4 … 2C)");
+    }
+    o.network().channels({c / 4, c / 2, c, 2 * c}).tr_channels({c / 2, c / 2, c / 2, c});
     o.voxel_size(config.inlier_threshold / 2);
     o.ransac().inlier_threshold = config.inlier_threshold;
     return o;

@@ -1,0 +1,45 @@
+// SPDX-License-Identifier: MIT
+// The LibTorch half of learned_methods.hpp.
+#include <algorithm>
+
+#include "gmf/core/error.hpp"
+#include "gmf/training/learned_estimator.hpp"
+#include "learned_methods.hpp"
+
+namespace gmf::app {
+
+std::vector<std::string> learned_method_names() { return training::learned_method_names(); }
+
+void bind_learned_method(pipeline::RegisterOptions& options, const LearnedFlags& flags) {
+    const auto learned = learned_method_names();
+    const bool is_learned =
+        std::find(learned.begin(), learned.end(), options.method) != learned.end();
+    if (!is_learned) {
+        if (!flags.weights.empty()) {
+            throw InvalidArgument("--weights " + flags.weights + ": method '" + options.method +
+                                  "' is classical and takes no weights (learned methods: " +
+                                  [&] {
+                                      std::string s;
+                                      for (const auto& n : learned) s += (s.empty() ? "" : ", ") + n;
+                                      return s;
+                                  }() +
+                                  ")");
+        }
+        return;
+    }
+    if (flags.weights.empty()) {
+        throw InvalidArgument("--method " + options.method +
+                              " is a learned model: give its weights with --weights CKPT (a "
+                              "`gmf train` checkpoint, e.g. RUN/best.pt)");
+    }
+    training::LearnedEstimatorOptions lo;
+    lo.model = options.method;
+    lo.weights = flags.weights;
+    lo.device = flags.device;
+    lo.threads = flags.threads;
+    // Only plain state dicts use this; a checkpoint brings the τ it was trained with.
+    lo.inlier_threshold = options.ransac.inlier_threshold;
+    options.estimator = training::make_learned_estimator(lo);
+}
+
+}  // namespace gmf::app
