@@ -105,6 +105,42 @@ TEST(Losses, WeightsSelectTheTerms) {
     EXPECT_THROW(compute_losses(out, T, in, labels, w, "pointcn"), InvalidArgument);
 }
 
+// DGR's Procrustes loss on hand-made poses: a 0.3 rad rotation about z plus a (0.3, 0.4, 0) m
+// offset costs 0.3 + 0.5; a set at or under the weight-sum limit (10) is left out.
+TEST(Losses, ProcrustesLossIsRotationAnglePlusTranslationOverSupportedSets) {
+    const double a = 0.3;
+    torch::Tensor T = torch::eye(4, torch::kFloat64).repeat({3, 1, 1});
+    T[0][0][0] = std::cos(a);
+    T[0][0][1] = -std::sin(a);
+    T[0][1][0] = std::sin(a);
+    T[0][1][1] = std::cos(a);
+    T[0][0][3] = 0.3;
+    T[0][1][3] = 0.4;
+    T[2][0][3] = 7.0;  // a wild set with too little weight: must not count
+    const torch::Tensor T_gt = torch::eye(4, torch::kFloat64).repeat({3, 1, 1});
+    const torch::Tensor ws = torch::tensor({50.0, 11.0, 10.0}, torch::kFloat64);
+    // Set 1 is exact: its angle is acos(0.999999) = 1.41e-3 rad (the reference's clamp).
+    const double exact = std::acos(0.999999);
+    EXPECT_NEAR(procrustes_loss(T, T_gt, ws).item<double>(), (a + 0.5 + exact) / 2, 1e-9);
+    EXPECT_NEAR(procrustes_loss(T, T_gt, ws, 2.0).item<double>(), (a + 1.0 + exact) / 2, 1e-9);
+    EXPECT_EQ(procrustes_loss(T, T_gt, torch::zeros({3}, torch::kFloat64)).item<double>(), 0.0);
+
+    // Through compute_losses it is dgr's transformation term, and it needs T_gt.
+    models::BackboneInput in = models::BackboneInput::from_points(torch::rand({3, 40, 3}),
+                                                                  torch::rand({3, 40, 3}));
+    models::BackboneOutput out;
+    out.logits = torch::full({3, 40}, 10.0);  // w ≈ 1: Σw ≈ 40 > 10 for every set
+    const torch::Tensor labels = torch::ones({3, 40});
+    LossWeights w = LossWeights::for_model("dgr");
+    EXPECT_EQ(w.transformation, 1.0);
+    w.classification = 0;
+    const LossTerms t = compute_losses(out, T.to(torch::kFloat32), in, labels, w, "dgr",
+                                       T_gt.to(torch::kFloat32));
+    EXPECT_NEAR(t.transformation, (a + 0.5 + 7.0 + 2 * exact) / 3, 1e-5);
+    EXPECT_THROW(compute_losses(out, T.to(torch::kFloat32), in, labels, w, "dgr"),
+                 InvalidArgument);
+}
+
 TEST(LossWeights, ModelDefaultsAndValidation) {
     const LossWeights dsc = LossWeights::for_model("pointdsc");
     EXPECT_EQ(dsc.classification, 1.0);

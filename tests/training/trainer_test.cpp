@@ -51,6 +51,26 @@ TEST(Trainer, AFewStepsReduceTheLossOfEveryBackbone) {
     }
 }
 
+// DGR trains with its own recipe (SGD, BCE + its Procrustes loss through the weighted Procrustes)
+// on a thin ResUNet (C = 16: widths 4/8/16/32).
+TEST(Trainer, DGRTrainsWithBCEAndItsProcrustesLoss) {
+    const auto train = fixtures::synthetic_pairs(4, 64, 0.35, 1);
+    const auto val = fixtures::synthetic_pairs(2, 64, 0.35, 2);
+    const fs::path dir = test::scratch_dir() / "dgr";
+    TrainOptions o = fixtures::tiny_options("dgr", dir);
+    EXPECT_EQ(o.optimizer, "sgd");
+    EXPECT_EQ(o.losses.transformation, 1.0);
+    o.augment.enabled = false;
+    o.learning_rate = 0.1;
+    o.epochs = 3;
+    o.steps_per_epoch = 10;
+    const TrainResult r = train_on(o, train, val);
+    ASSERT_EQ(r.epochs.size(), 3u);
+    EXPECT_LT(r.epochs.front().skipped_steps, 10u);
+    EXPECT_TRUE(std::isfinite(r.epochs.back().transformation));
+    EXPECT_LT(r.epochs.back().loss, 0.8 * r.epochs.front().loss);
+}
+
 TEST(Trainer, SameSeedSameLossesAndWeights) {
     const auto train = fixtures::synthetic_pairs(6, 80, 0.3, 3);
     const fs::path dir = test::scratch_dir();

@@ -14,6 +14,7 @@ struct LossWeights {
     double regression = 0.0;         // 3DRegNet's regression loss
     bool balanced_classification = false;
 
+    // dgr: BCE + its Procrustes loss (the transformation term; losses.hpp);
     // PointDSC: BCE + SM; pointcn (GMF's 3DRegNet): BCE only; 3dregnet: balanced BCE +
     // regression; any other backbone: BCE only.
     static LossWeights for_model(const std::string& model);

@@ -67,6 +67,28 @@ torch::Tensor transformation_loss(const torch::Tensor& T, const torch::Tensor& s
     return inlier_residual_mean(T, src, tgt, labels, [](const torch::Tensor& sq) { return sq; });
 }
 
+torch::Tensor procrustes_loss(const torch::Tensor& T, const torch::Tensor& T_gt,
+                              const torch::Tensor& weight_sum, double trans_weight,
+                              double min_weight_sum) {
+    TORCH_CHECK(T.dim() == 3 && T.size(1) == 4 && T.size(2) == 4 && T_gt.sizes() == T.sizes(),
+                "procrustes_loss: T and T_gt must be [B, 4, 4], got ", T.sizes(), " and ",
+                T_gt.sizes());
+    TORCH_CHECK(weight_sum.dim() == 1 && weight_sum.size(0) == T.size(0),
+                "procrustes_loss: weight_sum must be [B], got ", weight_sum.sizes());
+    const torch::Tensor gt = T_gt.to(T.scalar_type());
+    const torch::Tensor R = T.narrow(1, 0, 3).narrow(2, 0, 3);
+    const torch::Tensor R_gt = gt.narrow(1, 0, 3).narrow(2, 0, 3);
+    const torch::Tensor cos =
+        (R.transpose(1, 2).matmul(R_gt).diagonal(0, 1, 2).sum(-1) - 1) / 2;
+    const torch::Tensor rot = torch::acos(torch::clamp(cos, -0.999999, 0.999999));
+    const torch::Tensor dt = T.narrow(1, 0, 3).select(2, 3) - gt.narrow(1, 0, 3).select(2, 3);
+    const torch::Tensor per_set = rot + trans_weight * dt.norm(2, -1);  // [B]
+    const torch::Tensor keep = weight_sum.to(T.device()) > min_weight_sum;
+    // where, not a product: a skipped set's Procrustes may be NaN, and NaN · 0 is NaN.
+    const torch::Tensor kept = torch::where(keep, per_set, torch::zeros_like(per_set));
+    return kept.sum() / torch::clamp_min(keep.sum().to(T.scalar_type()), 1.0);
+}
+
 torch::Tensor regression_loss(const torch::Tensor& T_regressed, const torch::Tensor& src,
                               const torch::Tensor& tgt, const torch::Tensor& labels) {
     check_labels(labels, src, "regression_loss");
@@ -83,6 +105,7 @@ LossWeights LossWeights::for_model(const std::string& model) {
         w.regression = 1.0;
         w.balanced_classification = true;
     }
+    if (model == "dgr") w.transformation = 1.0;  // DGR's procrustes_loss_weight
     return w;
 }
 
@@ -98,7 +121,8 @@ void LossWeights::validate() const {
 
 LossTerms compute_losses(const models::BackboneOutput& out, const torch::Tensor& T,
                          const models::BackboneInput& input, const torch::Tensor& labels,
-                         const LossWeights& weights, const std::string& model) {
+                         const LossWeights& weights, const std::string& model,
+                         const torch::Tensor& T_gt) {
     weights.validate();
     LossTerms terms;
     terms.total = torch::zeros({}, out.logits.options());
@@ -124,8 +148,19 @@ LossTerms compute_losses(const models::BackboneOutput& out, const torch::Tensor&
             throw InvalidArgument("the transformation loss needs the training transform of '" +
                                   model + "'");
         }
-        add(weights.transformation, transformation_loss(T, input.src, input.tgt, labels),
-            &terms.transformation);
+        if (model == "dgr") {
+            if (!T_gt.defined()) {
+                throw InvalidArgument("DGR's Procrustes loss needs the batch's ground truth T_gt");
+            }
+            // DGR's weights (models/backbones/dgr.hpp): sigmoid, 0 below its clip of 0.05.
+            const torch::Tensor w = torch::sigmoid(out.logits.detach());
+            const torch::Tensor weight_sum = torch::where(w < 0.05, torch::zeros_like(w), w).sum(1);
+            add(weights.transformation, procrustes_loss(T, T_gt, weight_sum),
+                &terms.transformation);
+        } else {
+            add(weights.transformation, transformation_loss(T, input.src, input.tgt, labels),
+                &terms.transformation);
+        }
     }
     if (weights.regression > 0) {
         if (!out.T_regressed.defined()) {

@@ -31,6 +31,14 @@ torch::Tensor spectral_matching_loss(const torch::Tensor& M, const torch::Tensor
 torch::Tensor transformation_loss(const torch::Tensor& T, const torch::Tensor& src,
                                   const torch::Tensor& tgt, const torch::Tensor& labels);
 
+// DGR's Procrustes loss (its trainer's form): per set the rotation angle between T and T_gt in
+// radians (acos of the clamped cosine, ±0.999999 as the reference) + trans_weight · ‖t − t_gt‖ in
+// m, averaged over the sets whose weight sum exceeds min_weight_sum (10 in DGR: fewer would make
+// a degenerate Procrustes); 0 when no set qualifies. T, T_gt [B, 4, 4]; weight_sum [B].
+torch::Tensor procrustes_loss(const torch::Tensor& T, const torch::Tensor& T_gt,
+                              const torch::Tensor& weight_sum, double trans_weight = 1.0,
+                              double min_weight_sum = 10.0);
+
 // 3DRegNet's regression loss (its default L1 form): per set the mean of ‖T̂ p − q‖ (not
 // squared) over the ground-truth inliers, then the mean over the batch, in m. The reference sums
 // over every correspondence; restricting it to inliers keeps the outliers (90% with FPFH) from
@@ -48,10 +56,14 @@ struct LossTerms {
 };
 
 // The weighted sum for one batch. `T` is the transform the transformation loss differentiates
-// through (training/train_transform.hpp), needed only when weights.transformation > 0. Throws
-// InvalidArgument when a weighted term's input is missing (e.g. SM on a backbone without M).
+// through (training/train_transform.hpp), needed only when weights.transformation > 0. The
+// transformation term is each backbone's reference form: the inlier residual above, except for
+// dgr, whose term is procrustes_loss against T_gt (the batch's ground truth, needed then) with
+// DGR's clipped sigmoid weights. Throws InvalidArgument when a weighted term's input is missing
+// (e.g. SM on a backbone without M).
 LossTerms compute_losses(const models::BackboneOutput& out, const torch::Tensor& T,
                          const models::BackboneInput& input, const torch::Tensor& labels,
-                         const LossWeights& weights, const std::string& model);
+                         const LossWeights& weights, const std::string& model,
+                         const torch::Tensor& T_gt = {});
 
 }  // namespace gmf::training

@@ -348,7 +348,7 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
                                         ? training_transform(*backbone, batch.input, out)
                                         : torch::Tensor();
             const LossTerms terms = compute_losses(out, T, batch.input, batch.labels,
-                                                   options.losses, options.model);
+                                                   options.losses, options.model, batch.T_gt);
             optimizer->zero_grad();
             const double total = terms.total.item<double>();
             bool ok = std::isfinite(total);
