@@ -11,6 +11,7 @@ target_include_directories(gmf_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(gmf_tests PRIVATE gmf_core GTest::gtest_main GTest::gmock PNG::PNG JPEG::JPEG)
 target_compile_definitions(gmf_tests PRIVATE
   GMF_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+  GMF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   GMF_BINARY="$<TARGET_FILE:gmf>")
 add_dependencies(gmf_tests gmf)
 gtest_discover_tests(gmf_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 
 #include <array>
+#include <cstdlib>
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -160,4 +161,31 @@ TEST(Cli, BadInputsGiveOneLineAndNonZeroExit) {
         EXPECT_LE(std::count(r.output.begin(), r.output.end(), '\n'), 2) << r.output;
         EXPECT_EQ(r.output.find("terminate"), std::string::npos) << r.output;
     }
+}
+
+// scripts/real-benchmark lays the real redkitchen fragments out as a benchmark (6 official
+// 3DMatch pairs, 8 3DLoMatch ones, one .pcd fragment among them) and `gmf evaluate` runs FPFH +
+// RANSAC over it: every 3DMatch pair registers, and the input inlier ratios are 3DMatch's.
+TEST(Cli, EvaluateTheRealRedkitchenPairs) {
+    const auto real = gmf::test::real_data("");
+    GMF_REQUIRE_DATA(real / "3dmatch_fragments_redkitchen" / "benchmarks");
+    const auto dir = gmf::test::scratch_dir();
+    const std::string script = std::string(GMF_SOURCE_DIR) + "/scripts/real-benchmark";
+    ASSERT_EQ(std::system((script + " " + q(dir / "real") + " " + q(real) + " 2>/dev/null").c_str()),
+              0);
+    EXPECT_TRUE(std::filesystem::exists(dir / "real/fragments/7-scenes-redkitchen/cloud_bin_7.pcd"));
+    const auto r = run("evaluate --dataset " + q(dir / "real") +
+                       " --benchmark all --method ransac --quiet --json " + q(dir / "e.json"));
+    ASSERT_EQ(r.code, 0) << r.output;
+    std::ifstream in(dir / "e.json");
+    const auto j = nlohmann::json::parse(in);
+    const auto& m = j["benchmarks"]["3DMatch"];
+    const auto& lo = j["benchmarks"]["3DLoMatch"];
+    EXPECT_EQ(m["pairs"], 6);
+    EXPECT_EQ(lo["pairs"], 8);
+    EXPECT_DOUBLE_EQ(m["RR"].get<double>(), 100.0);
+    EXPECT_LE(lo["RR"].get<double>(), 75.0);  // low overlap: RANSAC fails on most
+    EXPECT_GT(m["input_inlier_ratio"].get<double>(), 5.0);
+    EXPECT_LT(m["input_inlier_ratio"].get<double>(), 11.0);
+    EXPECT_LT(lo["input_inlier_ratio"].get<double>(), m["input_inlier_ratio"].get<double>());
 }

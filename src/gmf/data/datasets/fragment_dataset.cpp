@@ -103,7 +103,13 @@ FragmentDataset::FragmentDataset(fs::path root, FragmentDatasetOptions options)
 }
 
 fs::path FragmentDataset::fragment_path(const std::string& scene, int k) const {
-    return root_ / "fragments" / scene / ("cloud_bin_" + std::to_string(k) + ".ply");
+    const fs::path stem = root_ / "fragments" / scene / ("cloud_bin_" + std::to_string(k));
+    // .ply as distributed; .pcd for fragments users keep in Open3D's/PCL's format (e.g. the MAC
+    // demo's full-resolution redkitchen clouds). A missing file is reported as the .ply.
+    fs::path ply = stem, pcd = stem;
+    ply += ".ply";
+    pcd += ".pcd";
+    return !fs::exists(ply) && fs::exists(pcd) ? pcd : ply;
 }
 
 std::vector<std::string> FragmentDataset::benchmarks(const fs::path& root) {
