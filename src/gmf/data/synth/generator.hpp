@@ -33,7 +33,10 @@ struct SynthOptions {
     double val_fraction = 0.15;   // fraction is > 0 gets at least one scene
 
     // Difficulty knobs (docs/synth.md has the calibration behind the defaults).
-    double fragment_step_deg = 24.0;  // path angle between consecutive fragments' first frames
+    // Path angle between consecutive fragments' first frames. It sets the overlap distribution:
+    // at 24 deg half of the 3DMatch-like pairs had > 50% overlap and RR was 86%; at 30 deg the
+    // 30-50% pairs dominate and RR is 70% on 24 scenes (docs/synth.md, calibration).
+    double fragment_step_deg = 30.0;
     double frame_step_deg = 2.0;      // path angle between frames of one fragment
     double fragment_extent = 3.0;     // m: crop volume of a fragment (3DMatch: 3 m)
     double pose_jitter_m = 0.002;     // m: per-frame fusion drift (translation sigma)
@@ -41,8 +44,11 @@ struct SynthOptions {
     double overlap_radius = 0.03;     // m: neighbour radius of the overlap ratio
     double repeated_min_area = 0.08;  // m^2: visible area that makes an instance count as seen
     // A pair is "repeated" when a copy-to-copy alias registers at least this share of what the
-    // ground truth registers (synth::alias_overlap; pairs.csv column alias).
-    double repeated_alias_min = 1.0;
+    // ground truth registers (synth::alias_overlap; pairs.csv column alias). At 1.0 (the alias
+    // merely ties with the truth) structure-only RANSAC failed no more often on repeated
+    // 3DLoMatch-like pairs than on the others; from 1.5 it fails clearly more often in both
+    // overlap classes (chosen on seeds 1-2, confirmed on seed 3: docs/synth.md, calibration).
+    double repeated_alias_min = 1.5;
     synth::SceneOptions scene;        // room contents: clutter, repeated rows
     synth::SensorOptions sensor;      // depth noise, dropout, range, colour noise
 
