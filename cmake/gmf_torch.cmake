@@ -41,11 +41,11 @@ if(GMF_APP_TORCH_SOURCES)
   target_compile_definitions(gmf PRIVATE GMF_WITH_TORCH_COMMANDS=1)
 endif()
 
-# gmf_torch_bench: the learned backbones' forward time and peak RSS per N, and a training step
-# (bench/torch/pointdsc_bench.cpp; docs/benchmarks-models.md has the last table).
+# gmf_torch_bench: every learned backbone's inference time and peak RSS per N, and a training
+# step per backbone (bench/torch/backbones_bench.cpp; docs/benchmarks-models.md has the tables).
 if(GMF_BUILD_BENCH)
   find_package(benchmark REQUIRED)
-  add_executable(gmf_torch_bench ${PROJECT_SOURCE_DIR}/bench/torch/pointdsc_bench.cpp)
+  add_executable(gmf_torch_bench ${PROJECT_SOURCE_DIR}/bench/torch/backbones_bench.cpp)
   target_link_libraries(gmf_torch_bench PRIVATE benchmark::benchmark nlohmann_json::nlohmann_json)
   gmf_link_torch(gmf_torch_bench)
   target_compile_definitions(gmf_torch_bench PRIVATE GMF_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")

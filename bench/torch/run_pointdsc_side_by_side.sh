@@ -1,16 +1,18 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
-# PointDSC forward time and peak RSS, gmf (bench/torch/pointdsc_bench.cpp, dense and tiled forms)
+# PointDSC forward time and peak RSS, gmf (bench/torch/backbones_bench.cpp, dense and tiled forms)
 # next to the reference-style dense PyTorch forward (scripts/pointdsc_reference_bench.py), on the
 # same inputs (the parity fixture's recipe at each N) and the same weights, alternating the two
 # for several rounds so that both see the same machine load. Prints the docs/benchmarks-models.md
-# table (medians over rounds).
+# table (medians over rounds), then the output differences of both forms against the reference's
+# outputs at COMPARE_SIZES (gmf_torch_bench --compare on the reference's --save case).
 #
 #   bench/torch/run_pointdsc_side_by_side.sh [BUILD_DIR] [ROUNDS]     (defaults: build, 3)
 #
 # Environment: SIZES (ours, tiled; default 1000,5000,20000,50000), DENSE_SIZES (ours, dense;
 # 1000,5000), REF_SIZES (reference; "1000 5000"; N = 20000 needs ~8 GB), REPEAT (3 per process),
-# THREADS (2). Sizes above 5000 run in the first round only. Both sides run with glibc told to keep
+# THREADS (2), COMPARE_SIZES ("1000 5000"; empty: no comparison). Sizes above 5000 run in the
+# first round only. Both sides run with glibc told to keep
 # freed memory (MALLOC_MMAP_MAX_=0 MALLOC_TRIM_THRESHOLD_=68719476736), the setting of the
 # reference numbers in issue 3; gmf links tcmalloc, which ignores it. OMP_WAIT_POLICY (default
 # passive) applies to both: on a shared machine libgomp's spinning threads get preempted and both
@@ -25,6 +27,7 @@ dense_sizes="${DENSE_SIZES:-1000,5000}"
 ref_sizes="${REF_SIZES:-1000 5000}"
 repeat="${REPEAT:-3}"
 threads="${THREADS:-2}"
+compare_sizes="${COMPARE_SIZES-1000 5000}"
 [[ -x "$bench" ]] || { echo "run_pointdsc_side_by_side.sh: $bench not found (build target gmf_torch_bench)" >&2; exit 1; }
 /usr/bin/python3 -c "import torch" 2>/dev/null ||
     { echo "run_pointdsc_side_by_side.sh: /usr/bin/python3 cannot import torch (apt-get install python3-torch)" >&2; exit 1; }
@@ -42,6 +45,7 @@ for ((r = 0; r < rounds; ++r)); do
     if ((r > 0)); then s="$(small "$sizes" ,)" d="$(small "$dense_sizes" ,)" rs="$(small "$ref_sizes" ' ')"; fi
     echo "round $((r + 1))/$rounds: load $(cut -d' ' -f1-3 /proc/loadavg)" >&2
     GMF_BENCH_INPUTS="$out/inputs" "$bench" --table --json --threads="$threads" --sizes="$s" \
+        --models=pointdsc-dense,pointdsc-tiled --train=pointdsc-bce \
         --dense-sizes="$d" --repetitions="$repeat" >"$out/ours_$r.json"
     # shellcheck disable=SC2086
     /usr/bin/python3 "$root/scripts/pointdsc_reference_bench.py" --json --train-step \
@@ -57,6 +61,9 @@ for side in ("ours", "ref"):
         for line in open(f):
             row = json.loads(line)
             if row.get("median_ms", -1) is None or row.get("median_ms", -1) < 0:
+                continue
+            # ours: the PointDSC forms; its train step is pointdsc-bce (the reference's step)
+            if side == "ours" and row.get("config") == "train_step" and row.get("model") != "pointdsc-bce":
                 continue
             form = row.get("form", "reference") if side == "ours" else "reference"
             runs.setdefault((row["config"], row["n"], form), []).append(row)
@@ -88,3 +95,9 @@ print(f"train step (forward + BCE backward + Adam), batch 16 × N 1000: ours {fm
       f"(peak RSS {fmt(med(('train_step', 1000, 'dense'), 'peak_rss_MiB'))} MiB), reference {fmt(ref)} ms (CPU {fmt(cr)}) "
       f"(peak RSS {fmt(med(('train_step', 1000, 'reference'), 'peak_rss_MiB'))} MiB)")
 PY
+
+# The same output: both forms against the reference's outputs on the reference's own input.
+for n in $compare_sizes; do
+    /usr/bin/python3 "$root/scripts/pointdsc_reference_bench.py" --threads "$threads" --save "$out/case_$n.pt" --sizes "$n"
+    "$bench" --threads="$threads" --compare="$out/case_$n.pt"
+done
