@@ -20,6 +20,11 @@ struct BackboneInput {
     torch::Tensor src;   // [B, N, 3] source end points p_i, m
     torch::Tensor tgt;   // [B, N, 3] target end points q_i, m
     torch::Tensor descriptors;  // optional [B, N, D]; undefined when unused
+    // GMF (spec §3): the source and target views, [B, 3, H, W] float32 in [0, 1] (see
+    // models/gmf/image_preprocessing.hpp), on the device of src. Undefined when GMF is off;
+    // backbones with GMF on check them (validate_gmf_images in models/gmf/gmf.hpp).
+    torch::Tensor src_image;
+    torch::Tensor tgt_image;
 
     // corr = (src ‖ tgt) − its mean over N, as the reference data loaders centre it. float32.
     static BackboneInput from_points(const torch::Tensor& src, const torch::Tensor& tgt);

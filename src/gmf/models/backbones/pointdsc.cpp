@@ -20,36 +20,76 @@ void NonLocalNetImpl::reset() {
                 ": must be positive");
     TORCH_CHECK(options.num_layers() > 0, "NonLocalNetOptions.num_layers = ", options.num_layers(),
                 ": must be positive");
-    // The reference assigns `blocks` before `layer0`, which fixes the state_dict order.
+    // The reference assigns `blocks` before `layer0`, which fixes the state_dict order; GMF's
+    // image_encoder and fusion_layer_1 come after layer0.
     blocks = register_module("blocks", nn::ModuleDict());
     layer0 = register_module("layer0", nn::Conv1d(nn::Conv1dOptions(options.in_dim(), c, 1)));
+    image_encoder = nullptr;
+    fusion_layer_1 = nullptr;
+    const GMFOptions& gmf = options.gmf();
+    if (gmf.enabled()) {
+        gmf.validate();
+        image_encoder =
+            register_module("image_encoder",
+                            ImageEncoder(ImageEncoderOptions().frozen(gmf.freeze_image_encoder())));
+        fusion_layer_1 = register_module("fusion_layer_1", FusionLayer(fusion1_options(gmf)));
+    }
+    for (int64_t i = 0; i < options.num_layers(); ++i) {
+        blocks->update(
+            {{"PointCN_layer_" + std::to_string(i),
+              nn::Sequential(nn::Conv1d(nn::Conv1dOptions(c, c, 1)), nn::BatchNorm1d(c), nn::ReLU())
+                  .ptr()},
+             {"NonLocal_layer_" + std::to_string(i),
+              NonLocalBlock(NonLocalBlockOptions(c).gmf(gmf)).ptr()}});
+    }
+    link_blocks();
+}
+
+void NonLocalNetImpl::link_blocks() {
     pointcn.clear();
     nonlocal.clear();
     for (int64_t i = 0; i < options.num_layers(); ++i) {
-        pointcn.emplace_back(nn::Conv1d(nn::Conv1dOptions(c, c, 1)), nn::BatchNorm1d(c),
-                             nn::ReLU());
-        nonlocal.emplace_back(NonLocalBlockOptions(c));
-        blocks->update({{"PointCN_layer_" + std::to_string(i), pointcn.back().ptr()},
-                        {"NonLocal_layer_" + std::to_string(i), nonlocal.back().ptr()}});
+        const std::string n = std::to_string(i);
+        pointcn.emplace_back(
+            std::dynamic_pointer_cast<nn::SequentialImpl>((*blocks)["PointCN_layer_" + n]));
+        nonlocal.emplace_back(
+            std::dynamic_pointer_cast<NonLocalBlockImpl>((*blocks)["NonLocal_layer_" + n]));
     }
 }
 
+std::shared_ptr<nn::Module> NonLocalNetImpl::clone(
+    const torch::optional<torch::Device>& device) const {
+    auto copy = std::dynamic_pointer_cast<NonLocalNetImpl>(Cloneable::clone(device));
+    copy->link_blocks();
+    return copy;
+}
+
+torch::Tensor NonLocalNetImpl::image_context(const torch::Tensor& src_image,
+                                             const torch::Tensor& tgt_image) {
+    if (!image_encoder) {
+        throw InvalidArgument("NonLocalNet::image_context: GMF is off (NonLocalNetOptions.gmf)");
+    }
+    return fuse_images(*image_encoder, *fusion_layer_1, src_image, tgt_image);
+}
+
 torch::Tensor NonLocalNetImpl::forward(const torch::Tensor& corr,
-                                       const torch::Tensor& compatibility) {
+                                       const torch::Tensor& compatibility,
+                                       const torch::Tensor& image_context) {
     torch::Tensor feat = layer0->forward(corr);
     for (size_t i = 0; i < pointcn.size(); ++i) {
         feat = pointcn[i]->forward(feat);
-        feat = nonlocal[i]->forward(feat, compatibility);
+        feat = nonlocal[i]->forward(feat, compatibility, image_context);
     }
     return feat;
 }
 
 torch::Tensor NonLocalNetImpl::forward(const torch::Tensor& corr,
-                                       const CompatibilityGraph& compatibility) {
+                                       const CompatibilityGraph& compatibility,
+                                       const torch::Tensor& image_context) {
     torch::Tensor feat = layer0->forward(corr);
     for (size_t i = 0; i < pointcn.size(); ++i) {
         feat = pointcn[i]->forward(feat);
-        feat = nonlocal[i]->forward(feat, compatibility);
+        feat = nonlocal[i]->forward(feat, compatibility, image_context);
     }
     return feat;
 }
@@ -96,7 +136,9 @@ void PointDSCImpl::reset() {
         register_parameter("sigma_spat", torch::full({1}, options.sigma_d(), torch::kFloat32),
                            /*requires_grad=*/false);
     encoder = register_module(
-        "encoder", NonLocalNet(NonLocalNetOptions(options.in_dim(), options.num_layers(), c)));
+        "encoder",
+        NonLocalNet(
+            NonLocalNetOptions(options.in_dim(), options.num_layers(), c).gmf(options.gmf())));
     classification = register_module(
         "classification", nn::Sequential(nn::Conv1d(nn::Conv1dOptions(c, 32, 1)), nn::ReLU(),
                                          nn::Conv1d(nn::Conv1dOptions(32, 32, 1)), nn::ReLU(),
@@ -109,6 +151,8 @@ void PointDSCImpl::reset_parameters() {
     for (const auto& m : modules(/*include_self=*/false)) {
         if (auto* conv = m->as<nn::Conv1d>()) {
             nn::init::xavier_normal_(conv->weight, 1.0);
+        } else if (auto* linear = m->as<nn::Linear>()) {  // GMF's fusion layers
+            nn::init::xavier_normal_(linear->weight, 1.0);
         } else if (auto* bn = m->as<nn::BatchNorm1d>()) {
             nn::init::ones_(bn->weight);
             nn::init::zeros_(bn->bias);
@@ -149,6 +193,10 @@ PointDSCInference PointDSCImpl::run_network(const BackboneInput& input, torch::T
     }
     PointDSCInference out;
     const torch::Tensor corr = input.corr.permute({0, 2, 1});
+    if (options.gmf().enabled()) {
+        validate_gmf_images(input, "PointDSC (GMF)");
+        out.image_context = encoder->image_context(input.src_image, input.tgt_image);
+    }
     if (uses_tiled(input)) {
         if (!input.src.device().is_cpu()) {
             throw InvalidArgument("PointDSC: PointDSCEvaluation::kTiled is CPU-only, input on " +
@@ -157,7 +205,7 @@ PointDSCInference PointDSCImpl::run_network(const BackboneInput& input, torch::T
         *src_dist = torch::Tensor();
         out.graph = std::make_shared<const CompatibilityGraph>(
             CompatibilityGraph::build(input.src, input.tgt, sigma_spat, options.tiling()));
-        out.features = encoder->forward(corr, *out.graph);
+        out.features = encoder->forward(corr, *out.graph, out.image_context);
     } else {
         {
             torch::NoGradGuard no_grad;
@@ -165,7 +213,7 @@ PointDSCInference PointDSCImpl::run_network(const BackboneInput& input, torch::T
             out.compatibility =
                 spatial_compatibility(*src_dist, pairwise_distance(input.tgt), sigma_spat);
         }
-        out.features = encoder->forward(corr, out.compatibility);
+        out.features = encoder->forward(corr, out.compatibility, out.image_context);
     }
     out.logits = classification->forward(out.features).squeeze(1);
     out.normed_features = nn::functional::normalize(

@@ -3,6 +3,9 @@
 // Conv1d(6, 128) → 12 × [PointCN (Conv1d + BN + ReLU); NonLocalBlock with β-weighted attention] →
 // classification head 128→32→32→1, and the test-time seed solver (pointdsc_solver.hpp).
 // Module names are the reference's, so its state_dict loads strictly (models/state_dict.hpp).
+// With options.gmf().enabled() it is GMF-PointDSC (spec §3–§4, reference XiaoshuiHuang/GMF,
+// GMF_PointDSC at 72e51f7): the encoder also owns image_encoder (ResNet34 to layer2) and
+// fusion_layer_1, every NonLocal block a fusion_layer_2, and the input needs both images.
 #pragma once
 
 #include <torch/torch.h>
@@ -12,6 +15,7 @@
 
 #include "gmf/models/backbone.hpp"
 #include "gmf/models/backbones/pointdsc_solver.hpp"
+#include "gmf/models/gmf/gmf.hpp"
 #include "gmf/models/nn/nonlocal_block.hpp"
 
 namespace gmf::models {
@@ -22,26 +26,43 @@ struct NonLocalNetOptions {
     TORCH_ARG(int64_t, in_dim);        // 6: src xyz ‖ tgt xyz
     TORCH_ARG(int64_t, num_layers);    // 12 in the released 3DMatch model
     TORCH_ARG(int64_t, num_channels);  // 128
+    TORCH_ARG(GMFOptions, gmf) = {};   // enabled: image encoder, Fusion-1, Fusion-2 per block
 };
 
 // PointDSC's encoder (reference name `encoder`): layer0, then blocks.PointCN_layer_i and
-// blocks.NonLocal_layer_i alternating.
+// blocks.NonLocal_layer_i alternating; with GMF also image_encoder and fusion_layer_1.
 class NonLocalNetImpl : public torch::nn::Cloneable<NonLocalNetImpl> {
    public:
     explicit NonLocalNetImpl(const NonLocalNetOptions& options);
 
     void reset() override;
+    // Cloneable's deep copy, with `pointcn` and `nonlocal` pointing into the copy's `blocks`
+    // (cloning a ModuleDict replaces its elements, which would leave the vectors stale).
+    std::shared_ptr<torch::nn::Module> clone(
+        const torch::optional<torch::Device>& device = torch::nullopt) const override;
 
-    // corr [B, in_dim, N], compatibility β [B, N, N] -> features [B, C, N].
-    torch::Tensor forward(const torch::Tensor& corr, const torch::Tensor& compatibility);
+    // corr [B, in_dim, N], compatibility β [B, N, N] -> features [B, C, N]. image_context: F_i
+    // [B, M, C_i] from image_context() (GMF only; required with GMF on).
+    torch::Tensor forward(const torch::Tensor& corr, const torch::Tensor& compatibility,
+                          const torch::Tensor& image_context = {});
     // The same with the tiled attention (inference only, CPU; tiled_attention.hpp).
-    torch::Tensor forward(const torch::Tensor& corr, const CompatibilityGraph& compatibility);
+    torch::Tensor forward(const torch::Tensor& corr, const CompatibilityGraph& compatibility,
+                          const torch::Tensor& image_context = {});
+
+    // GMF: F_i = Fusion1(source tokens, queries = target tokens), [B, M, C_i]; images
+    // [B, 3, H, W]. Computed once per pair and shared by the 12 Fusion-2s.
+    torch::Tensor image_context(const torch::Tensor& src_image, const torch::Tensor& tgt_image);
 
     NonLocalNetOptions options;
     torch::nn::ModuleDict blocks{nullptr};
     torch::nn::Conv1d layer0{nullptr};
+    ImageEncoder image_encoder{nullptr};         // GMF only (reference: encoder.image_encoder)
+    FusionLayer fusion_layer_1{nullptr};         // GMF only (reference: encoder.fusion_layer_1)
     std::vector<torch::nn::Sequential> pointcn;  // blocks.PointCN_layer_i: Conv1d, BN, ReLU
     std::vector<NonLocalBlock> nonlocal;         // blocks.NonLocal_layer_i
+
+   private:
+    void link_blocks();  // fills pointcn / nonlocal from blocks
 };
 TORCH_MODULE(NonLocalNet);
 
@@ -64,12 +85,16 @@ struct PointDSCOptions {
     TORCH_ARG(SeedSolverOptions, solver) = {};
     TORCH_ARG(PointDSCEvaluation, evaluation) = PointDSCEvaluation::kAuto;
     TORCH_ARG(CompatibilityTiling, tiling) = {};  // tile sizes of the kTiled form
+    // GMF-PointDSC when enabled (both images then required in BackboneInput). Fusion-2 does not
+    // depend on β, so the dense and the tiled forms both take it.
+    TORCH_ARG(GMFOptions, gmf) = {};
 };
 
 // Everything inference computes, for tests and diagnostics.
 struct PointDSCInference {
     torch::Tensor compatibility;                      // β [B, N, N] (kDense; undefined when tiled)
     std::shared_ptr<const CompatibilityGraph> graph;  // β in row tiles (kTiled; null when dense)
+    torch::Tensor image_context;                      // GMF's F_i [B, M, C_i] (undefined off)
     torch::Tensor features;                           // F_p [B, C, N]
     torch::Tensor normed_features;                    // [B, N, C] L2-normalised rows of F_p
     torch::Tensor logits;                             // [B, N]
@@ -84,7 +109,8 @@ class PointDSCImpl : public torch::nn::Cloneable<PointDSCImpl>, public Backbone 
     explicit PointDSCImpl(const PointDSCOptions& options = {});
 
     void reset() override;
-    // Conv1d weights xavier_normal (gain 1), BN weight 1 / bias 0, as the reference constructor.
+    // Conv1d (and, with GMF, Linear) weights xavier_normal (gain 1), BatchNorm1d weight 1 / bias
+    // 0, as the reference constructors; the ResNet keeps torchvision's init.
     void reset_parameters();
 
     BackboneOutput forward(const BackboneInput& input) override;

@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "gmf/core/error.hpp"
 #include "gmf/models/nn/tiled_attention.hpp"
 
 namespace gmf::models {
@@ -39,6 +40,12 @@ void NonLocalBlockImpl::reset() {
     projection_q = register_module("projection_q", nn::Conv1d(nn::Conv1dOptions(c, c, 1)));
     projection_k = register_module("projection_k", nn::Conv1d(nn::Conv1dOptions(c, c, 1)));
     projection_v = register_module("projection_v", nn::Conv1d(nn::Conv1dOptions(c, c, 1)));
+    fusion_layer_2 = nullptr;
+    if (options.gmf().enabled()) {
+        options.gmf().validate();
+        fusion_layer_2 =
+            register_module("fusion_layer_2", FusionLayer(fusion2_options(options.gmf(), c)));
+    }
 }
 
 std::array<torch::Tensor, 3> NonLocalBlockImpl::project(const torch::Tensor& feat) {
@@ -65,14 +72,39 @@ torch::Tensor NonLocalBlockImpl::attention_message(const torch::Tensor& feat,
         .reshape({feat.size(0), -1, feat.size(2)});
 }
 
-torch::Tensor NonLocalBlockImpl::forward(const torch::Tensor& feat,
-                                         const torch::Tensor& compatibility) {
-    return feat + fc_message->forward(attention_message(feat, compatibility));
+torch::Tensor NonLocalBlockImpl::fuse_image(const torch::Tensor& feat,
+                                            const torch::Tensor& image_context) {
+    if (!fusion_layer_2) {
+        throw InvalidArgument("NonLocalBlock::fuse_image: GMF is off for this block");
+    }
+    return fusion_layer_2->forward(image_context, feat.permute({0, 2, 1})).permute({0, 2, 1});
+}
+
+torch::Tensor NonLocalBlockImpl::combine(const torch::Tensor& feat, const torch::Tensor& message,
+                                         const torch::Tensor& image_context) {
+    if (!fusion_layer_2) {
+        if (image_context.defined()) {
+            throw InvalidArgument("NonLocalBlock: an image context was given, but GMF is off");
+        }
+        return feat + fc_message->forward(message);
+    }
+    if (!image_context.defined()) {
+        throw InvalidArgument(
+            "NonLocalBlock: GMF is on and needs the image context F_i [B, M, C_i]");
+    }
+    return fc_message->forward(message) + fuse_image(feat, image_context);
 }
 
 torch::Tensor NonLocalBlockImpl::forward(const torch::Tensor& feat,
-                                         const CompatibilityGraph& compatibility) {
-    return feat + fc_message->forward(attention_message(feat, compatibility));
+                                         const torch::Tensor& compatibility,
+                                         const torch::Tensor& image_context) {
+    return combine(feat, attention_message(feat, compatibility), image_context);
+}
+
+torch::Tensor NonLocalBlockImpl::forward(const torch::Tensor& feat,
+                                         const CompatibilityGraph& compatibility,
+                                         const torch::Tensor& image_context) {
+    return combine(feat, attention_message(feat, compatibility), image_context);
 }
 
 }  // namespace gmf::models

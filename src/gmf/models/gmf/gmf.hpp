@@ -1,0 +1,54 @@
+// SPDX-License-Identifier: MIT
+// GMF (spec §2–§3) as a switch on a structure backbone: the shared ResNet34 image encoder, Fusion-1
+// (target-image tokens query source-image tokens → F_i, once per pair) and, inside the backbone,
+// a Fusion-2 with LCPE wherever the backbone fuses (PointDSC: every NonLocal block, output
+// `message + Fusion2(F_i, feat)`). With GMF off a backbone builds none of this and computes exactly
+// what it did before.
+//
+//   auto model = PointDSC(PointDSCOptions().gmf(GMFOptions().enabled(true)));
+//   load_state_dict(*model, "weights.pt");  // the reference GMF_PointDSC's key names
+//   BackboneInput in = BackboneInput::from_points(src, tgt);
+//   in.src_image = image_batch({read_color_image(a)});  // [1, 3, 120, 160], [0, 1]
+//   in.tgt_image = image_batch({read_color_image(b)});
+//   model->infer(in);
+#pragma once
+
+#include <torch/torch.h>
+
+#include "gmf/models/backbone.hpp"
+#include "gmf/models/gmf/fusion_layer.hpp"
+#include "gmf/models/gmf/image_encoder.hpp"
+#include "gmf/models/gmf/image_preprocessing.hpp"
+
+namespace gmf::models {
+
+struct GMFOptions {
+    void validate() const;                          // throws InvalidArgument naming the field
+    TORCH_ARG(bool, enabled) = false;               // off: the plain backbone
+    TORCH_ARG(bool, lcpe) = true;                   // LCPE before each Fusion-2 (reference: on)
+    TORCH_ARG(bool, freeze_image_encoder) = false;  // reference: trained
+    TORCH_ARG(int64_t, image_channels) = ResNet34Layer2Impl::kOutChannels;  // C_i = 128
+    TORCH_ARG(int64_t, heads) = 1;                                          // cross_heads
+    TORCH_ARG(int64_t, dim_head) = 64;  // cross_dim_head (PointDSC: C/2)
+};
+
+// Fusion-1's options for image tokens of width C_i (no LCPE: the reference's pe = False).
+FusionLayerOptions fusion1_options(const GMFOptions& gmf);
+// Fusion-2's options: queries of width C_p (the backbone's features), context F_i of width C_i.
+FusionLayerOptions fusion2_options(const GMFOptions& gmf, int64_t point_channels);
+
+// F_i = Fusion1(context = tokens(src_image), queries = tokens(tgt_image)): [B, h·w, C_i]. The
+// reference's fusion_layer_1(p_tokens, queries_encoder=q_tokens), p = source, q = target.
+torch::Tensor fuse_images(ImageEncoderImpl& encoder, FusionLayerImpl& fusion1,
+                          const torch::Tensor& src_image, const torch::Tensor& tgt_image);
+
+// Throws InvalidArgument naming the field unless input.src_image and input.tgt_image are
+// [B, 3, H, W] float32 (B = the correspondence batch; the two sizes may differ, Fusion-1 takes
+// any token counts), on src's device and finite. `who` names the caller in the message.
+void validate_gmf_images(const BackboneInput& input, const std::string& who);
+
+// Reference initialisation of GMF's layers inside `module` (GMF_PointDSC's constructor loop):
+// xavier_normal (gain 1) on every Conv1d and Linear weight, biases as PyTorch initialises them.
+void xavier_init_fusion_layers(torch::nn::Module& module);
+
+}  // namespace gmf::models
