@@ -6,6 +6,7 @@
 
 #include "gmf/core/error.hpp"
 #include "gmf/models/backbones/pointcn.hpp"
+#include "gmf/models/backbones/pointdsc.hpp"
 #include "test_data.hpp"
 
 namespace gmf::training {
@@ -116,6 +117,44 @@ TEST(Checkpoint, LoadBackboneChecksTheModelAndTheFile) {
         FAIL() << "no error";
     } catch (const InvalidArgument& e) {
         EXPECT_THAT(e.what(), HasSubstr("unknown backbone 'nope'"));
+    }
+}
+
+// BackboneConfig::gmf builds GMF-PointDSC through make_backbone, survives a checkpoint, defaults to
+// off for checkpoints written before it existed, and is refused by backbones without GMF.
+TEST(Checkpoint, TheGmfSwitchBuildsGmfPointDSCAndRoundTrips) {
+    const fs::path dir = test::scratch_dir();
+    models::BackboneConfig c = checkpoint_test_config();
+    c.gmf = true;
+    auto m = models::make_backbone("pointdsc", c);
+    const auto params = m->module().named_parameters();
+    bool has_encoder = false, has_fusion1 = false;
+    for (const auto& p : params) {
+        has_encoder = has_encoder || p.key().find("image_encoder.") != std::string::npos;
+        has_fusion1 = has_fusion1 || p.key().find("fusion_layer_1.") != std::string::npos;
+    }
+    EXPECT_TRUE(has_encoder);
+    EXPECT_TRUE(has_fusion1);
+    write_checkpoint(dir / "gmf.pt", m->module(), nullptr,
+                     {{"model", "pointdsc"}, {"config", backbone_config_json(c)}});
+    auto loaded = load_backbone("pointdsc", dir / "gmf.pt");
+    auto* dsc = dynamic_cast<models::PointDSCImpl*>(loaded.get());
+    ASSERT_NE(dsc, nullptr);
+    EXPECT_TRUE(dsc->options.gmf().enabled());
+    EXPECT_EQ(loaded->module().named_parameters().size(), params.size());
+
+    nlohmann::json old = backbone_config_json(checkpoint_test_config());
+    old.erase("gmf");
+    EXPECT_FALSE(backbone_config_from_json(old, "old.pt").gmf);
+    EXPECT_TRUE(backbone_config_json(c).at("gmf").get<bool>());
+
+    for (const char* name : {"pointcn", "3dregnet", "dgr"}) {
+        try {
+            models::make_backbone(name, c);
+            FAIL() << name << ": no error";
+        } catch (const InvalidArgument& e) {
+            EXPECT_THAT(e.what(), HasSubstr("GMF fusion is not available for it yet")) << name;
+        }
     }
 }
 

@@ -244,6 +244,12 @@ std::shared_ptr<Backbone> make_backbone(const std::string& name, const BackboneC
         }
         factory = it->second;
     }
+    // The GMF integration exists for PointDSC only so far (issue 4 item 3 lists the others);
+    // refusing here keeps a --gmf on run from silently training the plain backbone.
+    if (config.gmf && name != "pointdsc") {
+        throw InvalidArgument("backbone '" + name + "': GMF fusion is not available for it yet " +
+                              "(available: pointdsc); use it without GMF");
+    }
     return factory(config);
 }
 

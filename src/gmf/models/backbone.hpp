@@ -79,6 +79,9 @@ struct BackboneConfig {
     int64_t num_channels = 128;      // feature width C_p (spec §4)
     double sigma_d = 0.10;           // β's σ_d, m: 0.10 3DMatch, 1.2 KITTI (spec §4)
     double inlier_threshold = 0.10;  // τ, m: 0.10 3DMatch, 0.6 KITTI (spec §6)
+    // GMF on (spec §3): the backbone adds the image encoder, Fusion-1 and its Fusion-2 layers, and
+    // its input needs src_image / tgt_image. Only backbones that have the integration accept it.
+    bool gmf = false;
     void validate() const;           // throws InvalidArgument naming the field
 };
 

@@ -82,7 +82,7 @@ void load_optimizer_state(torch::optim::Optimizer& optimizer, const std::string&
 nlohmann::json backbone_config_json(const models::BackboneConfig& c) {
     return {{"in_dim", c.in_dim},   {"num_layers", c.num_layers},
             {"num_channels", c.num_channels}, {"sigma_d", c.sigma_d},
-            {"inlier_threshold", c.inlier_threshold}};
+            {"inlier_threshold", c.inlier_threshold}, {"gmf", c.gmf}};
 }
 
 models::BackboneConfig backbone_config_from_json(const nlohmann::json& j,
@@ -94,6 +94,7 @@ models::BackboneConfig backbone_config_from_json(const nlohmann::json& j,
         c.num_channels = j.at("num_channels").get<int64_t>();
         c.sigma_d = j.at("sigma_d").get<double>();
         c.inlier_threshold = j.at("inlier_threshold").get<double>();
+        c.gmf = j.value("gmf", false);  // absent in checkpoints written before GMF existed
     } catch (const nlohmann::json::exception& e) {
         throw FormatError(source + ": meta.config: " + e.what());
     }

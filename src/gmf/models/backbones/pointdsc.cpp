@@ -102,6 +102,7 @@ PointDSCOptions PointDSCOptions::from_config(const BackboneConfig& config) {
     o.solver().inlier_threshold = config.inlier_threshold;
     o.solver().nms_radius = config.inlier_threshold;
     o.solver().refine_threshold = config.inlier_threshold;
+    o.gmf().enabled(config.gmf);
     return o;
 }
 
