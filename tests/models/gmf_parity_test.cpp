@@ -21,39 +21,11 @@
 #include "gmf/models/backbones/pointdsc.hpp"
 #include "gmf/models/gmf/gmf.hpp"
 #include "gmf/models/state_dict.hpp"
+#include "parity_util.hpp"
 #include "test_data.hpp"
 
 namespace gmf::models {
 namespace {
-
-// What the fixture's README promises a float32 port can reach.
-constexpr double kGmfFeatureRtol = 1e-4;    // features and logits, relative to max |reference|
-constexpr double kGmfTransformAtol = 1e-5;  // 4×4 transforms, absolute
-
-struct GmfDiff {
-    double max_abs = 0;   // max |a − b|
-    double normwise = 0;  // max |a − b| / max |b|, the README's conditioning measure
-};
-
-GmfDiff gmf_diff(const torch::Tensor& actual, const torch::Tensor& expected) {
-    const torch::Tensor a = actual.detach().cpu().to(torch::kFloat64);
-    const torch::Tensor b = expected.detach().cpu().to(torch::kFloat64);
-    EXPECT_EQ(a.sizes(), b.sizes());
-    GmfDiff d;
-    d.max_abs = (a - b).abs().max().item<double>();
-    d.normwise = d.max_abs / b.abs().max().item<double>();
-    return d;
-}
-
-std::vector<int64_t> gmf_ints(const torch::Tensor& t) {
-    const torch::Tensor c = t.detach().cpu().to(torch::kInt64).contiguous().reshape({-1});
-    return {c.data_ptr<int64_t>(), c.data_ptr<int64_t>() + c.numel()};
-}
-
-std::vector<int64_t> gmf_sorted(std::vector<int64_t> v) {
-    std::sort(v.begin(), v.end());
-    return v;
-}
 
 std::filesystem::path gmf_fixture_dir() { return test::reference_data("gmf_pointdsc"); }
 
@@ -114,10 +86,10 @@ class parity_gmf : public ::testing::Test {
     PointDSCImpl& model() const { return *f().model.ptr(); }
 
     void expect_close(const std::string& key, const torch::Tensor& actual) const {
-        const GmfDiff d = gmf_diff(actual, ref(key));
+        const parity::Diff d = parity::diff(actual, ref(key));
         std::printf("[parity_gmf] %-20s max_abs %.3g  max_abs/max|ref| %.3g\n", key.c_str(),
                     d.max_abs, d.normwise);
-        EXPECT_LT(d.normwise, kGmfFeatureRtol) << key;
+        EXPECT_LT(d.normwise, parity::kFeatureRtol) << key;
     }
 };
 
@@ -185,30 +157,30 @@ TEST_F(parity_gmf, FeaturesAndLogitsMatchWithinRtol) {
 constexpr double kGmfKnnMargin = 1e-4;
 // Each seed's hypothesis is a weighted SVD of its 40 neighbours, which amplifies the ~1e-5
 // feature differences of a build whose kernels round differently from the reference's (AVX-512
-// here vs the fixture's AVX2: 1.4e-5 measured); the final transform keeps kGmfTransformAtol.
+// here vs the fixture's AVX2: 1.4e-5 measured); the final transform keeps parity::kTransformAtol.
 constexpr double kGmfSeedTransformAtol = 1e-4;
 
 TEST_F(parity_gmf, SeedsNeighboursAndHypothesesMatch) {
     const SeedSolution& s = f().run.sets.at(0);
     ASSERT_TRUE(s.valid) << s.reason;
-    const std::vector<int64_t> ref_seeds = gmf_ints(ref("seeds"));
-    const std::vector<int64_t> seeds = gmf_ints(s.seeds);
-    ASSERT_EQ(gmf_sorted(seeds), gmf_sorted(ref_seeds));
+    const std::vector<int64_t> ref_seeds = parity::ints(ref("seeds"));
+    const std::vector<int64_t> seeds = parity::ints(s.seeds);
+    ASSERT_EQ(parity::sorted(seeds), parity::sorted(ref_seeds));
     const torch::Tensor normed = f().run.normed_features[0].to(torch::kFloat64);
     double eig_abs = 0, trans_abs = 0, worst_swap = 0;
     int swapped = 0;
     for (size_t r = 0; r < ref_seeds.size(); ++r) {
         const auto row = static_cast<int64_t>(std::find(seeds.begin(), seeds.end(), ref_seeds[r]) -
                                               seeds.begin());
-        const std::vector<int64_t> ref_knn = gmf_ints(ref("seed_knn_idx")[0][r]);
-        const std::vector<int64_t> knn = gmf_ints(s.knn_idx[row]);
-        if (gmf_sorted(knn) != gmf_sorted(ref_knn)) {
+        const std::vector<int64_t> ref_knn = parity::ints(ref("seed_knn_idx")[0][r]);
+        const std::vector<int64_t> knn = parity::ints(s.knn_idx[row]);
+        if (parity::sorted(knn) != parity::sorted(ref_knn)) {
             ++swapped;
             // Our distances of the points in one set and not the other, against our 40th.
             const torch::Tensor dist = 2 - 2 * normed.matmul(normed[ref_seeds[r]]);
             const double boundary =
                 std::get<0>(dist.topk(41, -1, /*largest=*/false))[40].item<double>();
-            std::vector<int64_t> a = gmf_sorted(knn), b = gmf_sorted(ref_knn), diff;
+            std::vector<int64_t> a = parity::sorted(knn), b = parity::sorted(ref_knn), diff;
             std::set_symmetric_difference(a.begin(), a.end(), b.begin(), b.end(),
                                           std::back_inserter(diff));
             for (int64_t j : diff) {
@@ -226,9 +198,9 @@ TEST_F(parity_gmf, SeedsNeighboursAndHypothesesMatch) {
         const torch::Tensor p = torch::tensor(perm, torch::kInt64);
         eig_abs = std::max(
             eig_abs,
-            gmf_diff(s.leading_eig[row].index_select(0, p), ref("seed_leading_eig")[r]).max_abs);
+            parity::diff(s.leading_eig[row].index_select(0, p), ref("seed_leading_eig")[r]).max_abs);
         trans_abs =
-            std::max(trans_abs, gmf_diff(s.seed_trans[row], ref("seedwise_trans")[0][r]).max_abs);
+            std::max(trans_abs, parity::diff(s.seed_trans[row], ref("seedwise_trans")[0][r]).max_abs);
         EXPECT_EQ(s.seed_fitness[row].item<float>(), ref("seedwise_fitness")[0][r].item<float>())
             << "fitness of seed " << ref_seeds[r];
     }
@@ -245,18 +217,18 @@ TEST_F(parity_gmf, SeedsNeighboursAndHypothesesMatch) {
 TEST_F(parity_gmf, FinalTransformAndLabelsMatch) {
     const SeedSolution& s = f().run.sets.at(0);
     ASSERT_TRUE(s.valid) << s.reason;
-    EXPECT_EQ(gmf_ints(s.seeds)[static_cast<size_t>(s.best_seed)],
-              gmf_ints(ref("seeds"))[15]);  // diagnostics.json: best_seed_pos 15
-    const GmfDiff initial = gmf_diff(s.initial_trans, ref("initial_trans")[0]);
-    const GmfDiff final = gmf_diff(s.final_trans, ref("final_trans")[0]);
+    EXPECT_EQ(parity::ints(s.seeds)[static_cast<size_t>(s.best_seed)],
+              parity::ints(ref("seeds"))[15]);  // diagnostics.json: best_seed_pos 15
+    const parity::Diff initial = parity::diff(s.initial_trans, ref("initial_trans")[0]);
+    const parity::Diff final = parity::diff(s.final_trans, ref("final_trans")[0]);
     std::printf("[parity_gmf] initial_trans max_abs %.3g, final_trans max_abs %.3g\n",
                 initial.max_abs, final.max_abs);
-    EXPECT_LT(initial.max_abs, kGmfTransformAtol);
-    EXPECT_LT(final.max_abs, kGmfTransformAtol);
+    EXPECT_LT(initial.max_abs, parity::kTransformAtol);
+    EXPECT_LT(final.max_abs, parity::kTransformAtol);
     EXPECT_EQ(s.refine_solves, 2);  // README: 2 least-squares solves ran
-    EXPECT_EQ(gmf_ints(s.initial_labels), gmf_ints(ref("final_labels")[0]));
+    EXPECT_EQ(parity::ints(s.initial_labels), parity::ints(ref("final_labels")[0]));
     EXPECT_EQ(s.initial_labels.sum().item<int64_t>(), 87);
-    EXPECT_EQ(gmf_ints(s.refined_labels), gmf_ints(ref("refined_inlier_mask")[0]));
+    EXPECT_EQ(parity::ints(s.refined_labels), parity::ints(ref("refined_inlier_mask")[0]));
 }
 
 // The tiled form (the CPU inference default) takes the Fusion-2 hook too: the same tolerances and
@@ -265,20 +237,20 @@ TEST_F(parity_gmf, TiledFormMatchesTheReference) {
     const PointDSCInference& t = f().tiled_run;
     ASSERT_TRUE(t.graph);
     EXPECT_GT(t.graph->tiles(0).size(), 1u);
-    const GmfDiff features = gmf_diff(t.features, ref("corr_features"));
-    const GmfDiff logits = gmf_diff(t.logits, ref("confidence_logits"));
+    const parity::Diff features = parity::diff(t.features, ref("corr_features"));
+    const parity::Diff logits = parity::diff(t.logits, ref("confidence_logits"));
     std::printf("[parity_gmf] tiled: corr_features %.3g, logits %.3g (max_abs/max|ref|)\n",
                 features.normwise, logits.normwise);
-    EXPECT_LT(features.normwise, kGmfFeatureRtol);
-    EXPECT_LT(logits.normwise, kGmfFeatureRtol);
+    EXPECT_LT(features.normwise, parity::kFeatureRtol);
+    EXPECT_LT(logits.normwise, parity::kFeatureRtol);
     const SeedSolution& s = t.sets.at(0);
     ASSERT_TRUE(s.valid) << s.reason;
-    EXPECT_EQ(gmf_sorted(gmf_ints(s.seeds)), gmf_sorted(gmf_ints(ref("seeds"))));
-    const GmfDiff final = gmf_diff(s.final_trans, ref("final_trans")[0]);
+    EXPECT_EQ(parity::sorted(parity::ints(s.seeds)), parity::sorted(parity::ints(ref("seeds"))));
+    const parity::Diff final = parity::diff(s.final_trans, ref("final_trans")[0]);
     std::printf("[parity_gmf] tiled: final_trans max_abs %.3g\n", final.max_abs);
-    EXPECT_LT(final.max_abs, kGmfTransformAtol);
-    EXPECT_EQ(gmf_ints(s.initial_labels), gmf_ints(ref("final_labels")[0]));
-    EXPECT_EQ(gmf_ints(s.refined_labels), gmf_ints(ref("refined_inlier_mask")[0]));
+    EXPECT_LT(final.max_abs, parity::kTransformAtol);
+    EXPECT_EQ(parity::ints(s.initial_labels), parity::ints(ref("final_labels")[0]));
+    EXPECT_EQ(parity::ints(s.refined_labels), parity::ints(ref("refined_inlier_mask")[0]));
 }
 
 // From the end points (our float64-mean centring, not the fixture's corr_pos): the margins in
@@ -289,13 +261,13 @@ TEST_F(parity_gmf, EndToEndFromPointsMakesTheSameDecisions) {
     in.src_image = f().input.src_image;
     in.tgt_image = f().input.tgt_image;
     const BackboneOutput out = model().infer(in);
-    const GmfDiff logits = gmf_diff(out.logits, ref("confidence_logits"));
-    const GmfDiff final = gmf_diff(out.T_tgt_src[0], ref("final_trans")[0]);
+    const parity::Diff logits = parity::diff(out.logits, ref("confidence_logits"));
+    const parity::Diff final = parity::diff(out.T_tgt_src[0], ref("final_trans")[0]);
     std::printf("[parity_gmf] from points: logits %.3g (max_abs/max|ref|), final_trans %.3g\n",
                 logits.normwise, final.max_abs);
-    EXPECT_LT(logits.normwise, kGmfFeatureRtol);
-    EXPECT_LT(final.max_abs, kGmfTransformAtol);
-    EXPECT_EQ(gmf_ints(out.inlier_mask[0]), gmf_ints(ref("final_labels")[0]));
+    EXPECT_LT(logits.normwise, parity::kFeatureRtol);
+    EXPECT_LT(final.max_abs, parity::kTransformAtol);
+    EXPECT_EQ(parity::ints(out.inlier_mask[0]), parity::ints(ref("final_labels")[0]));
 }
 
 // A deep copy (Cloneable::clone, what a move to another device does) computes the same.
@@ -338,12 +310,12 @@ TEST_F(parity_gmf, SameResultOnCuda) {
     const PointDSCInference run = model->infer_detailed(in);
     const SeedSolution& s = run.sets.at(0);
     EXPECT_TRUE(s.final_trans.is_cuda());
-    EXPECT_LT(gmf_diff(run.image_context, ref("F_i")).normwise, kGmfFeatureRtol);
-    EXPECT_LT(gmf_diff(run.features, ref("corr_features")).normwise, kGmfFeatureRtol);
-    EXPECT_LT(gmf_diff(run.logits, ref("confidence_logits")).normwise, kGmfFeatureRtol);
-    EXPECT_EQ(gmf_sorted(gmf_ints(s.seeds)), gmf_sorted(gmf_ints(ref("seeds"))));
-    EXPECT_LT(gmf_diff(s.final_trans, ref("final_trans")[0]).max_abs, kGmfTransformAtol);
-    EXPECT_EQ(gmf_ints(s.initial_labels), gmf_ints(ref("final_labels")[0]));
+    EXPECT_LT(parity::diff(run.image_context, ref("F_i")).normwise, parity::kFeatureRtol);
+    EXPECT_LT(parity::diff(run.features, ref("corr_features")).normwise, parity::kFeatureRtol);
+    EXPECT_LT(parity::diff(run.logits, ref("confidence_logits")).normwise, parity::kFeatureRtol);
+    EXPECT_EQ(parity::sorted(parity::ints(s.seeds)), parity::sorted(parity::ints(ref("seeds"))));
+    EXPECT_LT(parity::diff(s.final_trans, ref("final_trans")[0]).max_abs, parity::kTransformAtol);
+    EXPECT_EQ(parity::ints(s.initial_labels), parity::ints(ref("final_labels")[0]));
 }
 
 }  // namespace

@@ -16,39 +16,11 @@
 
 #include "gmf/models/backbones/pointdsc.hpp"
 #include "gmf/models/state_dict.hpp"
+#include "parity_util.hpp"
 #include "test_data.hpp"
 
 namespace gmf::models {
 namespace {
-
-// What the fixture's README promises a float32 port can reach.
-constexpr double kFeatureRtol = 1e-4;    // features and logits, relative to max |reference|
-constexpr double kTransformAtol = 1e-5;  // 4×4 transforms, absolute
-
-struct ParityDiff {
-    double max_abs = 0;   // max |a − b|
-    double normwise = 0;  // max |a − b| / max |b|, the README's conditioning measure
-};
-
-ParityDiff parity_diff(const torch::Tensor& actual, const torch::Tensor& expected) {
-    const torch::Tensor a = actual.detach().cpu().to(torch::kFloat64);
-    const torch::Tensor b = expected.detach().cpu().to(torch::kFloat64);
-    EXPECT_EQ(a.sizes(), b.sizes());
-    ParityDiff d;
-    d.max_abs = (a - b).abs().max().item<double>();
-    d.normwise = d.max_abs / b.abs().max().item<double>();
-    return d;
-}
-
-std::vector<int64_t> as_vector(const torch::Tensor& t) {
-    const torch::Tensor c = t.detach().cpu().to(torch::kInt64).contiguous().reshape({-1});
-    return {c.data_ptr<int64_t>(), c.data_ptr<int64_t>() + c.numel()};
-}
-
-std::vector<int64_t> sorted(std::vector<int64_t> v) {
-    std::sort(v.begin(), v.end());
-    return v;
-}
 
 // The fixture and one run of the port on it, shared by the suite (the forward takes ~0.1 s):
 // the reference's dense form, and the memory-bounded tiled form (issue 3 item 7) with tiles small
@@ -125,7 +97,7 @@ TEST_F(parity_pointdsc, CentredInputMatchesTheReference) {
     const BackboneInput in = BackboneInput::from_points(ref("src_keypts"), ref("tgt_keypts"));
     // The reference's mean is numpy's float32 sum down axis 0, accumulated row by row (~1e-3
     // error on a sum of ~1500); ours is rounded from float64, so they differ by a few 1e-6.
-    const ParityDiff d = parity_diff(in.corr, ref("corr_pos"));
+    const parity::Diff d = parity::diff(in.corr, ref("corr_pos"));
     std::printf("[parity] corr_pos from points max_abs %.3g\n", d.max_abs);
     EXPECT_LT(d.max_abs, 1e-5);
 }
@@ -136,24 +108,24 @@ TEST_F(parity_pointdsc, EndToEndFromPointsMakesTheSameDecisions) {
     torch::NoGradGuard no_grad;
     const BackboneInput in = BackboneInput::from_points(ref("src_keypts"), ref("tgt_keypts"));
     const PointDSCInference run = f().model.ptr()->infer_detailed(in);
-    const ParityDiff features = parity_diff(run.features, ref("corr_features"));
-    const ParityDiff logits = parity_diff(run.logits, ref("confidence_logits"));
+    const parity::Diff features = parity::diff(run.features, ref("corr_features"));
+    const parity::Diff logits = parity::diff(run.logits, ref("confidence_logits"));
     const SeedSolution& s = run.sets.at(0);
-    const ParityDiff final = parity_diff(s.final_trans, ref("final_trans")[0]);
+    const parity::Diff final = parity::diff(s.final_trans, ref("final_trans")[0]);
     std::printf(
         "[parity] from points: corr_features %.3g, logits %.3g (max_abs/max|ref|), "
         "final_trans max_abs %.3g\n",
         features.normwise, logits.normwise, final.max_abs);
-    EXPECT_LT(features.normwise, kFeatureRtol);
-    EXPECT_LT(logits.normwise, kFeatureRtol);
-    EXPECT_EQ(sorted(as_vector(s.seeds)), sorted(as_vector(ref("seeds"))));
-    EXPECT_LT(final.max_abs, kTransformAtol);
-    EXPECT_EQ(as_vector(s.initial_labels), as_vector(ref("final_labels")[0]));
-    EXPECT_EQ(as_vector(s.refined_labels), as_vector(ref("refined_inlier_mask")[0]));
+    EXPECT_LT(features.normwise, parity::kFeatureRtol);
+    EXPECT_LT(logits.normwise, parity::kFeatureRtol);
+    EXPECT_EQ(parity::sorted(parity::ints(s.seeds)), parity::sorted(parity::ints(ref("seeds"))));
+    EXPECT_LT(final.max_abs, parity::kTransformAtol);
+    EXPECT_EQ(parity::ints(s.initial_labels), parity::ints(ref("final_labels")[0]));
+    EXPECT_EQ(parity::ints(s.refined_labels), parity::ints(ref("refined_inlier_mask")[0]));
 }
 
 TEST_F(parity_pointdsc, SpatialCompatibilityMatches) {
-    const ParityDiff d = parity_diff(f().run.compatibility[0], ref("corr_compatibility")[0]);
+    const parity::Diff d = parity::diff(f().run.compatibility[0], ref("corr_compatibility")[0]);
     std::printf("[parity] corr_compatibility max_abs %.3g\n", d.max_abs);
     EXPECT_LT(d.max_abs, 1e-5);
 }
@@ -173,10 +145,10 @@ TEST_F(parity_pointdsc, FeaturesAndLogitsMatchWithinRtol) {
         {"confidence_logits", f().run.logits},
     };
     for (const auto& [key, actual] : stages) {
-        const ParityDiff d = parity_diff(actual, ref(key));
+        const parity::Diff d = parity::diff(actual, ref(key));
         std::printf("[parity] %-17s max_abs %.3g  max_abs/max|ref| %.3g\n", key.c_str(), d.max_abs,
                     d.normwise);
-        EXPECT_LT(d.normwise, kFeatureRtol) << key;
+        EXPECT_LT(d.normwise, parity::kFeatureRtol) << key;
     }
 }
 
@@ -184,7 +156,7 @@ TEST_F(parity_pointdsc, SeedsAreTheSameSet) {
     const SeedSolution& s = f().run.sets.at(0);
     ASSERT_TRUE(s.valid) << s.reason;
     EXPECT_EQ(s.seeds.size(0), 100);
-    EXPECT_EQ(sorted(as_vector(s.seeds)), sorted(as_vector(ref("seeds"))));
+    EXPECT_EQ(parity::sorted(parity::ints(s.seeds)), parity::sorted(parity::ints(ref("seeds"))));
 }
 
 // Rows of the per-seed outputs follow the order of `seeds`, which is an argsort of near-equal
@@ -192,29 +164,29 @@ TEST_F(parity_pointdsc, SeedsAreTheSameSet) {
 TEST_F(parity_pointdsc, NeighbourhoodsSpectralWeightsAndHypothesesMatch) {
     const SeedSolution& s = f().run.sets.at(0);
     ASSERT_TRUE(s.valid) << s.reason;
-    const std::vector<int64_t> ref_seeds = as_vector(ref("seeds"));
-    const std::vector<int64_t> seeds = as_vector(s.seeds);
+    const std::vector<int64_t> ref_seeds = parity::ints(ref("seeds"));
+    const std::vector<int64_t> seeds = parity::ints(s.seeds);
     ASSERT_EQ(seeds.size(), ref_seeds.size());
     double M_abs = 0, eig_abs = 0, trans_abs = 0;
     for (size_t r = 0; r < ref_seeds.size(); ++r) {
         const auto at = std::find(seeds.begin(), seeds.end(), ref_seeds[r]);
         ASSERT_NE(at, seeds.end()) << "reference seed " << ref_seeds[r] << " not picked";
         const auto row = static_cast<int64_t>(at - seeds.begin());
-        const std::vector<int64_t> ref_knn = as_vector(ref("seed_knn_idx")[0][r]);
-        const std::vector<int64_t> knn = as_vector(s.knn_idx[row]);
-        ASSERT_EQ(sorted(knn), sorted(ref_knn)) << "neighbours of seed " << ref_seeds[r];
+        const std::vector<int64_t> ref_knn = parity::ints(ref("seed_knn_idx")[0][r]);
+        const std::vector<int64_t> knn = parity::ints(s.knn_idx[row]);
+        ASSERT_EQ(parity::sorted(knn), parity::sorted(ref_knn)) << "neighbours of seed " << ref_seeds[r];
         std::vector<int64_t> perm;  // our position of each reference neighbour
         for (int64_t j : ref_knn) {
             perm.push_back(std::find(knn.begin(), knn.end(), j) - knn.begin());
         }
         const torch::Tensor p = torch::tensor(perm, torch::kInt64);
         const torch::Tensor M = s.local_M[row].index_select(0, p).index_select(1, p);
-        M_abs = std::max(M_abs, parity_diff(M, ref("seed_knn_M")[r]).max_abs);
+        M_abs = std::max(M_abs, parity::diff(M, ref("seed_knn_M")[r]).max_abs);
         eig_abs = std::max(
             eig_abs,
-            parity_diff(s.leading_eig[row].index_select(0, p), ref("seed_leading_eig")[r]).max_abs);
+            parity::diff(s.leading_eig[row].index_select(0, p), ref("seed_leading_eig")[r]).max_abs);
         trans_abs = std::max(trans_abs,
-                             parity_diff(s.seed_trans[row], ref("seedwise_trans")[0][r]).max_abs);
+                             parity::diff(s.seed_trans[row], ref("seedwise_trans")[0][r]).max_abs);
         EXPECT_EQ(s.seed_fitness[row].item<float>(), ref("seedwise_fitness")[0][r].item<float>())
             << "fitness of seed " << ref_seeds[r];
     }
@@ -222,27 +194,27 @@ TEST_F(parity_pointdsc, NeighbourhoodsSpectralWeightsAndHypothesesMatch) {
                 M_abs, eig_abs, trans_abs);
     EXPECT_LT(M_abs, 1e-4);
     EXPECT_LT(eig_abs, 1e-4);
-    EXPECT_LT(trans_abs, kTransformAtol);
+    EXPECT_LT(trans_abs, parity::kTransformAtol);
     EXPECT_EQ(s.power_iterations, 10);  // diagnostics.json: the early exit did not fire
 }
 
 TEST_F(parity_pointdsc, FinalTransformAndInlierMaskMatch) {
     const SeedSolution& s = f().run.sets.at(0);
     ASSERT_TRUE(s.valid) << s.reason;
-    EXPECT_EQ(as_vector(s.seeds)[static_cast<size_t>(s.best_seed)],
-              as_vector(ref("seeds"))[24]);  // diagnostics.json: best_seed_pos 24
-    const ParityDiff initial = parity_diff(s.initial_trans, ref("initial_trans")[0]);
-    const ParityDiff final = parity_diff(s.final_trans, ref("final_trans")[0]);
+    EXPECT_EQ(parity::ints(s.seeds)[static_cast<size_t>(s.best_seed)],
+              parity::ints(ref("seeds"))[24]);  // diagnostics.json: best_seed_pos 24
+    const parity::Diff initial = parity::diff(s.initial_trans, ref("initial_trans")[0]);
+    const parity::Diff final = parity::diff(s.final_trans, ref("final_trans")[0]);
     std::printf("[parity] initial_trans max_abs %.3g, final_trans max_abs %.3g\n", initial.max_abs,
                 final.max_abs);
-    EXPECT_LT(initial.max_abs, kTransformAtol);
-    EXPECT_LT(final.max_abs, kTransformAtol);
+    EXPECT_LT(initial.max_abs, parity::kTransformAtol);
+    EXPECT_LT(final.max_abs, parity::kTransformAtol);
     EXPECT_EQ(s.refine_solves, 2);  // README: 2 weighted least-squares solves ran
 
     // final_labels is the reference's mask (best hypothesis, before post-refinement): 83 ones.
-    EXPECT_EQ(as_vector(s.initial_labels), as_vector(ref("final_labels")[0]));
+    EXPECT_EQ(parity::ints(s.initial_labels), parity::ints(ref("final_labels")[0]));
     EXPECT_EQ(s.initial_labels.sum().item<int64_t>(), 83);
-    EXPECT_EQ(as_vector(s.refined_labels), as_vector(ref("refined_inlier_mask")[0]));
+    EXPECT_EQ(parity::ints(s.refined_labels), parity::ints(ref("refined_inlier_mask")[0]));
 }
 
 // The full similarity M (training's spectral-matching input) agrees with the reference's local
@@ -256,7 +228,7 @@ TEST_F(parity_pointdsc, FeatureSimilarityRestrictsToTheLocalMatrices) {
         const torch::Tensor idx = ref("seed_knn_idx")[0][r];
         torch::Tensor local = M.index_select(0, idx).index_select(1, idx) *
                               beta.index_select(0, idx).index_select(1, idx);
-        worst = std::max(worst, parity_diff(local, ref("seed_knn_M")[r]).max_abs);
+        worst = std::max(worst, parity::diff(local, ref("seed_knn_M")[r]).max_abs);
     }
     std::printf("[parity] feature_similarity ⊙ β vs seed_knn_M max_abs %.3g\n", worst);
     EXPECT_LT(worst, 1e-5);
@@ -270,36 +242,36 @@ TEST_F(parity_pointdsc, TiledFormMatchesTheReference) {
     ASSERT_TRUE(t.graph);
     EXPECT_GT(t.graph->tiles(0).size(), 1u);
     EXPECT_EQ(t.graph->dense_tiles(), 0);  // ~8 % of β is non-zero: all tiles are sparse
-    const ParityDiff beta = parity_diff(t.graph->to_dense()[0], ref("corr_compatibility")[0]);
-    const ParityDiff features = parity_diff(t.features, ref("corr_features"));
-    const ParityDiff logits = parity_diff(t.logits, ref("confidence_logits"));
+    const parity::Diff beta = parity::diff(t.graph->to_dense()[0], ref("corr_compatibility")[0]);
+    const parity::Diff features = parity::diff(t.features, ref("corr_features"));
+    const parity::Diff logits = parity::diff(t.logits, ref("confidence_logits"));
     std::printf(
         "[parity] tiled: β density %.4f max_abs %.3g; corr_features %.3g, logits %.3g "
         "(max_abs/max|ref|)\n",
         t.graph->density(), beta.max_abs, features.normwise, logits.normwise);
     EXPECT_EQ(beta.max_abs, 0.0);
-    EXPECT_LT(features.normwise, kFeatureRtol);
-    EXPECT_LT(logits.normwise, kFeatureRtol);
+    EXPECT_LT(features.normwise, parity::kFeatureRtol);
+    EXPECT_LT(logits.normwise, parity::kFeatureRtol);
 
     const SeedSolution& s = t.sets.at(0);
     ASSERT_TRUE(s.valid) << s.reason;
-    EXPECT_EQ(sorted(as_vector(s.seeds)), sorted(as_vector(ref("seeds"))));
-    EXPECT_EQ(as_vector(s.seeds)[static_cast<size_t>(s.best_seed)], as_vector(ref("seeds"))[24]);
-    const std::vector<int64_t> ref_seeds = as_vector(ref("seeds"));
-    const std::vector<int64_t> seeds = as_vector(s.seeds);
+    EXPECT_EQ(parity::sorted(parity::ints(s.seeds)), parity::sorted(parity::ints(ref("seeds"))));
+    EXPECT_EQ(parity::ints(s.seeds)[static_cast<size_t>(s.best_seed)], parity::ints(ref("seeds"))[24]);
+    const std::vector<int64_t> ref_seeds = parity::ints(ref("seeds"));
+    const std::vector<int64_t> seeds = parity::ints(s.seeds);
     for (size_t r = 0; r < ref_seeds.size(); ++r) {
         const auto row = std::find(seeds.begin(), seeds.end(), ref_seeds[r]) - seeds.begin();
-        EXPECT_EQ(sorted(as_vector(s.knn_idx[row])), sorted(as_vector(ref("seed_knn_idx")[0][r])));
+        EXPECT_EQ(parity::sorted(parity::ints(s.knn_idx[row])), parity::sorted(parity::ints(ref("seed_knn_idx")[0][r])));
         EXPECT_EQ(s.seed_fitness[row].item<float>(), ref("seedwise_fitness")[0][r].item<float>());
     }
-    const ParityDiff initial = parity_diff(s.initial_trans, ref("initial_trans")[0]);
-    const ParityDiff final = parity_diff(s.final_trans, ref("final_trans")[0]);
+    const parity::Diff initial = parity::diff(s.initial_trans, ref("initial_trans")[0]);
+    const parity::Diff final = parity::diff(s.final_trans, ref("final_trans")[0]);
     std::printf("[parity] tiled: initial_trans max_abs %.3g, final_trans max_abs %.3g\n",
                 initial.max_abs, final.max_abs);
-    EXPECT_LT(initial.max_abs, kTransformAtol);
-    EXPECT_LT(final.max_abs, kTransformAtol);
-    EXPECT_EQ(as_vector(s.initial_labels), as_vector(ref("final_labels")[0]));
-    EXPECT_EQ(as_vector(s.refined_labels), as_vector(ref("refined_inlier_mask")[0]));
+    EXPECT_LT(initial.max_abs, parity::kTransformAtol);
+    EXPECT_LT(final.max_abs, parity::kTransformAtol);
+    EXPECT_EQ(parity::ints(s.initial_labels), parity::ints(ref("final_labels")[0]));
+    EXPECT_EQ(parity::ints(s.refined_labels), parity::ints(ref("refined_inlier_mask")[0]));
 }
 
 // Dense and tiled forms side by side: within rtol on the continuous outputs, identical on every
@@ -307,27 +279,27 @@ TEST_F(parity_pointdsc, TiledFormMatchesTheReference) {
 TEST_F(parity_pointdsc, TiledAndDenseFormsAgree) {
     const PointDSCInference& d = f().run;
     const PointDSCInference& t = f().tiled_run;
-    const ParityDiff features = parity_diff(t.features, d.features);
-    const ParityDiff logits = parity_diff(t.logits, d.logits);
+    const parity::Diff features = parity::diff(t.features, d.features);
+    const parity::Diff logits = parity::diff(t.logits, d.logits);
     std::printf("[parity] tiled vs dense: features %.3g, logits %.3g (max_abs/max|dense|)\n",
                 features.normwise, logits.normwise);
-    EXPECT_LT(features.normwise, kFeatureRtol);
-    EXPECT_LT(logits.normwise, kFeatureRtol);
+    EXPECT_LT(features.normwise, parity::kFeatureRtol);
+    EXPECT_LT(logits.normwise, parity::kFeatureRtol);
     const SeedSolution& a = d.sets.at(0);
     const SeedSolution& b = t.sets.at(0);
-    const std::vector<int64_t> seeds_a = as_vector(a.seeds);
-    const std::vector<int64_t> seeds_b = as_vector(b.seeds);
-    ASSERT_EQ(sorted(seeds_a), sorted(seeds_b));
+    const std::vector<int64_t> seeds_a = parity::ints(a.seeds);
+    const std::vector<int64_t> seeds_b = parity::ints(b.seeds);
+    ASSERT_EQ(parity::sorted(seeds_a), parity::sorted(seeds_b));
     for (size_t r = 0; r < seeds_a.size(); ++r) {
         const auto row = std::find(seeds_b.begin(), seeds_b.end(), seeds_a[r]) - seeds_b.begin();
-        EXPECT_EQ(sorted(as_vector(a.knn_idx[static_cast<int64_t>(r)])),
-                  sorted(as_vector(b.knn_idx[row])));
+        EXPECT_EQ(parity::sorted(parity::ints(a.knn_idx[static_cast<int64_t>(r)])),
+                  parity::sorted(parity::ints(b.knn_idx[row])));
         EXPECT_EQ(a.seed_fitness[static_cast<int64_t>(r)].item<float>(),
                   b.seed_fitness[row].item<float>());
     }
     EXPECT_EQ(seeds_a[static_cast<size_t>(a.best_seed)], seeds_b[static_cast<size_t>(b.best_seed)]);
-    EXPECT_EQ(as_vector(a.initial_labels), as_vector(b.initial_labels));
-    EXPECT_EQ(as_vector(a.refined_labels), as_vector(b.refined_labels));
+    EXPECT_EQ(parity::ints(a.initial_labels), parity::ints(b.initial_labels));
+    EXPECT_EQ(parity::ints(a.refined_labels), parity::ints(b.refined_labels));
     EXPECT_EQ(a.refine_solves, b.refine_solves);
 }
 
@@ -339,9 +311,9 @@ TEST_F(parity_pointdsc, AutoEvaluationIsTiledAtInference) {
     torch::NoGradGuard no_grad;
     EXPECT_TRUE(model->uses_tiled(f().input));
     const BackboneOutput out = model->infer(f().input);
-    EXPECT_LT(parity_diff(out.logits, ref("confidence_logits")).normwise, kFeatureRtol);
-    EXPECT_LT(parity_diff(out.T_tgt_src[0], ref("final_trans")[0]).max_abs, kTransformAtol);
-    EXPECT_EQ(as_vector(out.inlier_mask[0]), as_vector(ref("final_labels")[0]));
+    EXPECT_LT(parity::diff(out.logits, ref("confidence_logits")).normwise, parity::kFeatureRtol);
+    EXPECT_LT(parity::diff(out.T_tgt_src[0], ref("final_trans")[0]).max_abs, parity::kTransformAtol);
+    EXPECT_EQ(parity::ints(out.inlier_mask[0]), parity::ints(ref("final_labels")[0]));
 }
 
 // Device-agnostic code: the same run on a GPU, where this LibTorch build has one.
@@ -361,11 +333,11 @@ TEST_F(parity_pointdsc, SameResultOnCuda) {
     const PointDSCInference run = model->infer_detailed(in);
     const SeedSolution& s = run.sets.at(0);
     EXPECT_TRUE(s.final_trans.is_cuda());
-    EXPECT_LT(parity_diff(run.features, ref("corr_features")).normwise, kFeatureRtol);
-    EXPECT_LT(parity_diff(run.logits, ref("confidence_logits")).normwise, kFeatureRtol);
-    EXPECT_EQ(sorted(as_vector(s.seeds)), sorted(as_vector(ref("seeds"))));
-    EXPECT_LT(parity_diff(s.final_trans, ref("final_trans")[0]).max_abs, kTransformAtol);
-    EXPECT_EQ(as_vector(s.initial_labels), as_vector(ref("final_labels")[0]));
+    EXPECT_LT(parity::diff(run.features, ref("corr_features")).normwise, parity::kFeatureRtol);
+    EXPECT_LT(parity::diff(run.logits, ref("confidence_logits")).normwise, parity::kFeatureRtol);
+    EXPECT_EQ(parity::sorted(parity::ints(s.seeds)), parity::sorted(parity::ints(ref("seeds"))));
+    EXPECT_LT(parity::diff(s.final_trans, ref("final_trans")[0]).max_abs, parity::kTransformAtol);
+    EXPECT_EQ(parity::ints(s.initial_labels), parity::ints(ref("final_labels")[0]));
 }
 
 TEST_F(parity_pointdsc, InferReturnsTheSolverResult) {
@@ -373,9 +345,9 @@ TEST_F(parity_pointdsc, InferReturnsTheSolverResult) {
     const BackboneOutput out = f().model.ptr()->infer(f().input);
     ASSERT_EQ(out.status.size(), 1u);
     EXPECT_TRUE(out.status[0].valid);
-    EXPECT_LT(parity_diff(out.T_tgt_src[0], ref("final_trans")[0]).max_abs, kTransformAtol);
-    EXPECT_EQ(as_vector(out.inlier_mask[0]), as_vector(ref("final_labels")[0]));
-    EXPECT_LT(parity_diff(out.logits, ref("confidence_logits")).normwise, kFeatureRtol);
+    EXPECT_LT(parity::diff(out.T_tgt_src[0], ref("final_trans")[0]).max_abs, parity::kTransformAtol);
+    EXPECT_EQ(parity::ints(out.inlier_mask[0]), parity::ints(ref("final_labels")[0]));
+    EXPECT_LT(parity::diff(out.logits, ref("confidence_logits")).normwise, parity::kFeatureRtol);
 }
 
 }  // namespace

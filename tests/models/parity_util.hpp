@@ -1,0 +1,43 @@
+// SPDX-License-Identifier: MIT
+// What the parity suites (parity_pointdsc, parity_gmf) share: the tolerances the fixtures' READMEs
+// promise a float32 port, and the differences they are measured by.
+#pragma once
+
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <vector>
+
+namespace gmf::models::parity {
+
+constexpr double kFeatureRtol = 1e-4;    // features and logits, relative to max |reference|
+constexpr double kTransformAtol = 1e-5;  // 4×4 transforms, absolute
+
+struct Diff {
+    double max_abs = 0;   // max |a − b|
+    double normwise = 0;  // max |a − b| / max |b|, the READMEs' conditioning measure
+};
+
+inline Diff diff(const torch::Tensor& actual, const torch::Tensor& expected) {
+    const torch::Tensor a = actual.detach().cpu().to(torch::kFloat64);
+    const torch::Tensor b = expected.detach().cpu().to(torch::kFloat64);
+    EXPECT_EQ(a.sizes(), b.sizes());
+    Diff d;
+    d.max_abs = (a - b).abs().max().item<double>();
+    d.normwise = d.max_abs / b.abs().max().item<double>();
+    return d;
+}
+
+// The values of an integer tensor (seeds, labels), flattened.
+inline std::vector<int64_t> ints(const torch::Tensor& t) {
+    const torch::Tensor c = t.detach().cpu().to(torch::kInt64).contiguous().reshape({-1});
+    return {c.data_ptr<int64_t>(), c.data_ptr<int64_t>() + c.numel()};
+}
+
+inline std::vector<int64_t> sorted(std::vector<int64_t> v) {
+    std::sort(v.begin(), v.end());
+    return v;
+}
+
+}  // namespace gmf::models::parity
