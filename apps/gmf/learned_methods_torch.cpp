@@ -16,14 +16,11 @@ void bind_learned_method(pipeline::RegisterOptions& options, const LearnedFlags&
         std::find(learned.begin(), learned.end(), options.method) != learned.end();
     if (!is_learned) {
         if (!flags.weights.empty()) {
+            std::string names;
+            for (const auto& n : learned) names += (names.empty() ? "" : ", ") + n;
             throw InvalidArgument("--weights " + flags.weights + ": method '" + options.method +
                                   "' is classical and takes no weights (learned methods: " +
-                                  [&] {
-                                      std::string s;
-                                      for (const auto& n : learned) s += (s.empty() ? "" : ", ") + n;
-                                      return s;
-                                  }() +
-                                  ")");
+                                  names + ")");
         }
         return;
     }

@@ -58,12 +58,8 @@ const GmfParityFixture& gmf_parity_fixture() {
         const auto dir = gmf_fixture_dir();
         for (auto& [key, tensor] : read_tensor_dict(dir / "case_n1000.pt")) f->ref[key] = tensor;
         f->weights = read_tensor_dict(dir / "weights.pt");
-        f->model = PointDSC(gmf_parity_options(PointDSCEvaluation::kDense));
-        load_state_dict(*f->model, f->weights, "weights.pt");
-        f->model->eval();
-        f->tiled = PointDSC(gmf_parity_options(PointDSCEvaluation::kTiled));
-        load_state_dict(*f->tiled, f->weights, "weights.pt");
-        f->tiled->eval();
+        f->model = parity::load_model(gmf_parity_options(PointDSCEvaluation::kDense), f->weights);
+        f->tiled = parity::load_model(gmf_parity_options(PointDSCEvaluation::kTiled), f->weights);
         f->input.src = f->ref.at("src_keypts");
         f->input.tgt = f->ref.at("tgt_keypts");
         f->input.corr = f->ref.at("corr_pos");

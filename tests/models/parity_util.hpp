@@ -7,7 +7,11 @@
 #include <torch/torch.h>
 
 #include <algorithm>
+#include <string>
 #include <vector>
+
+#include "gmf/models/backbones/pointdsc.hpp"
+#include "gmf/models/state_dict.hpp"
 
 namespace gmf::models::parity {
 
@@ -38,6 +42,15 @@ inline std::vector<int64_t> ints(const torch::Tensor& t) {
 inline std::vector<int64_t> sorted(std::vector<int64_t> v) {
     std::sort(v.begin(), v.end());
     return v;
+}
+
+// A PointDSC built with `options`, loaded with a fixture's weights.pt (already read) and in eval
+// mode, as each suite builds its dense and tiled models.
+inline PointDSC load_model(const PointDSCOptions& options, const TensorDict& weights) {
+    PointDSC model(options);
+    load_state_dict(*model, weights, "weights.pt");
+    model->eval();
+    return model;
 }
 
 }  // namespace gmf::models::parity

@@ -55,12 +55,9 @@ const PointDSCParityFixture& parity_fixture() {
         }
         f->weights = read_tensor_dict(fixture_dir() / "weights.pt");
         // The reference's defaults for 3DMatch (the fixture's config.json and diagnostics.json).
-        f->model = PointDSC(PointDSCOptions().evaluation(PointDSCEvaluation::kDense));
-        load_state_dict(*f->model, f->weights, "weights.pt");
-        f->model->eval();
-        f->tiled = PointDSC(tiled_parity_options());
-        load_state_dict(*f->tiled, f->weights, "weights.pt");
-        f->tiled->eval();
+        f->model = parity::load_model(PointDSCOptions().evaluation(PointDSCEvaluation::kDense),
+                                      f->weights);
+        f->tiled = parity::load_model(tiled_parity_options(), f->weights);
         f->input.src = f->ref.at("src_keypts");
         f->input.tgt = f->ref.at("tgt_keypts");
         f->input.corr = f->ref.at("corr_pos");
