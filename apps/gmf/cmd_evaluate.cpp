@@ -31,7 +31,8 @@ void add_evaluate(CLI::App& app) {
     struct Args {
         std::string dataset, split = "test", benchmark = "3DMatch", json, markdown, protocol;
         std::size_t max_pairs = 0;
-        bool quiet = false;
+        bool quiet = false, with_images_only = false;
+        std::string perturb = "none", perturb_view = "tgt";
         pipeline::RegisterOptions options;
         LearnedFlags learned;
     };
@@ -56,11 +57,28 @@ void add_evaluate(CLI::App& app) {
     cmd->add_option("--json", args->json,
                     "write {RR, RE, TE, IP, IR, F1, pairs, ...} and every pair to this file");
     cmd->add_option("--markdown", args->markdown, "also write the table to this file");
+    cmd->add_flag("--with-images-only", args->with_images_only,
+                  "evaluate only the pairs whose two fragments have a colour image "
+                  "(cloud_bin_<k>.color.{png,jpg}); a benchmark left empty is skipped");
+    cmd->add_option("--perturb-image", args->perturb,
+                    "robustness study: perturb one view of each pair for a GMF model: none, "
+                    "even[:MIN-MAX], uneven[:MIN-MAX], random[:A], salt[:FRACTION], gaussian[:SIGMA] "
+                    "(e.g. even:0.3-1.8; seeded per pair)")
+        ->capture_default_str();
+    cmd->add_option("--perturb-view", args->perturb_view, "which view --perturb-image changes")
+        ->check(CLI::IsMember({"src", "tgt"}))
+        ->capture_default_str();
     cmd->add_flag("--quiet", args->quiet, "no progress output");
     add_descriptor_flags(cmd, args->options);
     add_estimator_flags(cmd, args->options, args->learned);
     cmd->callback([args] {
         bind_learned_method(args->options, args->learned);
+        const data::ImagePerturbation perturbation = data::ImagePerturbation::parse(args->perturb);
+        if (perturbation.kind != data::PerturbationKind::none &&
+            !args->options.estimator.needs_images) {
+            throw InvalidArgument("--perturb-image " + args->perturb + ": method '" +
+                                  args->options.method + "' looks at no image (a GMF model does)");
+        }
         const auto root = data::resolve_split(args->dataset, args->split);
         std::vector<std::string> benches;
         if (args->benchmark == "all") {
@@ -75,14 +93,26 @@ void add_evaluate(CLI::App& app) {
             data::FragmentDatasetOptions dopt;
             dopt.benchmark = b;
             dopt.max_pairs = args->max_pairs;
+            dopt.with_images_only = args->with_images_only;
             const data::FragmentDataset ds(root, dopt);
+            if (ds.pairs().empty() && args->with_images_only) {
+                std::fprintf(stderr, "gmf evaluate: %s: no pair with two images; skipped\n",
+                             b.c_str());
+                continue;
+            }
             pipeline::EvaluateOptions eopt;
             eopt.registration = args->options;
             eopt.protocol = evaluation::Protocol::for_dataset(
                 args->protocol.empty() ? (b == "KITTI" ? "KITTI" : "3DMatch") : args->protocol);
             eopt.progress = !args->quiet;
+            eopt.view_perturbation = perturbation;
+            eopt.perturbed_view = args->perturb_view == "src" ? 0 : 1;
             const auto result = pipeline::evaluate_dataset(ds, eopt);
             std::string label = args->options.method;
+            if (args->options.estimator.needs_images) label += "+gmf";
+            if (perturbation.kind != data::PerturbationKind::none) {
+                label += " [" + args->perturb_view + " " + perturbation.to_string() + "]";
+            }
             if (args->options.method == "ransac" && !args->options.estimator) {
                 label += "-" + std::to_string(args->options.ransac.max_iterations / 1000) + "k";
             }

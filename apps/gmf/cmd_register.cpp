@@ -32,7 +32,8 @@ void add_register(CLI::App& app) {
     cmd->add_option("SRC", args->src, "source cloud (.ply, .pcd, .bin)")->required();
     cmd->add_option("TGT", args->tgt, "target cloud (.ply, .pcd, .bin)")->required();
     cmd->add_option("--src-image", args->src_image,
-                    "source colour image (read and checked; used by the learned methods)");
+                    "source colour image: the view a GMF model fuses (read and checked for "
+                    "every method)");
     cmd->add_option("--tgt-image", args->tgt_image, "target colour image");
     cmd->add_option("--json", args->json, "also write the result to this JSON file");
     cmd->add_option("--corr", args->corr,
@@ -51,8 +52,20 @@ void add_register(CLI::App& app) {
         args->options.validate();
         // Images are checked even when the method ignores them, so a bad path fails now and
         // not in a later learned run.
-        if (!args->src_image.empty()) io::read_color_image(args->src_image);
-        if (!args->tgt_image.empty()) io::read_color_image(args->tgt_image);
+        PairViews views;
+        if (!args->src_image.empty()) {
+            views.src_image = io::read_color_image(args->src_image);
+            views.src_name = args->src_image;
+        }
+        if (!args->tgt_image.empty()) {
+            views.tgt_image = io::read_color_image(args->tgt_image);
+            views.tgt_name = args->tgt_image;
+        }
+        if (args->options.estimator.needs_images && !views.has_images()) {
+            throw InvalidArgument("--method " + args->options.method +
+                                  ": this model was trained with GMF and fuses the two views; "
+                                  "give --src-image and --tgt-image");
+        }
         const auto t0 = std::chrono::steady_clock::now();
         const PointCloud src = read_registration_cloud(args->src);
         const PointCloud tgt = read_registration_cloud(args->tgt);
@@ -65,10 +78,10 @@ void add_register(CLI::App& app) {
                                       std::to_string(reg.correspondences.size()) +
                                       " correspondences; a rigid transform needs at least 3");
             }
-            reg.result = pipeline::estimate_transform(reg.correspondences, args->options);
+            reg.result = pipeline::estimate_transform(reg.correspondences, args->options, views);
         } else {
             reg = with_cloud_name(args->src + " -> " + args->tgt, [&] {
-                return pipeline::register_clouds(src, tgt, args->options);
+                return pipeline::register_clouds(src, tgt, args->options, views);
             });
         }
         const double ms = std::chrono::duration<double, std::milli>(

@@ -63,7 +63,7 @@ void add_train(CLI::App& app) {
         training::TrainOptions o;
         double max_rotation_deg = 360.0;
         bool no_augment = false, no_swap = false, no_val = false, quiet = false;
-        std::string dataset, out, cache;
+        std::string dataset, out, cache, gmf = "off", image_augment = "none";
         CLI::Option *optimizer = nullptr, *lr = nullptr, *wd = nullptr, *momentum = nullptr;
         CLI::Option *w_bce = nullptr, *w_sm = nullptr, *w_t = nullptr, *w_reg = nullptr,
                     *balanced = nullptr;
@@ -135,6 +135,19 @@ void add_train(CLI::App& app) {
         ->capture_default_str();
     cmd->add_option("--cache", a->cache,
                     "correspondence cache folder, shareable between runs (default RUN_DIR/cache)");
+    cmd->add_option("--gmf", a->gmf,
+                    "GMF image fusion (spec §3): on needs each fragment's cloud_bin_<k>.color.png")
+        ->check(CLI::IsMember({"on", "off"}))
+        ->capture_default_str();
+    cmd->add_flag("--gmf-no-fusion1{false}", o.gmf_fusion1,
+                  "ablation (with --gmf on): no Fusion-1; Fusion-2 attends to the target image's "
+                  "tokens directly");
+    cmd->add_flag("--gmf-no-lcpe{false}", o.gmf_lcpe,
+                  "ablation (with --gmf on): no LCPE before the Fusion-2 layers");
+    cmd->add_option("--image-augment", a->image_augment,
+                    "with --gmf on: perturb one view of each training pair: none, even[:MIN-MAX], "
+                    "uneven[:MIN-MAX], random[:A], salt[:FRACTION], gaussian[:SIGMA]")
+        ->capture_default_str();
     cmd->add_option("--layers", o.num_layers, "network blocks")->capture_default_str();
     cmd->add_option("--channels", o.num_channels, "feature width")->capture_default_str();
     cmd->add_option("--sigma-d", o.sigma_d, "σ_d of the spatial compatibility [m]")
@@ -159,6 +172,8 @@ void add_train(CLI::App& app) {
         r.out = a->out;
         r.cache_dir = a->cache;
         r.progress = !a->quiet;
+        r.gmf = a->gmf == "on";
+        r.image_augment = data::ImagePerturbation::parse(a->image_augment);
         r.augment.enabled = !a->no_augment;
         r.augment.swap = !a->no_swap;
         r.augment.max_rotation = a->max_rotation_deg * M_PI / 180.0;

@@ -15,6 +15,7 @@ struct LearnedFlags {
     std::string weights;        // a `gmf train` checkpoint or a plain state dict
     std::string device = "cpu"; // a torch::Device string
     int threads = 0;            // LibTorch intra-op threads; 0 = all cores
+    std::string gmf = "auto";   // --gmf on|off|auto: auto = as the checkpoint was trained
 };
 
 // The learned backbones this build can run (empty without LibTorch).

@@ -15,6 +15,11 @@ void bind_learned_method(pipeline::RegisterOptions& options, const LearnedFlags&
     const bool is_learned =
         std::find(learned.begin(), learned.end(), options.method) != learned.end();
     if (!is_learned) {
+        if (flags.gmf == "on") {
+            throw InvalidArgument("--gmf on: method '" + options.method +
+                                  "' is classical and fuses no images (GMF needs a learned "
+                                  "--method and its --weights)");
+        }
         if (!flags.weights.empty()) {
             std::string names;
             for (const auto& n : learned) names += (names.empty() ? "" : ", ") + n;
@@ -34,6 +39,7 @@ void bind_learned_method(pipeline::RegisterOptions& options, const LearnedFlags&
     lo.weights = flags.weights;
     lo.device = flags.device;
     lo.threads = flags.threads;
+    if (flags.gmf != "auto") lo.gmf = flags.gmf == "on";
     // Only plain state dicts use this; a checkpoint brings the τ it was trained with.
     lo.inlier_threshold = options.ransac.inlier_threshold;
     options.estimator = training::make_learned_estimator(lo);

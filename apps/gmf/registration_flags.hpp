@@ -41,6 +41,11 @@ inline void add_estimator_flags(CLI::App* cmd, pipeline::RegisterOptions& o, Lea
                     "weights of a learned --method: a `gmf train` checkpoint or a plain state dict");
     cmd->add_option("--device", learned.device, "torch device of a learned method (cpu, cuda:0)")
         ->capture_default_str();
+    cmd->add_option("--gmf", learned.gmf,
+                    "a learned method's GMF image fusion: auto = as its checkpoint was trained; "
+                    "on/off = the architecture of a plain state dict, or a check of a checkpoint")
+        ->check(CLI::IsMember({"auto", "on", "off"}))
+        ->capture_default_str();
     cmd->add_option("--iterations", o.ransac.max_iterations, "RANSAC iterations")
         ->capture_default_str();
     cmd->add_option("--confidence", o.ransac.confidence, "RANSAC stopping confidence")

@@ -148,13 +148,33 @@ TEST(Checkpoint, TheGmfSwitchBuildsGmfPointDSCAndRoundTrips) {
     EXPECT_FALSE(backbone_config_from_json(old, "old.pt").gmf);
     EXPECT_TRUE(backbone_config_json(c).at("gmf").get<bool>());
 
+    // Every built-in backbone builds its GMF form from the switch and keeps it through a
+    // checkpoint.
     for (const char* name : {"pointcn", "3dregnet", "dgr"}) {
-        try {
-            models::make_backbone(name, c);
-            FAIL() << name << ": no error";
-        } catch (const InvalidArgument& e) {
-            EXPECT_THAT(e.what(), HasSubstr("GMF fusion is not available for it yet")) << name;
+        auto g = models::make_backbone(name, c);
+        std::size_t encoder = 0;
+        for (const auto& p : g->module().named_parameters()) {
+            encoder += p.key().find("image_encoder.") != std::string::npos ||
+                       p.key().find("img_encoder.") != std::string::npos;  // DGR: the reference name
         }
+        EXPECT_GT(encoder, 0u) << name;
+        const fs::path file = dir / (std::string(name) + "_gmf.pt");
+        write_checkpoint(file, g->module(), nullptr,
+                         {{"model", name}, {"config", backbone_config_json(c)}});
+        EXPECT_EQ(load_backbone(name, file)->module().named_parameters().size(),
+                  g->module().named_parameters().size())
+            << name;
+    }
+    // An extension knows nothing of GMF: asking it for GMF is an error, not its plain form.
+    models::register_backbone("checkpoint-test-extension", [](const models::BackboneConfig& cfg) {
+        return models::make_backbone("pointcn", models::BackboneConfig{cfg.in_dim, cfg.num_layers,
+                                                                       cfg.num_channels});
+    });
+    try {
+        models::make_backbone("checkpoint-test-extension", c);
+        FAIL() << "no error";
+    } catch (const InvalidArgument& e) {
+        EXPECT_THAT(e.what(), HasSubstr("has no GMF integration"));
     }
 }
 

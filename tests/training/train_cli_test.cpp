@@ -11,6 +11,7 @@
 #include <string>
 
 #include "gmf/io/correspondence_file.hpp"
+#include "gmf/io/image.hpp"
 #include "gmf/training/learned_estimator.hpp"
 #include "test_data.hpp"
 #include "training_fixtures.hpp"
@@ -140,6 +141,87 @@ TEST(TrainCli, EvaluateAndRegisterUseTheTrainedWeights) {
                         " --split val --model pointcn --weights " + (dir / "nope.pt").string());
     EXPECT_EQ(missing.code, 2);
     EXPECT_THAT(missing.out, HasSubstr("nope.pt"));
+}
+
+// GMF from the command line (issue 4 item 3): `gmf train --gmf on` on a dataset with views,
+// `gmf evaluate` reads them (and perturbs one for the robustness study), and the everyday
+// `gmf register SRC TGT --src-image A --tgt-image B --method NAME --weights CKPT`.
+TEST(TrainCli, GMFTrainsEvaluatesAndRegistersWithTheViews) {
+    const fs::path dir = test::scratch_dir();
+    fixtures::write_fragment_dataset(dir / "data", {"train", "val"});
+    // A view per fragment: cloud_bin_<k>.color.png beside the cloud.
+    for (const char* split : {"train", "val"}) {
+        for (const auto& scene : fs::directory_iterator(dir / "data" / split / "fragments")) {
+            for (int k = 0; k < 2; ++k) {
+                ColorImage im;
+                im.width = 64;
+                im.height = 48;
+                im.data.resize(64 * 48 * 3);
+                for (std::size_t v = 0; v < im.data.size(); ++v) {
+                    im.data[v] = static_cast<std::uint8_t>((v * (7 + 5 * k)) % 251);
+                }
+                io::write_png(scene.path() / ("cloud_bin_" + std::to_string(k) + ".color.png"), im);
+            }
+        }
+    }
+    const TrainCliRun trained = train_cli_run(
+        "--model pointcn --gmf on --out " + (dir / "run").string() + " --dataset " +
+        (dir / "data").string() +
+        " --layers 1 --channels 8 --batch-size 1 --correspondences 64 --val-correspondences 64 "
+        "--threads 1 --quiet --epochs 1");
+    ASSERT_EQ(trained.code, 0) << trained.out;
+    const std::string weights = (dir / "run" / "best.pt").string();
+
+    const std::string val = "--dataset " + (dir / "data").string() + " --split val --model pointcn" +
+                            " --weights " + weights + " --quiet";
+    const TrainCliRun eval = gmf_cli_run("evaluate", val);
+    ASSERT_EQ(eval.code, 0) << eval.out;
+    EXPECT_THAT(eval.out, HasSubstr("| pointcn+gmf / 3DMatch"));
+    const TrainCliRun dark = gmf_cli_run("evaluate", val + " --perturb-image even:0.5-0.9");
+    ASSERT_EQ(dark.code, 0) << dark.out;
+    EXPECT_THAT(dark.out, HasSubstr("| pointcn+gmf [tgt even:0.5-0.9] / 3DMatch"));
+    const TrainCliRun plain = gmf_cli_run("evaluate", val + " --gmf off");
+    EXPECT_EQ(plain.code, 2);
+    EXPECT_THAT(plain.out, HasSubstr("trained with GMF"));
+
+    // register with views = the library's estimator with the same views, to 1e-6.
+    const auto pairs = fixtures::synthetic_pairs(1, 120, 0.5, 32);
+    const fs::path corr = dir / "corr.txt";
+    io::write_correspondences(corr, pairs[0].correspondences);
+    const fs::path frag = dir / "data" / "val" / "fragments" / "tiny-1";
+    const std::string a = (frag / "cloud_bin_1.color.png").string();
+    const std::string b = (frag / "cloud_bin_0.color.png").string();
+    LearnedEstimatorOptions lo;
+    lo.model = "pointcn";
+    lo.weights = weights;
+    lo.threads = 1;
+    PairViews views;
+    views.src_image = io::read_color_image(a);
+    views.tgt_image = io::read_color_image(b);
+    const auto expected = make_learned_estimator(lo)(io::read_correspondences(corr), views);
+    const std::string cloud = (frag / "cloud_bin_0.ply").string();
+    const std::string reg = cloud + " " + cloud + " --corr " + corr.string() +
+                            " --method pointcn --weights " + weights;
+    const TrainCliRun r = gmf_cli_run("register", reg + " --src-image " + a + " --tgt-image " + b);
+    if (expected.valid) {
+        ASSERT_EQ(r.code, 0) << r.out;
+        const auto rj = nlohmann::json::parse(r.out);
+        for (int row = 0; row < 4; ++row) {
+            for (int col = 0; col < 4; ++col) {
+                EXPECT_NEAR(rj["transform"][row][col].get<double>(),
+                            expected.T_tgt_src(row, col), 1e-6);
+            }
+        }
+    } else {
+        EXPECT_EQ(r.code, 1) << r.out;
+    }
+    const TrainCliRun blind = gmf_cli_run("register", reg);
+    EXPECT_EQ(blind.code, 2);
+    EXPECT_THAT(blind.out, HasSubstr("give --src-image and --tgt-image"));
+    const TrainCliRun classical =
+        gmf_cli_run("register", cloud + " " + cloud + " --method ransac --gmf on");
+    EXPECT_EQ(classical.code, 2);
+    EXPECT_THAT(classical.out, HasSubstr("fuses no images"));
 }
 
 }  // namespace

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "gmf/core/pair_views.hpp"
+
 namespace gmf::estimators {
 
 struct RegistrationResult {
@@ -25,12 +27,23 @@ struct RegistrationResult {
 
 namespace gmf {
 struct Correspondences;
-}
+}  // namespace gmf
 
 namespace gmf::estimators {
 
 // An estimator bound to its settings (a learned backbone with its weights, say), called once per
-// correspondence set; the pipeline runs it in place of a classical method.
-using CorrespondenceEstimator = std::function<RegistrationResult(const Correspondences&)>;
+// correspondence set; the pipeline runs it in place of a classical method. Estimators that fuse
+// images (GMF) set needs_images, so that the pipeline reads each pair's views for them and a pair
+// without views is an error naming it rather than a silent geometry-only answer.
+struct CorrespondenceEstimator {
+    using Function = std::function<RegistrationResult(const Correspondences&, const PairViews&)>;
+    Function function;
+    bool needs_images = false;
+
+    explicit operator bool() const { return static_cast<bool>(function); }
+    RegistrationResult operator()(const Correspondences& c, const PairViews& views = {}) const {
+        return function(c, views);
+    }
+};
 
 }  // namespace gmf::estimators

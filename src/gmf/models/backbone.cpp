@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "gmf/models/backbone.hpp"
 
+#include <algorithm>
+
 #include <cmath>
 #include <map>
 #include <mutex>
@@ -165,6 +167,9 @@ void BackboneConfig::validate() const {
     if (!(inlier_threshold > 0)) {
         fail("inlier_threshold", std::to_string(inlier_threshold), "must be > 0 (metres)");
     }
+    // An ablation of GMF without GMF would silently train the plain backbone.
+    if (!gmf && !gmf_fusion1) fail("gmf_fusion1", "false", "a GMF ablation; needs gmf on");
+    if (!gmf && !gmf_lcpe) fail("gmf_lcpe", "false", "a GMF ablation; needs gmf on");
 }
 
 void WeightedSVDOptions::validate() const {
@@ -244,11 +249,13 @@ std::shared_ptr<Backbone> make_backbone(const std::string& name, const BackboneC
         }
         factory = it->second;
     }
-    // The GMF integration exists for PointDSC only so far (issue 4 item 3 lists the others);
-    // refusing here keeps a --gmf on run from silently training the plain backbone.
-    if (config.gmf && name != "pointdsc") {
-        throw InvalidArgument("backbone '" + name + "': GMF fusion is not available for it yet " +
-                              "(available: pointdsc); use it without GMF");
+    // Every built-in backbone has the GMF integration (spec §4); a registered extension that
+    // ignores config.gmf would silently train its plain form, so GMF needs a known name.
+    static const char* const with_gmf[] = {"pointdsc", "pointcn", "3dregnet", "dgr"};
+    if (config.gmf && std::find(std::begin(with_gmf), std::end(with_gmf), name) ==
+                          std::end(with_gmf)) {
+        throw InvalidArgument("backbone '" + name + "': has no GMF integration (available: " +
+                              "pointdsc, pointcn, 3dregnet, dgr); use it without GMF");
     }
     return factory(config);
 }

@@ -82,6 +82,10 @@ struct BackboneConfig {
     // GMF on (spec §3): the backbone adds the image encoder, Fusion-1 and its Fusion-2 layers, and
     // its input needs src_image / tgt_image. Only backbones that have the integration accept it.
     bool gmf = false;
+    // GMF ablations (paper Table 7, issue 4 item 5), with gmf on: no Fusion-1 (each Fusion-2
+    // attends to the target image's tokens directly), no LCPE before the Fusion-2 layers.
+    bool gmf_fusion1 = true;
+    bool gmf_lcpe = true;
     void validate() const;           // throws InvalidArgument naming the field
 };
 

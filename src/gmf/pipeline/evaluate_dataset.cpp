@@ -5,8 +5,11 @@
 #include <map>
 #include <memory>
 
+#include "gmf/core/error.hpp"
 #include "gmf/core/progress.hpp"
+#include "gmf/core/rng.hpp"
 #include "gmf/correspondence/labels.hpp"
+#include "gmf/io/image.hpp"
 #include "gmf/io/point_cloud_io.hpp"
 
 namespace gmf::pipeline {
@@ -28,11 +31,39 @@ std::uint64_t pair_seed(std::uint64_t seed, const data::FragmentPair& p) {
     return h;
 }
 
+// The two reference views of a pair, for estimators that fuse images. A missing one is an error
+// naming the pair and the file the dataset layout expects: a GMF model must not be scored on
+// pairs it cannot see.
+PairViews pair_views(const data::FragmentPair& p, const std::string& method) {
+    PairViews v;
+    const auto load = [&](const std::filesystem::path& image, const std::filesystem::path& cloud,
+                          int k, ColorImage* out, std::string* name) {
+        if (image.empty()) {
+            std::filesystem::path expected = cloud;
+            expected.replace_extension(".color.png");
+            throw IoError(p.scene + " pair (" + std::to_string(p.i) + ", " + std::to_string(p.j) +
+                          "): method '" + method + "' needs fragment " + std::to_string(k) +
+                          "'s image, and " + expected.string() + " does not exist");
+        }
+        *out = io::read_color_image(image);
+        *name = image.string();
+    };
+    load(p.src_image, p.src_cloud, p.j, &v.src_image, &v.src_name);
+    load(p.tgt_image, p.tgt_cloud, p.i, &v.tgt_image, &v.tgt_name);
+    return v;
+}
+
 }  // namespace
 
 EvaluateResult evaluate_dataset(const data::FragmentDataset& dataset,
                                 const EvaluateOptions& options) {
     options.registration.validate();
+    options.view_perturbation.validate();
+    if (options.perturbed_view != 0 && options.perturbed_view != 1) {
+        throw InvalidArgument("EvaluateOptions.perturbed_view = " +
+                              std::to_string(options.perturbed_view) +
+                              ": must be 0 (source) or 1 (target)");
+    }
     options.protocol.validate();
     const auto t_start = std::chrono::steady_clock::now();
     EvaluateResult out;
@@ -68,8 +99,13 @@ EvaluateResult evaluate_dataset(const data::FragmentDataset& dataset,
         r.num_correspondences = c.size();
         r.input_inlier_ratio = correspondence::inlier_ratio(labels);
 
+        PairViews views = ro.estimator.needs_images ? pair_views(p, ro.method) : PairViews();
+        if (ro.estimator.needs_images && options.view_perturbation.kind != data::PerturbationKind::none) {
+            Rng rng = Rng(ro.seed).fork(0x7065727475ULL);  // its own stream, the pair's seed
+            data::perturb_one_view(&views, options.view_perturbation, options.perturbed_view, rng);
+        }
         const auto t0 = std::chrono::steady_clock::now();
-        const auto est = estimate_transform(c, ro);
+        const auto est = estimate_transform(c, ro, views);
         r.time_ms =
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
                 .count();

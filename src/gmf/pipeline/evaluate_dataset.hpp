@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "gmf/data/datasets/fragment_dataset.hpp"
+#include "gmf/data/image_perturbation.hpp"
 #include "gmf/evaluation/protocol.hpp"
 #include "gmf/pipeline/register_pair.hpp"
 
@@ -14,6 +15,10 @@ struct EvaluateOptions {
     RegisterOptions registration;
     evaluation::Protocol protocol;  // 3DMatch by default
     bool progress = true;           // a bar on a terminal, log lines otherwise (stderr)
+    // The robustness study (paper Tables 5–6): one view of each pair perturbed, seeded per pair,
+    // before an estimator that needs images sees it. 0 = the source view, 1 = the target view.
+    data::ImagePerturbation view_perturbation;
+    int perturbed_view = 1;
 };
 
 struct EvaluateResult {

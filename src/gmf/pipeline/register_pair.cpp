@@ -35,9 +35,18 @@ const std::vector<std::string>& method_names() {
 }
 
 estimators::RegistrationResult estimate_transform(const Correspondences& c,
-                                                  const RegisterOptions& options) {
+                                                  const RegisterOptions& options,
+                                                  const PairViews& views) {
     options.validate();
-    if (options.estimator) return options.estimator(c);
+    if (options.estimator) {
+        if (options.estimator.needs_images && !views.has_images()) {
+            const bool src = views.src_image.empty();
+            throw InvalidArgument("method '" + options.method + "' fuses the pair's images, but " +
+                                  (src ? "the source" : "the target") + " has none" +
+                                  " (give both views, e.g. --src-image/--tgt-image)");
+        }
+        return options.estimator(c, views);
+    }
     if (options.method == "ransac") {
         estimators::RANSACOptions ro = options.ransac;
         ro.seed = options.seed;
@@ -59,7 +68,7 @@ Correspondences match_keypoints(const geometry::Keypoints& src, const geometry::
 }
 
 PairRegistration register_clouds(const PointCloud& src, const PointCloud& tgt,
-                                 const RegisterOptions& options) {
+                                 const RegisterOptions& options, const PairViews& views) {
     options.validate();
     PairRegistration out;
     auto t0 = std::chrono::steady_clock::now();
@@ -72,7 +81,7 @@ PairRegistration register_clouds(const PointCloud& src, const PointCloud& tgt,
     out.matching_ms = ms_since(t0);
 
     t0 = std::chrono::steady_clock::now();
-    out.result = estimate_transform(out.correspondences, options);
+    out.result = estimate_transform(out.correspondences, options, views);
     if (options.icp && out.result.valid) {
         const auto refined =
             estimators::icp_refine(src, tgt, out.result.T_tgt_src, options.icp_options);

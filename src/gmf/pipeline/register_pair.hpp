@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "gmf/core/correspondences.hpp"
+#include "gmf/core/pair_views.hpp"
 #include "gmf/core/point_cloud.hpp"
 #include "gmf/core/rng.hpp"
 #include "gmf/correspondence/matching.hpp"
@@ -39,10 +40,13 @@ struct RegisterOptions {
 // The classical estimators that `--method` accepts.
 const std::vector<std::string>& method_names();
 
-// Runs options.estimator, or else options.method, on putative correspondences. Throws InvalidArgument for an unknown method;
-// expected failures (too few correspondences, degenerate geometry) come back as valid = false.
+// Runs options.estimator, or else options.method, on putative correspondences. Throws
+// InvalidArgument for an unknown method, or when the estimator needs images and `views` has
+// none; expected failures (too few correspondences, degenerate geometry) come back as
+// valid = false.
 estimators::RegistrationResult estimate_transform(const Correspondences& c,
-                                                  const RegisterOptions& options);
+                                                  const RegisterOptions& options,
+                                                  const PairViews& views = {});
 
 // Putative correspondences between two keypoint sets, sampled to max_correspondences if set.
 Correspondences match_keypoints(const geometry::Keypoints& src, const geometry::Keypoints& tgt,
@@ -57,7 +61,9 @@ struct PairRegistration {
 };
 
 // The whole pipeline on raw clouds; T_tgt_src in the result maps src into tgt (q ≈ R p + t).
+// `views` are the clouds' camera images, for estimators that need them.
 PairRegistration register_clouds(const PointCloud& src, const PointCloud& tgt,
-                                 const RegisterOptions& options = {});
+                                 const RegisterOptions& options = {},
+                                 const PairViews& views = {});
 
 }  // namespace gmf::pipeline

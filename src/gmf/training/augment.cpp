@@ -41,10 +41,13 @@ Eigen::Matrix4d random_rigid_transform(Rng& rng, double max_rotation, double max
 }
 
 void augment_set(std::vector<Eigen::Vector3d>* src, std::vector<Eigen::Vector3d>* tgt,
-                 Eigen::Matrix4d* T_tgt_src, const AugmentOptions& options, Rng& rng) {
+                 Eigen::Matrix4d* T_tgt_src, const AugmentOptions& options, Rng& rng,
+                 bool* swapped) {
+    if (swapped) *swapped = false;
     if (!options.enabled) return;
     options.validate();
     if (options.swap && rng.uniform() < 0.5) {
+        if (swapped) *swapped = true;
         std::swap(*src, *tgt);
         // Rigid inverse, exact up to round-off (no general 4×4 inversion).
         Eigen::Matrix4d inv = Eigen::Matrix4d::Identity();

@@ -27,8 +27,10 @@ Eigen::Matrix4d random_rigid_transform(Rng& rng, double max_rotation, double max
 // Augments a set in place: src p_i, tgt q_i and T_tgt_src (q ≈ T p) stay consistent: after a
 // swap T becomes T⁻¹, after the motion A of the target T becomes A T. The noise is added last,
 // so the labels computed afterwards see it, as in the reference. Draws, in this order: swap,
-// motion, noise (src then tgt). A disabled augmentation draws nothing.
+// motion, noise (src then tgt). A disabled augmentation draws nothing. `swapped`, when given, is
+// set to whether source and target were exchanged (their images must follow them).
 void augment_set(std::vector<Eigen::Vector3d>* src, std::vector<Eigen::Vector3d>* tgt,
-                 Eigen::Matrix4d* T_tgt_src, const AugmentOptions& options, Rng& rng);
+                 Eigen::Matrix4d* T_tgt_src, const AugmentOptions& options, Rng& rng,
+                 bool* swapped = nullptr);
 
 }  // namespace gmf::training

@@ -44,6 +44,7 @@ TrainingBatch make_batch(const std::vector<const PairSample*>& pairs,
     torch::Tensor tgt = torch::empty({b, n, 3}, torch::kFloat32);
     torch::Tensor T = torch::empty({b, 4, 4}, torch::kFloat32);
     std::vector<torch::Tensor> labels;
+    std::vector<bool> swaps;
     auto s = src.accessor<float, 3>();
     auto q = tgt.accessor<float, 3>();
     auto Ta = T.accessor<float, 3>();
@@ -57,7 +58,9 @@ TrainingBatch make_batch(const std::vector<const PairSample*>& pairs,
             c.tgt.push_back(pair.correspondences.tgt[i]);
         }
         Eigen::Matrix4d T_gt = pair.T_gt;
-        augment_set(&c.src, &c.tgt, &T_gt, augment, rng);
+        bool swapped = false;
+        augment_set(&c.src, &c.tgt, &T_gt, augment, rng, &swapped);
+        swaps.push_back(swapped);
         labels.push_back(inlier_label_tensor(c, T_gt, inlier_threshold));
         for (int64_t i = 0; i < n; ++i) {
             for (int d = 0; d < 3; ++d) {
@@ -73,7 +76,44 @@ TrainingBatch make_batch(const std::vector<const PairSample*>& pairs,
     batch.input = models::BackboneInput::from_points(src, tgt);
     batch.labels = torch::cat(labels, 0);
     batch.T_gt = T;
+    batch.swapped = std::move(swaps);
     return batch;
+}
+
+void attach_images(TrainingBatch* batch, const std::vector<const PairSample*>& pairs,
+                   ImageCache& images, const data::ImagePerturbation& augment, Rng* rng) {
+    const bool perturb = augment.kind != data::PerturbationKind::none;
+    if (perturb && !rng) throw InvalidArgument("attach_images: an image augmentation needs an rng");
+    if (batch->swapped.size() != pairs.size()) {
+        throw InvalidArgument("attach_images: " + std::to_string(pairs.size()) +
+                              " pairs for a batch of " + std::to_string(batch->swapped.size()));
+    }
+    std::vector<std::filesystem::path> src, tgt;
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+        const PairSample& p = *pairs[k];
+        if (p.src_image.empty() || p.tgt_image.empty()) {
+            throw IoError(p.scene + " pair (" + std::to_string(p.i) + ", " + std::to_string(p.j) +
+                          "): no reference image for fragment " +
+                          std::to_string(p.src_image.empty() ? p.j : p.i) +
+                          " (GMF needs cloud_bin_<k>.color.png beside each fragment)");
+        }
+        src.push_back(batch->swapped[k] ? p.tgt_image : p.src_image);
+        tgt.push_back(batch->swapped[k] ? p.src_image : p.tgt_image);
+    }
+    const torch::Device device = batch->input.src.device();
+    if (!perturb) {
+        batch->input.src_image = images.batch(src).to(device);
+        batch->input.tgt_image = images.batch(tgt).to(device);
+        return;
+    }
+    std::vector<torch::Tensor> s, t;
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+        const bool target = rng->uniform() < 0.5;
+        s.push_back(target ? images.get(src[k]) : images.perturbed(src[k], augment, *rng));
+        t.push_back(target ? images.perturbed(tgt[k], augment, *rng) : images.get(tgt[k]));
+    }
+    batch->input.src_image = torch::stack(s, 0).to(device);
+    batch->input.tgt_image = torch::stack(t, 0).to(device);
 }
 
 }  // namespace gmf::training

@@ -11,6 +11,7 @@
 #include "gmf/core/rng.hpp"
 #include "gmf/models/backbone.hpp"
 #include "gmf/training/augment.hpp"
+#include "gmf/training/image_cache.hpp"
 #include "gmf/training/pair_cache.hpp"
 
 namespace gmf::training {
@@ -19,6 +20,7 @@ struct TrainingBatch {
     models::BackboneInput input;  // [B, N, 6] corr, [B, N, 3] src / tgt, float32
     torch::Tensor labels;         // [B, N] float32, 1 = inlier
     torch::Tensor T_gt;           // [B, 4, 4] float32, after augmentation
+    std::vector<bool> swapped;    // per set: the augmentation exchanged source and target
 };
 
 // `n` indices into a set of `size` correspondences, ascending (the set's order survives, spec §3):
@@ -31,6 +33,14 @@ std::vector<std::size_t> sample_with_fill(std::size_t size, std::size_t n, Rng& 
 TrainingBatch make_batch(const std::vector<const PairSample*>& pairs,
                          std::size_t num_correspondences, const AugmentOptions& augment,
                          double inlier_threshold, Rng& rng);
+
+// GMF: fills batch->input.src_image / tgt_image [B, 3, H, W] with the pairs' views from `images`,
+// exchanged where the augmentation exchanged the clouds. IoError naming the pair when one has no
+// view. With an image augmentation (not none), one view of each pair, chosen with equal odds, is
+// perturbed (the paper perturbs one image of a pair); draws from `rng` only then.
+void attach_images(TrainingBatch* batch, const std::vector<const PairSample*>& pairs,
+                   ImageCache& images, const data::ImagePerturbation& augment = {},
+                   Rng* rng = nullptr);
 
 // Ground-truth labels of one set: ‖T p − q‖ < τ, as a [1, N] float32 tensor.
 torch::Tensor inlier_label_tensor(const Correspondences& c, const Eigen::Matrix4d& T_tgt_src,

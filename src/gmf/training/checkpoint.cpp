@@ -82,7 +82,8 @@ void load_optimizer_state(torch::optim::Optimizer& optimizer, const std::string&
 nlohmann::json backbone_config_json(const models::BackboneConfig& c) {
     return {{"in_dim", c.in_dim},   {"num_layers", c.num_layers},
             {"num_channels", c.num_channels}, {"sigma_d", c.sigma_d},
-            {"inlier_threshold", c.inlier_threshold}, {"gmf", c.gmf}};
+            {"inlier_threshold", c.inlier_threshold}, {"gmf", c.gmf},
+            {"gmf_fusion1", c.gmf_fusion1}, {"gmf_lcpe", c.gmf_lcpe}};
 }
 
 models::BackboneConfig backbone_config_from_json(const nlohmann::json& j,
@@ -95,6 +96,8 @@ models::BackboneConfig backbone_config_from_json(const nlohmann::json& j,
         c.sigma_d = j.at("sigma_d").get<double>();
         c.inlier_threshold = j.at("inlier_threshold").get<double>();
         c.gmf = j.value("gmf", false);  // absent in checkpoints written before GMF existed
+        c.gmf_fusion1 = j.value("gmf_fusion1", true);  // and before its ablations
+        c.gmf_lcpe = j.value("gmf_lcpe", true);
     } catch (const nlohmann::json::exception& e) {
         throw FormatError(source + ": meta.config: " + e.what());
     }
@@ -104,7 +107,8 @@ models::BackboneConfig backbone_config_from_json(const nlohmann::json& j,
 
 std::shared_ptr<models::Backbone> load_backbone(const std::string& model,
                                                 const std::filesystem::path& path,
-                                                const models::BackboneConfig& fallback) {
+                                                const models::BackboneConfig& fallback,
+                                                models::BackboneConfig* loaded_config) {
     // The name first: a typo should not cost a file read, and its error lists the names.
     models::make_backbone(model, fallback);
     const Checkpoint ck = read_checkpoint(path);
@@ -123,6 +127,7 @@ std::shared_ptr<models::Backbone> load_backbone(const std::string& model,
     auto backbone = models::make_backbone(model, config);
     models::load_state_dict(backbone->module(), ck.weights, path.string());
     backbone->module().eval();
+    if (loaded_config) *loaded_config = config;
     return backbone;
 }
 

@@ -45,9 +45,11 @@ models::BackboneConfig backbone_config_from_json(const nlohmann::json& j, const 
 
 // The backbone `model` with the weights of `path`, in eval mode: a checkpoint brings its own
 // BackboneConfig (and must have been trained as `model`, else InvalidArgument naming both); a
-// plain state dict is loaded strictly into make_backbone(model, fallback).
+// plain state dict is loaded strictly into make_backbone(model, fallback). `config`, when given,
+// receives the configuration the backbone was built with.
 std::shared_ptr<models::Backbone> load_backbone(const std::string& model,
                                                 const std::filesystem::path& path,
-                                                const models::BackboneConfig& fallback = {});
+                                                const models::BackboneConfig& fallback = {},
+                                                models::BackboneConfig* config = nullptr);
 
 }  // namespace gmf::training

@@ -47,7 +47,9 @@ estimators::RegistrationResult to_registration_result(const models::BackboneOutp
 }
 
 estimators::RegistrationResult infer_correspondences(models::Backbone& backbone,
-                                                     const Correspondences& c) {
+                                                     const Correspondences& c,
+                                                     const torch::Tensor& src_image,
+                                                     const torch::Tensor& tgt_image) {
     validate_correspondences(c, "infer_correspondences");
     if (c.size() < 3) {
         estimators::RegistrationResult r;
@@ -58,8 +60,14 @@ estimators::RegistrationResult infer_correspondences(models::Backbone& backbone,
     torch::nn::Module& module = backbone.module();
     module.eval();
     torch::NoGradGuard no_grad;
-    const auto input =
-        models::BackboneInput::from_correspondences(c, inference_device(module));
+    const torch::Device device = inference_device(module);
+    auto input = models::BackboneInput::from_correspondences(c, device);
+    const auto as_batch = [&](const torch::Tensor& image) {
+        if (!image.defined()) return image;
+        return (image.dim() == 3 ? image.unsqueeze(0) : image).to(device);
+    };
+    input.src_image = as_batch(src_image);
+    input.tgt_image = as_batch(tgt_image);
     return to_registration_result(backbone.infer(input), 0);
 }
 

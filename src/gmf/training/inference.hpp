@@ -31,8 +31,11 @@ estimators::RegistrationResult to_registration_result(const models::BackboneOutp
 
 // backbone.infer() on one set under eval() + NoGradGuard, on the model's device. Fewer than 3
 // correspondences give valid = false (no rigid transform), not an error; non-finite coordinates
-// throw InvalidArgument.
+// throw InvalidArgument. A GMF backbone also takes the pair's views, preprocessed
+// ([3, H, W] or [1, 3, H, W] float in [0, 1], e.g. ImageCache::get); others leave them undefined.
 estimators::RegistrationResult infer_correspondences(models::Backbone& backbone,
-                                                     const Correspondences& c);
+                                                     const Correspondences& c,
+                                                     const torch::Tensor& src_image = {},
+                                                     const torch::Tensor& tgt_image = {});
 
 }  // namespace gmf::training

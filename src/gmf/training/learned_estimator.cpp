@@ -9,7 +9,9 @@
 #include <thread>
 
 #include "gmf/core/error.hpp"
+#include "gmf/core/pair_views.hpp"
 #include "gmf/models/backbone.hpp"
+#include "gmf/models/gmf/image_preprocessing.hpp"
 #include "gmf/training/checkpoint.hpp"
 #include "gmf/training/inference.hpp"
 
@@ -30,6 +32,10 @@ void LearnedEstimatorOptions::validate() const {
     c.sigma_d = sigma_d;
     c.inlier_threshold = inlier_threshold;
     c.validate();
+    models::ImagePreprocessing ip;
+    ip.width = image_width;
+    ip.height = image_height;
+    ip.validate();
 }
 
 CorrespondenceEstimator make_learned_estimator(const LearnedEstimatorOptions& options) {
@@ -51,15 +57,47 @@ CorrespondenceEstimator make_learned_estimator(const LearnedEstimatorOptions& op
     fallback.num_channels = options.num_channels;
     fallback.sigma_d = options.sigma_d;
     fallback.inlier_threshold = options.inlier_threshold;
+    fallback.gmf = options.gmf.value_or(false);
+    models::BackboneConfig config;
     std::shared_ptr<models::Backbone> backbone =
-        load_backbone(options.model, options.weights, fallback);
+        load_backbone(options.model, options.weights, fallback, &config);
+    if (options.gmf && *options.gmf != config.gmf) {
+        throw InvalidArgument(options.weights.string() + ": a " + options.model +
+                              (config.gmf ? " trained with GMF" : " trained without GMF") +
+                              ", but --gmf " + (*options.gmf ? "on" : "off") +
+                              " was asked for (omit --gmf to use it as trained)");
+    }
     backbone->module().to(device);
+    models::ImagePreprocessing preprocessing;
+    preprocessing.width = options.image_width;
+    preprocessing.height = options.image_height;
+    preprocessing.imagenet_normalize = options.imagenet_normalize;
     auto mutex = std::make_shared<std::mutex>();
-    return [backbone, mutex, threads](const Correspondences& c) {
+    CorrespondenceEstimator estimator;
+    estimator.needs_images = config.gmf;
+    estimator.function = [backbone, mutex, threads, preprocessing, gmf = config.gmf,
+                          model = options.model](const Correspondences& c,
+                                                 const PairViews& views) {
         std::lock_guard<std::mutex> lock(*mutex);
         const ScopedTorchThreads scoped(threads);
-        return infer_correspondences(*backbone, c);
+        if (!gmf) return infer_correspondences(*backbone, c);
+        if (!views.has_images()) {
+            throw InvalidArgument("the " + model + " model fuses images (GMF), and the " +
+                                  (views.src_image.empty() ? "source" : "target") +
+                                  " view is missing");
+        }
+        const auto tensor = [&](const ColorImage& image, const std::string& name) {
+            try {
+                return models::image_tensor(image, preprocessing);
+            } catch (const InvalidArgument& e) {
+                throw InvalidArgument((name.empty() ? std::string("image") : name) + ": " +
+                                      e.what());
+            }
+        };
+        return infer_correspondences(*backbone, c, tensor(views.src_image, views.src_name),
+                                     tensor(views.tgt_image, views.tgt_name));
     };
+    return estimator;
 }
 
 std::vector<std::string> learned_method_names() { return models::backbone_names(); }

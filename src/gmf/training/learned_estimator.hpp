@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,13 @@ struct LearnedEstimatorOptions {
     double sigma_d = 0.10;
     int64_t num_layers = 12;
     int64_t num_channels = 128;
+    // GMF: unset = as the checkpoint was trained (off for a plain state dict); set = the
+    // architecture of a plain state dict, and for a checkpoint a check that it was trained so.
+    std::optional<bool> gmf;
+    // How a GMF model is fed the views (models::ImagePreprocessing; the reference's 160×120).
+    int64_t image_width = 160;
+    int64_t image_height = 120;
+    bool imagenet_normalize = false;
     int threads = 0;             // LibTorch intra-op threads of each call; 0 = all cores
     std::string device = "cpu";  // a torch::Device string
     void validate() const;       // throws InvalidArgument naming the field

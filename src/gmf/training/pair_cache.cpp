@@ -189,6 +189,8 @@ PreparedPairs prepare_pairs(const data::FragmentDataset& dataset, const PrepareO
         s.T_gt = p.T_gt;
         s.overlap = p.overlap;
         s.repeated = p.repeated;
+        s.src_image = p.src_image;
+        s.tgt_image = p.tgt_image;
         const std::string fp = pair_cache_fingerprint(p);
         const fs::path file = out.cache_folder.empty()
                                   ? fs::path()

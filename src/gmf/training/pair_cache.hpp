@@ -27,6 +27,9 @@ struct PairSample {
     double overlap = -1.0;
     bool repeated = false;
     Correspondences correspondences;  // src in fragment j, tgt in fragment i, metres
+    // The fragments' reference views (GMF); empty when the dataset has none. Not cached: they
+    // come from the dataset layout every time.
+    std::filesystem::path src_image, tgt_image;
 };
 
 struct PrepareOptions {

@@ -41,6 +41,9 @@ models::BackboneConfig trainer_backbone_config(const TrainOptions& o) {
     c.num_channels = o.num_channels;
     c.sigma_d = o.sigma_d;
     c.inlier_threshold = o.inlier_threshold;
+    c.gmf = o.gmf;
+    c.gmf_fusion1 = o.gmf_fusion1;
+    c.gmf_lcpe = o.gmf_lcpe;
     return c;
 }
 
@@ -69,6 +72,12 @@ void trainer_check_resume(const nlohmann::json& stored, const nlohmann::json& gi
     };
     for (const auto& [key, value] : given.items()) {
         if (is_free(key)) continue;
+        // Runs from before GMF existed have no "gmf" and were trained without it.
+        if (key == "gmf" && !stored.contains(key) && value == false) continue;
+        if (key == "image_augment" && !stored.contains(key) && value == "none") continue;
+        if ((key == "gmf_fusion1" || key == "gmf_lcpe") && !stored.contains(key) && value == true) {
+            continue;  // nor its ablations
+        }
         if (!stored.contains(key) || stored[key] != value) {
             throw InvalidArgument("--resume: option '" + key + "' is " + value.dump() +
                                   " here, but the run in " + last.string() + " used " +
@@ -158,6 +167,11 @@ void TrainOptions::validate() const {
     }
     if (threads < 0) fail("threads", std::to_string(threads), "must be >= 0");
     trainer_backbone_config(*this).validate();
+    image_augment.validate();
+    if (image_augment.kind != data::PerturbationKind::none && !gmf) {
+        fail("image_augment", "'" + image_augment.to_string() + "'",
+             "an image augmentation needs gmf on (the plain backbones see no image)");
+    }
     losses.validate();
     augment.validate();
     fpfh.validate();
@@ -186,6 +200,10 @@ nlohmann::json TrainOptions::to_json() const {
         {"num_channels", num_channels},
         {"sigma_d", sigma_d},
         {"inlier_threshold", inlier_threshold},
+        {"gmf", gmf},
+        {"gmf_fusion1", gmf_fusion1},
+        {"gmf_lcpe", gmf_lcpe},
+        {"image_augment", image_augment.to_string()},
         {"epochs", epochs},
         {"batch_size", batch_size},
         {"num_correspondences", num_correspondences},
@@ -262,6 +280,19 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
     if (train_pairs.empty()) throw InvalidArgument("train: no training pairs");
     trainer_reject_test_scenes(train_pairs, "training");
     trainer_reject_test_scenes(val_pairs, "validation");
+    if (options.gmf) {
+        // Before any work: a missing view would otherwise stop the run at its first batch.
+        for (const auto* set : {&train_pairs, &val_pairs}) {
+            for (const auto& p : *set) {
+                if (p.src_image.empty() || p.tgt_image.empty()) {
+                    throw IoError(p.scene + " pair (" + std::to_string(p.i) + ", " +
+                                  std::to_string(p.j) + "): --gmf on needs each fragment's "
+                                  "reference view (cloud_bin_<k>.color.png), and fragment " +
+                                  std::to_string(p.src_image.empty() ? p.j : p.i) + " has none");
+                }
+            }
+        }
+    }
     const ScopedTorchThreads threads(options.threads);
 
     TrainResult result;
@@ -320,6 +351,12 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
     vo.num_correspondences = options.val_correspondences;
     vo.seed = options.seed;
     vo.protocol.inlier_threshold_m = options.inlier_threshold;
+    // One cache for train and val views: each file is decoded once per run.
+    std::unique_ptr<ImageCache> images;
+    if (options.gmf) {
+        images = std::make_unique<ImageCache>();
+        vo.images = images.get();
+    }
 
     for (int epoch = result.start_epoch + 1; epoch <= options.epochs; ++epoch) {
         EpochRecord rec;
@@ -341,8 +378,9 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
             for (std::size_t b = 0; b < options.batch_size; ++b) {
                 pairs.push_back(&train_pairs[order[(step * options.batch_size + b) % order.size()]]);
             }
-            const TrainingBatch batch = make_batch(pairs, options.num_correspondences,
-                                                   options.augment, options.inlier_threshold, rng);
+            TrainingBatch batch = make_batch(pairs, options.num_correspondences, options.augment,
+                                             options.inlier_threshold, rng);
+            if (images) attach_images(&batch, pairs, *images, options.image_augment, &rng);
             const models::BackboneOutput out = backbone->forward(batch.input);
             const torch::Tensor T = options.losses.transformation > 0
                                         ? training_transform(*backbone, batch.input, out)
@@ -400,7 +438,9 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
             rec.val_ir = s.ir;
             rec.val_f1 = s.f1;
             rec.val_seconds = trainer_seconds_since(t_val);
-            rec.best = s.rr > best_rr || (s.rr == best_rr && s.f1 > best_f1);
+            // A full tie goes to the later epoch: it has trained longer, and an early run whose
+            // val RR and F1 are still 0 would otherwise keep epoch 1's weights forever.
+            rec.best = s.rr > best_rr || (s.rr == best_rr && s.f1 >= best_f1);
             if (rec.best) {
                 best_rr = s.rr;
                 best_f1 = s.f1;

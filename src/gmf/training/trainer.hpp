@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "gmf/correspondence/matching.hpp"
+#include "gmf/data/image_perturbation.hpp"
 #include "gmf/geometry/fpfh.hpp"
 #include "gmf/training/augment.hpp"
 #include "gmf/training/loss_weights.hpp"
@@ -42,6 +43,13 @@ struct TrainOptions {
     int64_t num_channels = 128;
     double sigma_d = 0.10;           // m (spec §4)
     double inlier_threshold = 0.10;  // τ, m: labels and solvers (spec §6)
+    // GMF on (spec §3): every pair needs its two reference views (cloud_bin_<k>.color.png),
+    // which follow their clouds through the augmentation's source/target exchange.
+    bool gmf = false;
+    bool gmf_fusion1 = true;  // ablations (models::BackboneConfig), with gmf on
+    bool gmf_lcpe = true;
+    // GMF image augmentation: one view of each training pair perturbed (data/image_perturbation).
+    data::ImagePerturbation image_augment;
 
     int epochs = 10;
     std::size_t batch_size = 16;             // pairs per step (spec §5)

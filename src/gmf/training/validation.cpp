@@ -3,6 +3,7 @@
 
 #include <chrono>
 
+#include "gmf/core/error.hpp"
 #include "gmf/core/progress.hpp"
 #include "gmf/core/rng.hpp"
 #include "gmf/correspondence/labels.hpp"
@@ -36,8 +37,20 @@ std::vector<evaluation::PairResult> validate_backbone(models::Backbone& backbone
             correspondence::inlier_labels(c, p.T_gt, options.protocol.inlier_threshold_m);
         r.num_correspondences = c.size();
         r.input_inlier_ratio = correspondence::inlier_ratio(labels);
+        torch::Tensor src_image, tgt_image;
+        if (options.images) {
+            if (p.src_image.empty() || p.tgt_image.empty()) {
+                throw IoError(p.scene + " pair (" + std::to_string(p.i) + ", " +
+                              std::to_string(p.j) + "): no reference image for fragment " +
+                              std::to_string(p.src_image.empty() ? p.j : p.i) +
+                              " (GMF validation needs both views)");
+            }
+            src_image = options.images->get(p.src_image);
+            tgt_image = options.images->get(p.tgt_image);
+        }
         const auto t0 = std::chrono::steady_clock::now();
-        const estimators::RegistrationResult est = infer_correspondences(backbone, c);
+        const estimators::RegistrationResult est =
+            infer_correspondences(backbone, c, src_image, tgt_image);
         r.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
                         .count();
         r.valid = est.valid;

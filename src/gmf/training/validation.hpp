@@ -10,6 +10,7 @@
 
 #include "gmf/evaluation/protocol.hpp"
 #include "gmf/models/backbone.hpp"
+#include "gmf/training/image_cache.hpp"
 #include "gmf/training/pair_cache.hpp"
 
 namespace gmf {
@@ -22,6 +23,9 @@ struct ValidationOptions {
     std::size_t num_correspondences = 1000;  // per pair; 0 = all of them
     std::uint64_t seed = 0;                   // of the subsets: pair k always gets the same one
     evaluation::Protocol protocol;            // 3DMatch thresholds by default
+    // GMF: the pairs' views come from here (each pair must have both); null for geometry-only
+    // backbones.
+    ImageCache* images = nullptr;
 };
 
 // One PairResult per pair (dataset order). `progress`, when given, gets one tick per pair.

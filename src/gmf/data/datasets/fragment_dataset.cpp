@@ -91,10 +91,19 @@ FragmentDataset::FragmentDataset(fs::path root, FragmentDatasetOptions options)
             }
             p.src_cloud = fragment_path(scene, e.j);
             p.tgt_cloud = fragment_path(scene, e.i);
+            // PNG as 3DMatch's RGB-D frames and our generator write it; JPEG as 7-Scenes ships.
             for (auto [k, image] : {std::pair{e.j, &p.src_image}, std::pair{e.i, &p.tgt_image}}) {
-                const fs::path img =
-                    root_ / "fragments" / scene / ("cloud_bin_" + std::to_string(k) + ".color.png");
-                if (fs::exists(img)) *image = img;
+                for (const char* ext : {".color.png", ".color.jpg"}) {
+                    const fs::path img =
+                        root_ / "fragments" / scene / ("cloud_bin_" + std::to_string(k) + ext);
+                    if (fs::exists(img)) {
+                        *image = img;
+                        break;
+                    }
+                }
+            }
+            if (options_.with_images_only && (p.src_image.empty() || p.tgt_image.empty())) {
+                continue;
             }
             pairs_.push_back(std::move(p));
             if (options_.max_pairs && pairs_.size() >= options_.max_pairs) return;

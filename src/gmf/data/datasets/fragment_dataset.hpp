@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // A fragment benchmark in the official 3DMatch test layout, which our synthetic generator also writes:
-//   ROOT/fragments/<scene>/cloud_bin_<k>.ply            (+ optional cloud_bin_<k>.color.png,
+//   ROOT/fragments/<scene>/cloud_bin_<k>.ply            (+ optional cloud_bin_<k>.color.{png,jpg},
 //                                                         cloud_bin_<k>.pose.txt, camera-intrinsics.txt)
 //   ROOT/benchmarks/<benchmark>/<scene>/gt.log           (i j n + T, p_i = T p_j)
 //   ROOT/benchmarks/<benchmark>/<scene>/gt_overlap.log   (optional)
@@ -31,6 +31,7 @@ struct FragmentDatasetOptions {
     std::string benchmark = "3DMatch";  // folder under ROOT/benchmarks (3DMatch, 3DLoMatch)
     std::vector<std::string> scenes;    // empty: every scene of the benchmark
     std::size_t max_pairs = 0;          // 0: all; otherwise the first max_pairs in scene order
+    bool with_images_only = false;      // keep only pairs whose two fragments have a colour image
 };
 
 class FragmentDataset {

@@ -43,6 +43,7 @@ torch::Tensor dgr_matrix_tensor(const Eigen::Matrix4d& T) {
 DGROptions::DGROptions() {
     ransac_.max_iterations = 80000;   // the reference's num_iterations
     ransac_.inlier_threshold = 0.10;  // 2 v
+    gmf_.dim_head(128);               // Fusion-2's head: C = 128 of ResUNetBN2C (dgr.hpp)
 }
 
 DGROptions DGROptions::from_config(const BackboneConfig& config) {
@@ -57,6 +58,9 @@ DGROptions DGROptions::from_config(const BackboneConfig& config) {
                               ": DGR needs a positive multiple of 4 (its widths are C/4 … 2C)");
     }
     o.network().channels({c / 4, c / 2, c, 2 * c}).tr_channels({c / 2, c / 2, c / 2, c});
+    // GMF's Fusion-2 scales with the bottleneck as in the reference (latent_dim = CHANNELS[4]
+    // = 2C, cross_dim_head = CHANNELS[4] / 2 = C): the spec's latent 256 / head 128 at C = 128.
+    o.gmf().enabled(config.gmf).fusion1(config.gmf_fusion1).lcpe(config.gmf_lcpe).dim_head(c);
     o.voxel_size(config.inlier_threshold / 2);
     o.ransac().inlier_threshold = config.inlier_threshold;
     return o;
@@ -80,18 +84,32 @@ void DGROptions::validate() const {
     require_dgr(network_.out_channels() == 1, "network.out_channels",
                 static_cast<double>(network_.out_channels()), "one logit per correspondence");
     ransac_.validate();
+    if (gmf_.enabled()) gmf_.validate();
 }
 
 DGRImpl::DGRImpl(const DGROptions& options_) : options(options_) { reset(); }
 
 void DGRImpl::reset() {
     options.validate();
-    inlier_model = register_module("inlier_model", sparse::ResUNet(options.network()));
+    inlier_model =
+        register_module("inlier_model", sparse::ResUNet(options.network(), options.gmf()));
 }
 
 DGRForward DGRImpl::forward_detailed(const BackboneInput& input,
                                      const sparse::BottleneckHook& hook) {
     input.validate(6);
+    DGRForward out;
+    sparse::BottleneckHook bottleneck = hook;
+    if (options.gmf().enabled()) {
+        validate_gmf_images(input, "DGR (GMF)");
+        // F_i once per pair, then Fusion-2 on the bottleneck, set b against F_i[b]; the
+        // reference's place: after block4 (and its relu), before conv4_tr.
+        out.image_context = inlier_model->image_context(input.src_image, input.tgt_image);
+        bottleneck = [this, &out, &hook](const sparse::SparseTensor& s8) {
+            sparse::SparseTensor fused = inlier_model->fuse_bottleneck(s8, out.image_context);
+            return hook ? hook(fused) : fused;
+        };
+    }
     const int64_t b = input.batch_size();
     const int64_t n = input.num_corr();
     const torch::Tensor& kernel = inlier_model->conv1->kernel;
@@ -102,9 +120,8 @@ DGRForward DGRImpl::forward_detailed(const BackboneInput& input,
     sparse::VoxelizedInput voxels =
         sparse::voxelize(points, batch, ones, options.voxel_size(), options.feature_rule());
 
-    DGRForward out;
     out.num_voxels = voxels.tensor.size();
-    out.network = inlier_model->forward_detailed(voxels.tensor, hook);
+    out.network = inlier_model->forward_detailed(voxels.tensor, bottleneck);
     out.inverse = voxels.inverse;  // on the parameters' device, as `ones`
     out.logits = sparse::slice(out.network.out, out.inverse).reshape({b, n});
     const torch::Tensor f = sparse::slice(out.network.decoder, out.inverse);

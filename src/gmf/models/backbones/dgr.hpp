@@ -5,6 +5,10 @@
 // sliced back to the correspondences; weights w = sigmoid(logit), set to 0 below 0.05; weighted
 // Procrustes in double precision gives T. The safeguard "DGR (s.g)" runs RANSAC instead when
 // Σw < max(200, 0.05·N) (reference: core/deep_global_registration.py, register()).
+// With options.gmf().enabled() it is GMF-DGR (spec §3–§4; XiaoshuiHuang/GMF,
+// GMF_DeepGlobalRegistration_fcgf/model/resunet_new.py): the images' F_i (image encoder +
+// Fusion-1) and a Fusion-2 that replaces the features of the stride-8 bottleneck, set by set;
+// the input then needs src_image and tgt_image. docs/dgr.md, "GMF".
 #pragma once
 
 #include <torch/torch.h>
@@ -15,6 +19,7 @@
 
 #include "gmf/estimators/ransac.hpp"
 #include "gmf/models/backbone.hpp"
+#include "gmf/models/gmf/gmf.hpp"
 #include "gmf/models/sparse/resunet.hpp"
 
 namespace gmf::models {
@@ -39,6 +44,12 @@ struct DGROptions {
     // 2v and 80000 as its iteration argument; here gmf's RANSAC (estimators/ransac.hpp).
     TORCH_ARG(estimators::RANSACOptions, ransac);
     TORCH_ARG(double, inlier_probability) = 0.5;  // inlier_mask: w > this (the reference's eval)
+    // GMF-DGR when enabled: the inlier model also owns img_encoder, image_fusion (Fusion-1) and
+    // perceiver_io (Fusion-2 at the bottleneck; sparse/resunet.hpp). dim_head is Fusion-2's: the
+    // reference sets latent_dim = CHANNELS[4] (the bottleneck width, 2C) and cross_dim_head =
+    // CHANNELS[4] / 2 = C, so 128 for ResUNetBN2C (C = 128, the default here) and from_config
+    // sets C for a network of width C. Fusion-1 keeps the reference's 64 for every C.
+    TORCH_ARG(GMFOptions, gmf) = {};
 };
 
 // How one set was solved.
@@ -56,6 +67,7 @@ struct DGRForward {
     torch::Tensor logits;           // [B, N]
     torch::Tensor features;         // [B, C, N] decoder features (tr_channels[0] = 64) per corr.
     sparse::ResUNetOutput network;  // the voxel-level outputs, bottleneck included
+    torch::Tensor image_context;    // GMF's F_i [B, M_i, C_i] (undefined with GMF off)
     torch::Tensor inverse;          // [B·N] voxel of each correspondence (batch-major)
     int64_t num_voxels = 0;         // M, 6-D voxels over the batch
 };
@@ -72,7 +84,8 @@ class DGRImpl : public torch::nn::Cloneable<DGRImpl>, public Backbone {
     torch::nn::Module& module() override { return *this; }
 
     // The batch is one sparse tensor (batch index = set), so batch norm sees all sets, as in the
-    // reference's training. `hook` replaces the stride-8 bottleneck features (GMF).
+    // reference's training. `hook` replaces the stride-8 bottleneck features; with GMF on it gets
+    // them after Fusion-2 (validate_gmf_images first: both images are required).
     DGRForward forward_detailed(const BackboneInput& input,
                                 const sparse::BottleneckHook& hook = nullptr);
     // Weights from logits [B, N] and the per-set solution: Procrustes or the safeguard.

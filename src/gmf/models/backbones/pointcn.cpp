@@ -14,6 +14,7 @@ PointCNOptions PointCNOptions::from_config(const BackboneConfig& config) {
     PointCNOptions o;
     o.in_dim(config.in_dim).num_layers(config.num_layers).num_channels(config.num_channels);
     o.solver().inlier_threshold = config.inlier_threshold;
+    o.gmf().enabled(config.gmf).fusion1(config.gmf_fusion1).lcpe(config.gmf_lcpe);
     return o;
 }
 
@@ -28,8 +29,19 @@ void PointCNImpl::reset() {
     TORCH_CHECK(c > 0, "PointCNOptions.num_channels = ", c, ": must be positive");
     options.solver().validate();
     layer0 = register_module("layer0", nn::Conv1d(nn::Conv1dOptions(options.in_dim(), c, 1)));
+    image_encoder = nullptr;
+    fusion_layer_1 = nullptr;
+    const GMFOptions& gmf = options.gmf();
+    if (gmf.enabled()) {
+        gmf.validate();
+        image_encoder =
+            register_module("image_encoder",
+                            ImageEncoder(ImageEncoderOptions().frozen(gmf.freeze_image_encoder())));
+        if (gmf.fusion1()) {
+            fusion_layer_1 = register_module("fusion_layer_1", FusionLayer(fusion1_options(gmf)));
+        }
+    }
     blocks = register_module("blocks", nn::ModuleDict());
-    pointcn.clear();
     for (int64_t i = 0; i < options.num_layers(); ++i) {
         nn::Sequential block(nn::Conv1d(nn::Conv1dOptions(c, c, 1)));
         // Context normalisation: each channel of each set over its N correspondences. Kept as
@@ -41,14 +53,38 @@ void PointCNImpl::reset() {
         }
         block->push_back(nn::BatchNorm1d(c));
         block->push_back(nn::ReLU());
-        pointcn.push_back(block);
         blocks->update({{"PointCN_layer_" + std::to_string(i), block.ptr()}});
+        if (gmf.enabled()) {
+            blocks->update({{"fusion_layer_2_" + std::to_string(i),
+                             FusionLayer(fusion2_options(gmf, c)).ptr()}});
+        }
     }
+    link_blocks();
     classification = register_module(
         "classification", nn::Sequential(nn::Conv1d(nn::Conv1dOptions(c, 32, 1)), nn::ReLU(),
                                          nn::Conv1d(nn::Conv1dOptions(32, 32, 1)), nn::ReLU(),
                                          nn::Conv1d(nn::Conv1dOptions(32, 1, 1))));
     reset_parameters();
+}
+
+void PointCNImpl::link_blocks() {
+    pointcn.clear();
+    fusion_layer_2.clear();
+    for (int64_t i = 0; i < options.num_layers(); ++i) {
+        const std::string n = std::to_string(i);
+        pointcn.emplace_back(
+            std::dynamic_pointer_cast<nn::SequentialImpl>((*blocks)["PointCN_layer_" + n]));
+        if (options.gmf().enabled()) {
+            fusion_layer_2.emplace_back(
+                std::dynamic_pointer_cast<FusionLayerImpl>((*blocks)["fusion_layer_2_" + n]));
+        }
+    }
+}
+
+std::shared_ptr<nn::Module> PointCNImpl::clone(const torch::optional<torch::Device>& device) const {
+    auto copy = std::dynamic_pointer_cast<PointCNImpl>(Cloneable::clone(device));
+    copy->link_blocks();
+    return copy;
 }
 
 void PointCNImpl::reset_parameters() {
@@ -61,6 +97,20 @@ void PointCNImpl::reset_parameters() {
             nn::init::zeros_(bn->bias);
         }
     }
+    // GMF's layers as the reference's constructor loop (xavier_normal on every Conv1d and Linear).
+    // LCPE's Conv1d weights were drawn by the loop above already and are drawn again: the same
+    // distribution, and the fusion layers' init stays the one function the other backbones use.
+    if (fusion_layer_1) xavier_init_fusion_layers(*fusion_layer_1);
+    for (auto& f : fusion_layer_2) xavier_init_fusion_layers(*f);
+}
+
+torch::Tensor PointCNImpl::image_context(const torch::Tensor& src_image,
+                                         const torch::Tensor& tgt_image) {
+    if (!image_encoder) {
+        throw InvalidArgument("PointCN::image_context: GMF is off (PointCNOptions.gmf)");
+    }
+    return fuse_images(*image_encoder, fusion_layer_1 ? fusion_layer_1.get() : nullptr, src_image,
+                       tgt_image);
 }
 
 BackboneOutput PointCNImpl::forward(const BackboneInput& input) {
@@ -69,8 +119,21 @@ BackboneOutput PointCNImpl::forward(const BackboneInput& input) {
         throw InvalidArgument("PointCN: input on " + input.src.device().str() + ", model on " +
                               layer0->weight.device().str() + " (move one with .to())");
     }
+    torch::Tensor image_feat;  // F_i, once per forward, shared by every block's Fusion-2
+    if (options.gmf().enabled()) {
+        validate_gmf_images(input, "PointCN (GMF)");
+        image_feat = image_context(input.src_image, input.tgt_image);
+    }
     torch::Tensor feat = layer0->forward(input.corr.permute({0, 2, 1}));
-    for (auto& block : pointcn) feat = block->forward(feat);
+    for (size_t i = 0; i < pointcn.size(); ++i) {
+        feat = pointcn[i]->forward(feat);
+        if (image_feat.defined()) {
+            // Fusion-2 keeps the identity on feat inside (its residuals): F_p + image message.
+            feat = fusion_layer_2[i]
+                       ->forward(image_feat, /*queries=*/feat.permute({0, 2, 1}))
+                       .permute({0, 2, 1});
+        }
+    }
     BackboneOutput out;
     out.features = feat;
     out.logits = classification->forward(feat).squeeze(1);

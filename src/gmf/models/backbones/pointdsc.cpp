@@ -32,7 +32,9 @@ void NonLocalNetImpl::reset() {
         image_encoder =
             register_module("image_encoder",
                             ImageEncoder(ImageEncoderOptions().frozen(gmf.freeze_image_encoder())));
-        fusion_layer_1 = register_module("fusion_layer_1", FusionLayer(fusion1_options(gmf)));
+        if (gmf.fusion1()) {
+            fusion_layer_1 = register_module("fusion_layer_1", FusionLayer(fusion1_options(gmf)));
+        }
     }
     for (int64_t i = 0; i < options.num_layers(); ++i) {
         blocks->update(
@@ -69,7 +71,8 @@ torch::Tensor NonLocalNetImpl::image_context(const torch::Tensor& src_image,
     if (!image_encoder) {
         throw InvalidArgument("NonLocalNet::image_context: GMF is off (NonLocalNetOptions.gmf)");
     }
-    return fuse_images(*image_encoder, *fusion_layer_1, src_image, tgt_image);
+    return fuse_images(*image_encoder, fusion_layer_1 ? fusion_layer_1.get() : nullptr, src_image,
+                       tgt_image);
 }
 
 torch::Tensor NonLocalNetImpl::forward(const torch::Tensor& corr,
@@ -102,7 +105,7 @@ PointDSCOptions PointDSCOptions::from_config(const BackboneConfig& config) {
     o.solver().inlier_threshold = config.inlier_threshold;
     o.solver().nms_radius = config.inlier_threshold;
     o.solver().refine_threshold = config.inlier_threshold;
-    o.gmf().enabled(config.gmf);
+    o.gmf().enabled(config.gmf).fusion1(config.gmf_fusion1).lcpe(config.gmf_lcpe);
     return o;
 }
 

@@ -31,6 +31,7 @@ RegNet3DOptions RegNet3DOptions::from_config(const BackboneConfig& config) {
     RegNet3DOptions o;
     o.in_dim(config.in_dim).num_blocks(config.num_layers).num_channels(config.num_channels);
     o.weighted_svd().inlier_threshold = config.inlier_threshold;
+    o.gmf().enabled(config.gmf).fusion1(config.gmf_fusion1).lcpe(config.gmf_lcpe);
     return o;
 }
 
@@ -84,12 +85,28 @@ void RegNet3DImpl::reset() {
     options.weighted_svd().validate();
 
     layer0 = register_module("layer0", nn::Conv1d(nn::Conv1dOptions(options.in_dim(), c, 1)));
-    blocks = register_module("blocks", nn::ModuleDict());
-    resnet.clear();
-    for (int64_t i = 0; i < options.num_blocks(); ++i) {
-        resnet.emplace_back(c, options.context_norm_eps());
-        blocks->update({{"ResNet_block_" + std::to_string(i), resnet.back().ptr()}});
+    image_encoder = nullptr;
+    fusion_layer_1 = nullptr;
+    const GMFOptions& gmf = options.gmf();
+    if (gmf.enabled()) {
+        gmf.validate();
+        image_encoder =
+            register_module("image_encoder",
+                            ImageEncoder(ImageEncoderOptions().frozen(gmf.freeze_image_encoder())));
+        if (gmf.fusion1()) {
+            fusion_layer_1 = register_module("fusion_layer_1", FusionLayer(fusion1_options(gmf)));
+        }
     }
+    blocks = register_module("blocks", nn::ModuleDict());
+    for (int64_t i = 0; i < options.num_blocks(); ++i) {
+        blocks->update({{"ResNet_block_" + std::to_string(i),
+                         RegNet3DBlock(c, options.context_norm_eps()).ptr()}});
+        if (gmf.enabled()) {
+            blocks->update({{"fusion_layer_2_" + std::to_string(i),
+                             FusionLayer(fusion2_options(gmf, c)).ptr()}});
+        }
+    }
+    link_blocks();
     classification = register_module("classification", nn::Conv1d(nn::Conv1dOptions(c, 1, 1)));
     // 13 pooled rows × C columns → VALID 3×3 convolution with column stride 2.
     const int64_t rows = options.num_blocks() + 1 - 2;
@@ -116,6 +133,41 @@ void RegNet3DImpl::reset_parameters() {
     }
     nn::init::normal_(regression_out->weight, 0.0, 0.01);
     nn::init::zeros_(regression_out->bias);
+    // GMF's layers as the reference's constructor loop (xavier_normal on every Conv1d and Linear);
+    // only theirs: the regression FCs keep their own init. LCPE's Conv1d weights were drawn by
+    // the loop above already and are drawn again (the same distribution).
+    if (fusion_layer_1) xavier_init_fusion_layers(*fusion_layer_1);
+    for (auto& f : fusion_layer_2) xavier_init_fusion_layers(*f);
+}
+
+void RegNet3DImpl::link_blocks() {
+    resnet.clear();
+    fusion_layer_2.clear();
+    for (int64_t i = 0; i < options.num_blocks(); ++i) {
+        const std::string n = std::to_string(i);
+        resnet.emplace_back(
+            std::dynamic_pointer_cast<RegNet3DBlockImpl>((*blocks)["ResNet_block_" + n]));
+        if (options.gmf().enabled()) {
+            fusion_layer_2.emplace_back(
+                std::dynamic_pointer_cast<FusionLayerImpl>((*blocks)["fusion_layer_2_" + n]));
+        }
+    }
+}
+
+std::shared_ptr<nn::Module> RegNet3DImpl::clone(
+    const torch::optional<torch::Device>& device) const {
+    auto copy = std::dynamic_pointer_cast<RegNet3DImpl>(Cloneable::clone(device));
+    copy->link_blocks();
+    return copy;
+}
+
+torch::Tensor RegNet3DImpl::image_context(const torch::Tensor& src_image,
+                                          const torch::Tensor& tgt_image) {
+    if (!image_encoder) {
+        throw InvalidArgument("3DRegNet::image_context: GMF is off (RegNet3DOptions.gmf)");
+    }
+    return fuse_images(*image_encoder, fusion_layer_1 ? fusion_layer_1.get() : nullptr, src_image,
+                       tgt_image);
 }
 
 BackboneOutput RegNet3DImpl::forward(const BackboneInput& input) {
@@ -124,10 +176,24 @@ BackboneOutput RegNet3DImpl::forward(const BackboneInput& input) {
         throw InvalidArgument("3DRegNet: input on " + input.src.device().str() + ", model on " +
                               layer0->weight.device().str() + " (move one with .to())");
     }
+    torch::Tensor image_feat;  // F_i, once per forward, shared by every block's Fusion-2
+    if (options.gmf().enabled()) {
+        validate_gmf_images(input, "3DRegNet (GMF)");
+        image_feat = image_context(input.src_image, input.tgt_image);
+    }
     torch::Tensor feat = layer0->forward(input.corr.permute({0, 2, 1}));
     std::vector<torch::Tensor> pooled = {std::get<0>(feat.max(2))};
-    for (auto& block : resnet) {
-        feat = block->forward(feat);
+    for (size_t i = 0; i < resnet.size(); ++i) {
+        feat = resnet[i]->forward(feat);
+        if (image_feat.defined()) {
+            // Fusion-2 before the pool: in GMF the fused feature replaces F_p for everything
+            // downstream (the next block and the classifier take it), so pooling it too gives the
+            // regression head the same image-informed features instead of an image-blind
+            // side branch; Fusion-2 keeps the identity on feat inside (its residuals).
+            feat = fusion_layer_2[i]
+                       ->forward(image_feat, /*queries=*/feat.permute({0, 2, 1}))
+                       .permute({0, 2, 1});
+        }
         pooled.push_back(std::get<0>(feat.max(2)));
     }
     torch::Tensor g = regnet3d_context_norm(torch::stack(pooled, 1), options.context_norm_eps());

@@ -69,13 +69,15 @@ FusionLayerOptions fusion2_options(const GMFOptions& gmf, int64_t point_channels
         .lcpe(gmf.lcpe());
 }
 
-torch::Tensor fuse_images(ImageEncoderImpl& encoder, FusionLayerImpl& fusion1,
+torch::Tensor fuse_images(ImageEncoderImpl& encoder, FusionLayerImpl* fusion1,
                           const torch::Tensor& src_image, const torch::Tensor& tgt_image) {
     // The shared encoder runs once per image, as the reference does (two forwards, not a batch
     // of 2B: in training mode the BatchNorm statistics are per image set).
+    // Source first, as the reference: in training mode the order moves the running statistics.
+    if (!fusion1) return encoder.tokens(tgt_image);
     const torch::Tensor src_tokens = encoder.tokens(src_image);
     const torch::Tensor tgt_tokens = encoder.tokens(tgt_image);
-    return fusion1.forward(/*context=*/src_tokens, /*queries=*/tgt_tokens);
+    return fusion1->forward(/*context=*/src_tokens, /*queries=*/tgt_tokens);
 }
 
 void validate_gmf_images(const BackboneInput& input, const std::string& who) {

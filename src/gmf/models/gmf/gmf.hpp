@@ -26,6 +26,9 @@ struct GMFOptions {
     void validate() const;                          // throws InvalidArgument naming the field
     TORCH_ARG(bool, enabled) = false;               // off: the plain backbone
     TORCH_ARG(bool, lcpe) = true;                   // LCPE before each Fusion-2 (reference: on)
+    // Fusion-1 (reference: on). Off (the paper's "w/o Fusion-1" ablation): no such layer, and
+    // F_i is the target image's tokens.
+    TORCH_ARG(bool, fusion1) = true;
     TORCH_ARG(bool, freeze_image_encoder) = false;  // reference: trained
     TORCH_ARG(int64_t, image_channels) = ResNet34Layer2Impl::kOutChannels;  // C_i = 128
     TORCH_ARG(int64_t, heads) = 1;                                          // cross_heads
@@ -39,7 +42,8 @@ FusionLayerOptions fusion2_options(const GMFOptions& gmf, int64_t point_channels
 
 // F_i = Fusion1(context = tokens(src_image), queries = tokens(tgt_image)): [B, h·w, C_i]. The
 // reference's fusion_layer_1(p_tokens, queries_encoder=q_tokens), p = source, q = target.
-torch::Tensor fuse_images(ImageEncoderImpl& encoder, FusionLayerImpl& fusion1,
+// fusion1 = nullptr (GMFOptions::fusion1 off): F_i = tokens(tgt_image), the source image unused.
+torch::Tensor fuse_images(ImageEncoderImpl& encoder, FusionLayerImpl* fusion1,
                           const torch::Tensor& src_image, const torch::Tensor& tgt_image);
 
 // Throws InvalidArgument naming the field unless input.src_image and input.tgt_image are

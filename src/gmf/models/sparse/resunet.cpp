@@ -1,4 +1,7 @@
 // SPDX-License-Identifier: MIT
+#include <string>
+#include <vector>
+
 #include "gmf/core/error.hpp"
 #include "gmf/models/sparse/resunet.hpp"
 
@@ -22,7 +25,10 @@ SparseTensor BasicBlockImpl::forward(const SparseTensor& x) {
     return relu(add(out, x));
 }
 
-ResUNetImpl::ResUNetImpl(const ResUNetOptions& options_) : options(options_) { reset(); }
+ResUNetImpl::ResUNetImpl(const ResUNetOptions& options_, const GMFOptions& gmf_)
+    : options(options_), gmf_options(gmf_) {
+    reset();
+}
 
 void ResUNetImpl::reset() {
     const std::vector<int64_t>& ch = options.channels();
@@ -57,6 +63,19 @@ void ResUNetImpl::reset() {
     block3 = register_module("block3", block(ch[2]));
     conv4 = register_module("conv4", SparseConvolution(conv(ch[2], ch[3], 3, 2)));
     norm4 = register_module("norm4", norm(ch[3]));
+    perceiver_io = nullptr;
+    img_encoder = nullptr;
+    image_fusion = nullptr;
+    const bool with_gmf = gmf_options.enabled();
+    if (with_gmf) {
+        gmf_options.validate();
+        // Fusion-2 (the reference's perceiver_io): latent_dim = CHANNELS[4] (channels[3] here),
+        // context the 128 image channels, 1 head of gmf.dim_head() (the reference's
+        // cross_dim_head = CHANNELS[4] / 2), LCPE (pe = True). The reference's ResUNet2 has no
+        // init loop, so these layers keep PyTorch's default init (no xavier, unlike PointDSC).
+        perceiver_io =
+            register_module("perceiver_io", FusionLayer(fusion2_options(gmf_options, ch[3])));
+    }
     block4 = register_module("block4", block(ch[3]));
     conv4_tr = register_module("conv4_tr", SparseConvolution(conv_tr(ch[3], tr[3])));
     norm4_tr = register_module("norm4_tr", norm(tr[3]));
@@ -70,6 +89,66 @@ void ResUNetImpl::reset() {
     conv1_tr = register_module("conv1_tr", SparseConvolution(conv(ch[0] + tr[1], tr[0], 1, 1)));
     final = register_module(
         "final", SparseConvolution(conv(tr[0], options.out_channels(), 1, 1).bias(true)));
+    if (with_gmf) {
+        img_encoder = register_module(
+            "img_encoder",
+            ImageEncoder(ImageEncoderOptions().frozen(gmf_options.freeze_image_encoder())));
+        // Fusion-1 (image_fusion): latent_dim = dim = 128, cross_dim_head = 64, no LCPE: the same
+        // layer as GMF-PointDSC's fusion_layer_1.
+        if (gmf_options.fusion1()) {
+            image_fusion = register_module(
+                "image_fusion",
+                FusionLayer(fusion1_options(gmf_options).dim_head(kImageFusionDimHead)));
+        }
+    }
+}
+
+torch::Tensor ResUNetImpl::image_context(const torch::Tensor& src_image,
+                                         const torch::Tensor& tgt_image) {
+    if (!img_encoder) throw InvalidArgument("ResUNet::image_context: GMF is off");
+    return fuse_images(*img_encoder, image_fusion ? image_fusion.get() : nullptr, src_image,
+                       tgt_image);
+}
+
+SparseTensor ResUNetImpl::fuse_bottleneck(const SparseTensor& bottleneck,
+                                          const torch::Tensor& image_context) {
+    if (!perceiver_io) throw InvalidArgument("ResUNet::fuse_bottleneck: GMF is off");
+    if (!image_context.defined() || image_context.dim() != 3) {
+        throw InvalidArgument("ResUNet::fuse_bottleneck: image_context must be [B, M_i, C_i]");
+    }
+    // Rows by set, in the coordinate set's row order (first occurrence of each strided voxel),
+    // which is therefore the token order LCPE's 3-tap neighbourhood runs along. Each set is one
+    // sequence of its own: LCPE's zero padding ends at the set's first and last site, and no
+    // query attends to another pair's images. (The reference instead sends the whole batch's
+    // sites as one sequence against the first pair's images: its collate keeps p_image[0].)
+    const CoordinateSet& sites = bottleneck.coordinate_set();
+    const int64_t sets = image_context.size(0);
+    std::vector<std::vector<int64_t>> rows(static_cast<size_t>(sets));
+    for (int64_t i = 0; i < sites.size(); ++i) {
+        const int64_t b = sites.row(i)[0];
+        if (b < 0 || b >= sets) {
+            throw InvalidArgument("ResUNet::fuse_bottleneck: a site has batch index " +
+                                  std::to_string(b) + ", image_context has " +
+                                  std::to_string(sets) + " sets");
+        }
+        rows[static_cast<size_t>(b)].push_back(i);
+    }
+    const torch::Tensor& features = bottleneck.features();
+    std::vector<torch::Tensor> index, fused;
+    for (int64_t b = 0; b < sets; ++b) {
+        const std::vector<int64_t>& r = rows[static_cast<size_t>(b)];
+        if (r.empty()) continue;
+        // An owning copy: autograd keeps the index for index_select's backward.
+        const torch::Tensor idx = torch::tensor(r, torch::kInt64).to(features.device());
+        const torch::Tensor queries = features.index_select(0, idx).unsqueeze(0);
+        fused.push_back(
+            perceiver_io->forward(/*context=*/image_context.narrow(0, b, 1), queries).squeeze(0));
+        index.push_back(idx);
+    }
+    if (index.empty()) return bottleneck;  // no sites at all
+    // Every row belongs to one set, so the scatter overwrites all of them.
+    return bottleneck.with_features(
+        torch::zeros_like(features).index_copy(0, torch::cat(index), torch::cat(fused)));
 }
 
 ResUNetOutput ResUNetImpl::forward_detailed(const SparseTensor& x, const BottleneckHook& hook) {

@@ -18,6 +18,15 @@
 // (REGION_TYPE HYPER_CUBE), so in 6-D a k = 3 convolution has 3^6 = 729 offsets. Note: the
 // reference's 3DMatch training script picks the smaller ResUNetBNF as inlier model; the spec and
 // the KITTI script use ResUNetBN2C, built here; `channels` / `tr_channels` select others.
+//
+// GMF-DGR (spec §3–§4) when constructed with GMFOptions().enabled(true): the network then also
+// owns GMF's layers under the reference's names (XiaoshuiHuang/GMF at 72e51f7,
+// GMF_DeepGlobalRegistration_fcgf/model/resunet_new.py, class ResUNet2, lines 515–525 and
+// 615–626), so a GMF-DGR state_dict_inlier maps key for key: `perceiver_io` (Fusion-2 on the
+// stride-8 bottleneck, registered between norm4 and block4 as there), `img_encoder` (ResNet34 to
+// layer2) and `image_fusion` (Fusion-1), both after `final`. forward_detailed stays image-free:
+// DGR (backbones/dgr.hpp) computes F_i with image_context() and applies fuse_bottleneck() through
+// the bottleneck hook.
 #pragma once
 
 #include <torch/torch.h>
@@ -25,6 +34,7 @@
 #include <functional>
 #include <vector>
 
+#include "gmf/models/gmf/gmf.hpp"
 #include "gmf/models/sparse/convolution.hpp"
 
 namespace gmf::models::sparse {
@@ -73,14 +83,30 @@ struct ResUNetOutput {
 
 class ResUNetImpl : public torch::nn::Cloneable<ResUNetImpl> {
    public:
-    explicit ResUNetImpl(const ResUNetOptions& options = {});
+    // gmf: off (the default) builds the plain network, nothing else.
+    explicit ResUNetImpl(const ResUNetOptions& options = {}, const GMFOptions& gmf = {});
     void reset() override;
 
     // x at tensor stride 1 with in_channels features.
     ResUNetOutput forward_detailed(const SparseTensor& x, const BottleneckHook& hook = nullptr);
     SparseTensor forward(const SparseTensor& x) { return forward_detailed(x).out; }
 
+    // GMF only (InvalidArgument otherwise). F_i = image_fusion(context = source-image tokens,
+    // queries = target-image tokens), [B, h·w, C_i], from images [B, 3, H, W]: the reference's
+    // image_fusion(p_image, queries_encoder=q_image), p = the source (xyz0).
+    torch::Tensor image_context(const torch::Tensor& src_image, const torch::Tensor& tgt_image);
+    // GMF only. Fusion-2 per set: the queries of set b are the features of its bottleneck sites
+    // (rows whose batch coordinate is b), the context is F_i[b]; the outputs replace those rows.
+    // image_context [B, M_i, C_i] with B > every batch index of `bottleneck`.
+    SparseTensor fuse_bottleneck(const SparseTensor& bottleneck,
+                                 const torch::Tensor& image_context);
+
+    // Fusion-1's head dim: the reference's image_fusion has cross_dim_head = 64 whatever the
+    // point widths are (it fuses 128-wide image tokens only), unlike Fusion-2's gmf.dim_head().
+    static constexpr int64_t kImageFusionDimHead = 64;
+
     ResUNetOptions options;
+    GMFOptions gmf_options;
     SparseConvolution conv1{nullptr}, conv2{nullptr}, conv3{nullptr}, conv4{nullptr};
     SparseBatchNorm norm1{nullptr}, norm2{nullptr}, norm3{nullptr}, norm4{nullptr};
     BasicBlock block1{nullptr}, block2{nullptr}, block3{nullptr}, block4{nullptr};
@@ -88,6 +114,10 @@ class ResUNetImpl : public torch::nn::Cloneable<ResUNetImpl> {
     SparseBatchNorm norm4_tr{nullptr}, norm3_tr{nullptr}, norm2_tr{nullptr};
     BasicBlock block4_tr{nullptr}, block3_tr{nullptr}, block2_tr{nullptr};
     SparseConvolution conv1_tr{nullptr}, final{nullptr};
+    // GMF only (null otherwise), reference names; see the top of this file.
+    FusionLayer perceiver_io{nullptr};  // Fusion-2: queries channels[3] wide, LCPE per gmf.lcpe
+    ImageEncoder img_encoder{nullptr};  // ResNet34 to layer2 under `backbone`
+    FusionLayer image_fusion{nullptr};  // Fusion-1, no LCPE
 };
 TORCH_MODULE(ResUNet);
 

@@ -1,0 +1,224 @@
+// SPDX-License-Identifier: MIT
+// GMF through the training and inference plumbing (issue 4 item 3): views follow their clouds
+// through the augmentation's exchange, a GMF model trains and is saved as one, and the learned
+// estimator asks the pipeline for views and refuses to run without them.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "gmf/core/error.hpp"
+#include "gmf/io/image.hpp"
+#include "gmf/pipeline/register_pair.hpp"
+#include "gmf/training/batch.hpp"
+#include "gmf/training/checkpoint.hpp"
+#include "gmf/training/learned_estimator.hpp"
+#include "gmf/training/trainer.hpp"
+#include "test_data.hpp"
+#include "training_fixtures.hpp"
+
+namespace gmf::training {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+// A w×h image of one colour with a seeded pattern, so that two views differ everywhere.
+ColorImage gmf_training_image(int w, int h, std::uint8_t r, std::uint8_t g, std::uint8_t b,
+                              std::uint64_t seed) {
+    Rng rng(seed);
+    ColorImage im;
+    im.width = w;
+    im.height = h;
+    im.data.resize(static_cast<size_t>(w) * h * 3);
+    for (int y = 0; y < h; ++y) {
+        for (int x = 0; x < w; ++x) {
+            const int n = static_cast<int>(rng.uniform(-20, 20));
+            std::uint8_t* p = im.at(x, y);
+            p[0] = static_cast<std::uint8_t>(std::clamp(r + n, 0, 255));
+            p[1] = static_cast<std::uint8_t>(std::clamp(g + n, 0, 255));
+            p[2] = static_cast<std::uint8_t>(std::clamp(b + n, 0, 255));
+        }
+    }
+    return im;
+}
+
+// Pairs whose source view is reddish and target view bluish, written under `dir`.
+std::vector<PairSample> gmf_training_pairs(const fs::path& dir, int count, int n,
+                                           std::uint64_t seed) {
+    auto pairs = fixtures::synthetic_pairs(count, n, 0.4, seed);
+    fs::create_directories(dir);
+    for (size_t k = 0; k < pairs.size(); ++k) {
+        pairs[k].src_image = dir / ("src_" + std::to_string(seed) + "_" + std::to_string(k) + ".png");
+        pairs[k].tgt_image = dir / ("tgt_" + std::to_string(seed) + "_" + std::to_string(k) + ".png");
+        io::write_png(pairs[k].src_image, gmf_training_image(80, 60, 220, 40, 40, seed + 2 * k));
+        io::write_png(pairs[k].tgt_image, gmf_training_image(80, 60, 40, 40, 220, seed + 2 * k + 1));
+    }
+    return pairs;
+}
+
+TEST(GMFTraining, ViewsFollowTheirCloudsThroughTheSwap) {
+    const auto pairs = gmf_training_pairs(test::scratch_dir(), 8, 40, 5);
+    std::vector<const PairSample*> ptrs;
+    for (const auto& p : pairs) ptrs.push_back(&p);
+    Rng rng(9);
+    TrainingBatch batch = make_batch(ptrs, 32, AugmentOptions(), 0.10, rng);
+    ImageCache images;
+    attach_images(&batch, ptrs, images);
+    EXPECT_EQ(batch.input.src_image.sizes(), (std::vector<int64_t>{8, 3, 120, 160}));
+    EXPECT_EQ(images.size(), 16u);
+    int swapped = 0;
+    for (int64_t k = 0; k < 8; ++k) {
+        // Red minus blue: > 0 for a source view, < 0 for a target view.
+        const double src_rb = (batch.input.src_image[k][0] - batch.input.src_image[k][2])
+                                  .mean()
+                                  .item<double>();
+        const double tgt_rb = (batch.input.tgt_image[k][0] - batch.input.tgt_image[k][2])
+                                  .mean()
+                                  .item<double>();
+        const bool s = batch.swapped[static_cast<size_t>(k)];
+        swapped += s;
+        EXPECT_NEAR(std::abs(src_rb), 180.0 / 255.0, 0.02);
+        EXPECT_EQ(src_rb < 0, s) << k;  // exchanged clouds carry exchanged views
+        EXPECT_EQ(tgt_rb > 0, s) << k;
+    }
+    EXPECT_GT(swapped, 0);  // the seed exchanges some pairs and not others
+    EXPECT_LT(swapped, 8);
+
+    PairSample bare = pairs[0];
+    bare.tgt_image.clear();
+    const std::vector<const PairSample*> one = {&bare};
+    TrainingBatch b1 = make_batch(one, 32, AugmentOptions(), 0.10, rng);
+    try {
+        attach_images(&b1, one, images);
+        FAIL() << "no error";
+    } catch (const IoError& e) {
+        EXPECT_THAT(e.what(), HasSubstr("no reference image for fragment 0"));
+    }
+}
+
+TEST(GMFTraining, ImageAugmentationPerturbsOneViewOfEachPair) {
+    const auto pairs = gmf_training_pairs(test::scratch_dir(), 8, 40, 6);
+    std::vector<const PairSample*> ptrs;
+    for (const auto& p : pairs) ptrs.push_back(&p);
+    Rng rng(3);
+    TrainingBatch batch = make_batch(ptrs, 32, AugmentOptions(), 0.10, rng);
+    ImageCache images;
+    attach_images(&batch, ptrs, images, data::ImagePerturbation::parse("even:0.5-0.5"), &rng);
+    int targets = 0;
+    for (size_t k = 0; k < ptrs.size(); ++k) {
+        const bool s = batch.swapped[k];
+        const auto& src = images.get(s ? ptrs[k]->tgt_image : ptrs[k]->src_image);
+        const auto& tgt = images.get(s ? ptrs[k]->src_image : ptrs[k]->tgt_image);
+        const double rs = (batch.input.src_image[static_cast<int64_t>(k)].mean() / src.mean())
+                              .item<double>();
+        const double rt = (batch.input.tgt_image[static_cast<int64_t>(k)].mean() / tgt.mean())
+                              .item<double>();
+        // Exactly one of the two is the half-bright copy (8-bit rounding: within 1%).
+        const bool src_dark = std::abs(rs - 0.5) < 0.01, tgt_dark = std::abs(rt - 0.5) < 0.01;
+        EXPECT_NE(src_dark, tgt_dark) << k << ": " << rs << ", " << rt;
+        EXPECT_TRUE(src_dark ? std::abs(rt - 1) < 1e-6 : std::abs(rs - 1) < 1e-6) << k;
+        targets += tgt_dark;
+    }
+    EXPECT_GT(targets, 0);
+    EXPECT_LT(targets, 8);
+    // No augmentation draws nothing: the batches of a run without it do not change.
+    Rng a(11), b(11);
+    TrainingBatch b1 = make_batch(ptrs, 32, AugmentOptions(), 0.10, a);
+    attach_images(&b1, ptrs, images, {}, &a);
+    EXPECT_EQ(a.uniform(), (make_batch(ptrs, 32, AugmentOptions(), 0.10, b), b.uniform()));
+    // It is for GMF only.
+    TrainOptions o = fixtures::tiny_options("pointdsc", test::scratch_dir() / "run");
+    o.image_augment = data::ImagePerturbation::parse("salt");
+    EXPECT_THROW(o.validate(), InvalidArgument);
+    o.gmf = true;
+    EXPECT_NO_THROW(o.validate());
+}
+
+TEST(GMFTraining, AGMFModelTrainsAndItsEstimatorNeedsTheViews) {
+    const fs::path dir = test::scratch_dir();
+    const auto train = gmf_training_pairs(dir / "img", 4, 64, 31);
+    const auto val = gmf_training_pairs(dir / "img", 2, 64, 32);
+    TrainOptions o = fixtures::tiny_options("pointdsc", dir / "run");
+    o.gmf = true;
+    o.augment.enabled = false;
+    o.learning_rate = 3e-3;
+    o.epochs = 2;
+    o.steps_per_epoch = 4;
+    const TrainResult r = train_on(o, train, val);
+    ASSERT_EQ(r.epochs.size(), 2u);
+    EXPECT_EQ(r.epochs.back().skipped_steps, 0u);
+    EXPECT_LT(r.epochs.back().loss, r.epochs.front().loss);
+    EXPECT_TRUE(r.epochs.back().validated);
+    const Checkpoint ck = read_checkpoint(r.last);
+    EXPECT_TRUE(ck.meta["config"]["gmf"].get<bool>());
+    EXPECT_TRUE(ck.meta["options"]["gmf"].get<bool>());
+    // The image encoder is saved with the model.
+    bool has_encoder = false;
+    for (const auto& [key, value] : ck.weights) {
+        has_encoder |= key.find("image_encoder.backbone.conv1.weight") != std::string::npos;
+    }
+    EXPECT_TRUE(has_encoder);
+
+    LearnedEstimatorOptions eo;
+    eo.model = "pointdsc";
+    eo.weights = r.last;
+    eo.threads = 1;
+    const CorrespondenceEstimator estimate = make_learned_estimator(eo);
+    EXPECT_TRUE(estimate.needs_images);
+    PairViews views;
+    views.src_image = io::read_color_image(val[0].src_image);
+    views.tgt_image = io::read_color_image(val[0].tgt_image);
+    const auto res = estimate(val[0].correspondences, views);
+    EXPECT_EQ(res.inlier_mask.size(), val[0].correspondences.size());
+    // Views change the answer's inputs: swapping them gives other logits, hence (almost surely)
+    // another inlier count or transform; at least it must run.
+    PairViews swapped;
+    swapped.src_image = views.tgt_image;
+    swapped.tgt_image = views.src_image;
+    EXPECT_EQ(estimate(val[0].correspondences, swapped).inlier_mask.size(),
+              val[0].correspondences.size());
+    try {
+        estimate(val[0].correspondences, PairViews());
+        FAIL() << "no error";
+    } catch (const InvalidArgument& e) {
+        EXPECT_THAT(e.what(), HasSubstr("view is missing"));
+    }
+    // The pipeline checks before calling it, naming the flags.
+    pipeline::RegisterOptions ro;
+    ro.method = "pointdsc";
+    ro.estimator = estimate;
+    try {
+        pipeline::estimate_transform(val[0].correspondences, ro);
+        FAIL() << "no error";
+    } catch (const InvalidArgument& e) {
+        EXPECT_THAT(e.what(), HasSubstr("--src-image/--tgt-image"));
+    }
+    // Asking for the plain architecture of a GMF checkpoint is refused, naming both.
+    eo.gmf = false;
+    try {
+        make_learned_estimator(eo);
+        FAIL() << "no error";
+    } catch (const InvalidArgument& e) {
+        EXPECT_THAT(e.what(), HasSubstr("trained with GMF"));
+        EXPECT_THAT(e.what(), HasSubstr("--gmf off"));
+    }
+    eo.gmf = true;
+    EXPECT_TRUE(make_learned_estimator(eo).needs_images);
+}
+
+TEST(GMFTraining, PairsWithoutViewsAreRefusedBeforeTraining) {
+    const fs::path dir = test::scratch_dir();
+    TrainOptions o = fixtures::tiny_options("pointdsc", dir / "run");
+    o.gmf = true;
+    const auto train = fixtures::synthetic_pairs(4, 64, 0.35, 1);  // no images
+    try {
+        train_on(o, train, {});
+        FAIL() << "no error";
+    } catch (const IoError& e) {
+        EXPECT_THAT(e.what(), HasSubstr("--gmf on needs"));
+        EXPECT_THAT(e.what(), HasSubstr("fixture-0 pair (0, 1)"));
+    }
+    EXPECT_FALSE(fs::exists(dir / "run" / "last.pt"));
+}
+
+}  // namespace
+}  // namespace gmf::training
