@@ -29,18 +29,8 @@ void PointCNImpl::reset() {
     TORCH_CHECK(c > 0, "PointCNOptions.num_channels = ", c, ": must be positive");
     options.solver().validate();
     layer0 = register_module("layer0", nn::Conv1d(nn::Conv1dOptions(options.in_dim(), c, 1)));
-    image_encoder = nullptr;
-    fusion_layer_1 = nullptr;
     const GMFOptions& gmf = options.gmf();
-    if (gmf.enabled()) {
-        gmf.validate();
-        image_encoder =
-            register_module("image_encoder",
-                            ImageEncoder(ImageEncoderOptions().frozen(gmf.freeze_image_encoder())));
-        if (gmf.fusion1()) {
-            fusion_layer_1 = register_module("fusion_layer_1", FusionLayer(fusion1_options(gmf)));
-        }
-    }
+    register_gmf_image_modules(*this, gmf, &image_encoder, &fusion_layer_1);
     blocks = register_module("blocks", nn::ModuleDict());
     for (int64_t i = 0; i < options.num_layers(); ++i) {
         nn::Sequential block(nn::Conv1d(nn::Conv1dOptions(c, c, 1)));
@@ -106,11 +96,8 @@ void PointCNImpl::reset_parameters() {
 
 torch::Tensor PointCNImpl::image_context(const torch::Tensor& src_image,
                                          const torch::Tensor& tgt_image) {
-    if (!image_encoder) {
-        throw InvalidArgument("PointCN::image_context: GMF is off (PointCNOptions.gmf)");
-    }
-    return fuse_images(*image_encoder, fusion_layer_1 ? fusion_layer_1.get() : nullptr, src_image,
-                       tgt_image);
+    return gmf_image_context(image_encoder, fusion_layer_1, src_image, tgt_image, "PointCN",
+                             "PointCNOptions");
 }
 
 BackboneOutput PointCNImpl::forward(const BackboneInput& input) {

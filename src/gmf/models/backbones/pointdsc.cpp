@@ -24,18 +24,8 @@ void NonLocalNetImpl::reset() {
     // image_encoder and fusion_layer_1 come after layer0.
     blocks = register_module("blocks", nn::ModuleDict());
     layer0 = register_module("layer0", nn::Conv1d(nn::Conv1dOptions(options.in_dim(), c, 1)));
-    image_encoder = nullptr;
-    fusion_layer_1 = nullptr;
     const GMFOptions& gmf = options.gmf();
-    if (gmf.enabled()) {
-        gmf.validate();
-        image_encoder =
-            register_module("image_encoder",
-                            ImageEncoder(ImageEncoderOptions().frozen(gmf.freeze_image_encoder())));
-        if (gmf.fusion1()) {
-            fusion_layer_1 = register_module("fusion_layer_1", FusionLayer(fusion1_options(gmf)));
-        }
-    }
+    register_gmf_image_modules(*this, gmf, &image_encoder, &fusion_layer_1);
     for (int64_t i = 0; i < options.num_layers(); ++i) {
         blocks->update(
             {{"PointCN_layer_" + std::to_string(i),
@@ -68,11 +58,8 @@ std::shared_ptr<nn::Module> NonLocalNetImpl::clone(
 
 torch::Tensor NonLocalNetImpl::image_context(const torch::Tensor& src_image,
                                              const torch::Tensor& tgt_image) {
-    if (!image_encoder) {
-        throw InvalidArgument("NonLocalNet::image_context: GMF is off (NonLocalNetOptions.gmf)");
-    }
-    return fuse_images(*image_encoder, fusion_layer_1 ? fusion_layer_1.get() : nullptr, src_image,
-                       tgt_image);
+    return gmf_image_context(image_encoder, fusion_layer_1, src_image, tgt_image, "NonLocalNet",
+                             "NonLocalNetOptions");
 }
 
 torch::Tensor NonLocalNetImpl::forward(const torch::Tensor& corr,

@@ -85,18 +85,8 @@ void RegNet3DImpl::reset() {
     options.weighted_svd().validate();
 
     layer0 = register_module("layer0", nn::Conv1d(nn::Conv1dOptions(options.in_dim(), c, 1)));
-    image_encoder = nullptr;
-    fusion_layer_1 = nullptr;
     const GMFOptions& gmf = options.gmf();
-    if (gmf.enabled()) {
-        gmf.validate();
-        image_encoder =
-            register_module("image_encoder",
-                            ImageEncoder(ImageEncoderOptions().frozen(gmf.freeze_image_encoder())));
-        if (gmf.fusion1()) {
-            fusion_layer_1 = register_module("fusion_layer_1", FusionLayer(fusion1_options(gmf)));
-        }
-    }
+    register_gmf_image_modules(*this, gmf, &image_encoder, &fusion_layer_1);
     blocks = register_module("blocks", nn::ModuleDict());
     for (int64_t i = 0; i < options.num_blocks(); ++i) {
         blocks->update({{"ResNet_block_" + std::to_string(i),
@@ -163,11 +153,8 @@ std::shared_ptr<nn::Module> RegNet3DImpl::clone(
 
 torch::Tensor RegNet3DImpl::image_context(const torch::Tensor& src_image,
                                           const torch::Tensor& tgt_image) {
-    if (!image_encoder) {
-        throw InvalidArgument("3DRegNet::image_context: GMF is off (RegNet3DOptions.gmf)");
-    }
-    return fuse_images(*image_encoder, fusion_layer_1 ? fusion_layer_1.get() : nullptr, src_image,
-                       tgt_image);
+    return gmf_image_context(image_encoder, fusion_layer_1, src_image, tgt_image, "3DRegNet",
+                             "RegNet3DOptions");
 }
 
 BackboneOutput RegNet3DImpl::forward(const BackboneInput& input) {

@@ -80,6 +80,28 @@ torch::Tensor fuse_images(ImageEncoderImpl& encoder, FusionLayerImpl* fusion1,
     return fusion1->forward(/*context=*/src_tokens, /*queries=*/tgt_tokens);
 }
 
+void register_gmf_image_modules(torch::nn::Module& owner, const GMFOptions& gmf,
+                                ImageEncoder* encoder, FusionLayer* fusion1) {
+    *encoder = nullptr;
+    *fusion1 = nullptr;
+    if (!gmf.enabled()) return;
+    gmf.validate();
+    *encoder = owner.register_module(
+        "image_encoder", ImageEncoder(ImageEncoderOptions().frozen(gmf.freeze_image_encoder())));
+    if (gmf.fusion1()) {
+        *fusion1 = owner.register_module("fusion_layer_1", FusionLayer(fusion1_options(gmf)));
+    }
+}
+
+torch::Tensor gmf_image_context(ImageEncoder& encoder, FusionLayer& fusion1,
+                                const torch::Tensor& src_image, const torch::Tensor& tgt_image,
+                                const std::string& who, const std::string& options) {
+    if (!encoder) {
+        throw InvalidArgument(who + "::image_context: GMF is off (" + options + ".gmf)");
+    }
+    return fuse_images(*encoder, fusion1 ? fusion1.get() : nullptr, src_image, tgt_image);
+}
+
 void validate_gmf_images(const BackboneInput& input, const std::string& who) {
     require_gmf_image(input, input.src_image, "src_image", who);
     require_gmf_image(input, input.tgt_image, "tgt_image", who);

@@ -46,6 +46,18 @@ FusionLayerOptions fusion2_options(const GMFOptions& gmf, int64_t point_channels
 torch::Tensor fuse_images(ImageEncoderImpl& encoder, FusionLayerImpl* fusion1,
                           const torch::Tensor& src_image, const torch::Tensor& tgt_image);
 
+// A backbone's shared image modules, registered on `owner` under the reference GMF_PointDSC's
+// names `image_encoder` and `fusion_layer_1` (the latter not with the no-Fusion-1 ablation), or
+// left null when GMF is off. Validates `gmf` when it is on.
+void register_gmf_image_modules(torch::nn::Module& owner, const GMFOptions& gmf,
+                                ImageEncoder* encoder, FusionLayer* fusion1);
+
+// F_i from the modules of register_gmf_image_modules; when the encoder is null, InvalidArgument
+// "<who>::image_context: GMF is off (<options>.gmf)".
+torch::Tensor gmf_image_context(ImageEncoder& encoder, FusionLayer& fusion1,
+                                const torch::Tensor& src_image, const torch::Tensor& tgt_image,
+                                const std::string& who, const std::string& options);
+
 // Throws InvalidArgument naming the field unless input.src_image and input.tgt_image are
 // [B, 3, H, W] float32 (B = the correspondence batch; the two sizes may differ, Fusion-1 takes
 // any token counts), on src's device and finite. `who` names the caller in the message.
