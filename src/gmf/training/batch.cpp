@@ -91,12 +91,7 @@ void attach_images(TrainingBatch* batch, const std::vector<const PairSample*>& p
     std::vector<std::filesystem::path> src, tgt;
     for (std::size_t k = 0; k < pairs.size(); ++k) {
         const PairSample& p = *pairs[k];
-        if (p.src_image.empty() || p.tgt_image.empty()) {
-            throw IoError(p.scene + " pair (" + std::to_string(p.i) + ", " + std::to_string(p.j) +
-                          "): no reference image for fragment " +
-                          std::to_string(p.src_image.empty() ? p.j : p.i) +
-                          " (GMF needs cloud_bin_<k>.color.png beside each fragment)");
-        }
+        require_views(p, "GMF needs cloud_bin_<k>.color.png beside each fragment");
         src.push_back(batch->swapped[k] ? p.tgt_image : p.src_image);
         tgt.push_back(batch->swapped[k] ? p.src_image : p.tgt_image);
     }

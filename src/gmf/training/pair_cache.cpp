@@ -215,4 +215,11 @@ PreparedPairs prepare_pairs(const data::FragmentDataset& dataset, const PrepareO
     return out;
 }
 
+void require_views(const PairSample& pair, const std::string& why) {
+    if (!pair.src_image.empty() && !pair.tgt_image.empty()) return;
+    throw IoError(pair.scene + " pair (" + std::to_string(pair.i) + ", " + std::to_string(pair.j) +
+                  "): no reference image for fragment " +
+                  std::to_string(pair.src_image.empty() ? pair.j : pair.i) + " (" + why + ")");
+}
+
 }  // namespace gmf::training

@@ -56,6 +56,10 @@ struct PreparedPairs {
 // naming the file when a cloud or cache file cannot be read.
 PreparedPairs prepare_pairs(const data::FragmentDataset& dataset, const PrepareOptions& options);
 
+// GMF needs both views of a pair: IoError "<scene> pair (i, j): no reference image for fragment k
+// (<why>)" when either is missing; `why` says who needs it.
+void require_views(const PairSample& pair, const std::string& why);
+
 // 3DMatch's test scenes (spec §6): evaluation only, never training or tuning.
 bool is_3dmatch_test_scene(const std::string& scene);
 

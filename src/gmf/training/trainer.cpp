@@ -284,12 +284,8 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
         // Before any work: a missing view would otherwise stop the run at its first batch.
         for (const auto* set : {&train_pairs, &val_pairs}) {
             for (const auto& p : *set) {
-                if (p.src_image.empty() || p.tgt_image.empty()) {
-                    throw IoError(p.scene + " pair (" + std::to_string(p.i) + ", " +
-                                  std::to_string(p.j) + "): --gmf on needs each fragment's "
-                                  "reference view (cloud_bin_<k>.color.png), and fragment " +
-                                  std::to_string(p.src_image.empty() ? p.j : p.i) + " has none");
-                }
+                require_views(p, "--gmf on needs each fragment's reference view, "
+                                 "cloud_bin_<k>.color.{png,jpg}");
             }
         }
     }

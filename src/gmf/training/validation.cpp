@@ -3,7 +3,6 @@
 
 #include <chrono>
 
-#include "gmf/core/error.hpp"
 #include "gmf/core/progress.hpp"
 #include "gmf/core/rng.hpp"
 #include "gmf/correspondence/labels.hpp"
@@ -39,12 +38,7 @@ std::vector<evaluation::PairResult> validate_backbone(models::Backbone& backbone
         r.input_inlier_ratio = correspondence::inlier_ratio(labels);
         torch::Tensor src_image, tgt_image;
         if (options.images) {
-            if (p.src_image.empty() || p.tgt_image.empty()) {
-                throw IoError(p.scene + " pair (" + std::to_string(p.i) + ", " +
-                              std::to_string(p.j) + "): no reference image for fragment " +
-                              std::to_string(p.src_image.empty() ? p.j : p.i) +
-                              " (GMF validation needs both views)");
-            }
+            require_views(p, "GMF validation needs both views");
             src_image = options.images->get(p.src_image);
             tgt_image = options.images->get(p.tgt_image);
         }
