@@ -82,6 +82,10 @@ void add_train(CLI::App& app) {
     cmd->add_option("--out", a->out, "run folder (created)")->required();
     cmd->add_flag("--resume", o.resume,
                   "continue the run in --out from last.pt (same options; --epochs may grow)");
+    cmd->add_option("--init", o.init_weights,
+                    "start from the weights of this checkpoint (same model and widths) in a new "
+                    "run: e.g. DGR's classifier trained with --w-t 0, then its Procrustes term")
+        ->check(CLI::ExistingFile);
     cmd->add_option("--epochs", o.epochs, "epochs to train in all")->capture_default_str();
     cmd->add_option("--batch-size", o.batch_size, "pairs per step")->capture_default_str();
     cmd->add_option("--correspondences", o.num_correspondences,

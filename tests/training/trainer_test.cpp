@@ -135,6 +135,44 @@ TEST(Trainer, ResumeContinuesExactlyAsTheUninterruptedRun) {
     EXPECT_THROW(train_on(o, train, val), IoError);  // nothing to resume
 }
 
+// init_weights starts a new run from a checkpoint's weights: its first step's loss is the loss
+// the trained model has (far below a fresh model's), and a checkpoint of another backbone or width
+// is refused by name.
+TEST(Trainer, InitWeightsStartsANewRunFromACheckpoint) {
+    const auto train = fixtures::synthetic_pairs(4, 64, 0.35, 8);
+    const fs::path dir = test::scratch_dir();
+    TrainOptions o = fixtures::tiny_options("pointcn", dir / "first");
+    o.augment.enabled = false;
+    o.learning_rate = 3e-3;
+    o.epochs = 3;
+    o.steps_per_epoch = 10;
+    const TrainResult first = train_on(o, train, {});
+    const double fresh = first.epochs.front().step_losses.front();
+    const double trained = first.epochs.back().step_losses.back();
+    ASSERT_LT(trained, 0.8 * fresh);
+
+    o.out = dir / "second";
+    o.epochs = 1;
+    o.init_weights = first.last;
+    const TrainResult second = train_on(o, train, {});
+    EXPECT_EQ(second.start_epoch, 0);
+    ASSERT_EQ(second.epochs.size(), 1u);
+    EXPECT_LT(second.epochs.front().step_losses.front(), 0.5 * (fresh + trained));
+
+    o.out = dir / "other-model";
+    o.model = "pointdsc";
+    try {
+        train_on(o, train, {});
+        FAIL() << "no error";
+    } catch (const InvalidArgument& e) {
+        EXPECT_THAT(e.what(), HasSubstr("trained as 'pointcn'"));
+    }
+    o.out = dir / "other-width";
+    o.model = "pointcn";
+    o.num_channels = 8;  // tiny_options' width is 16
+    EXPECT_THROW(train_on(o, train, {}), Error);
+}
+
 TEST(Trainer, WritesCheckpointsAndLogs) {
     const auto train = fixtures::synthetic_pairs(4, 64, 0.4, 6);
     const auto val = fixtures::synthetic_pairs(2, 64, 0.4, 7);

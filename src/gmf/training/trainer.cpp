@@ -229,6 +229,7 @@ nlohmann::json TrainOptions::to_json() const {
         {"seed", seed},
         {"threads", threads},
         {"resume", resume},
+        {"init_weights", init_weights.string()},
         {"progress", progress},
     };
 }
@@ -308,6 +309,20 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
     torch::nn::Module& module = backbone->module();
     const auto optimizer = trainer_optimizer(options, module);
     const nlohmann::json options_json = options.to_json();
+
+    if (!options.init_weights.empty() && !options.resume) {
+        // Strict: every key and shape must match, so a checkpoint of another backbone or width is
+        // refused by name instead of half-loading.
+        const std::string src = options.init_weights.string();
+        const Checkpoint ck = read_checkpoint(options.init_weights);
+        if (!ck.meta.is_null() && ck.meta.contains("model") &&
+            ck.meta.at("model").get<std::string>() != options.model) {
+            throw InvalidArgument("--init " + src + ": trained as '" +
+                                  ck.meta.at("model").get<std::string>() + "', not '" +
+                                  options.model + "'");
+        }
+        models::load_state_dict(module, ck.weights, src);
+    }
 
     double best_rr = -1, best_f1 = -1;
     if (options.resume) {

@@ -66,6 +66,10 @@ struct TrainOptions {
     std::uint64_t seed = 0;                  // initial weights, batches, augmentation
     int threads = 2;                         // LibTorch threads while training; 0 = as is
     bool resume = false;                     // continue from <out>/last.pt
+    // Start from these weights (a `gmf train` checkpoint or a plain state dict of the same
+    // backbone and configuration) instead of fresh ones; optimizer, epochs and log start anew.
+    // For curricula that change the losses, e.g. DGR's classifier first, then its Procrustes term.
+    std::filesystem::path init_weights;
     bool progress = true;                    // a bar on stderr
 
     // The spec §5 defaults of `model`: Adam for all but DGR (SGD, lr 0.1, momentum 0.8, wd
