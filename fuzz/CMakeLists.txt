@@ -19,6 +19,8 @@ set(GMF_FUZZ_IO_SOURCES
     ${PROJECT_SOURCE_DIR}/src/gmf/io/detail/text.cpp
     ${PROJECT_SOURCE_DIR}/src/gmf/io/image.cpp
     ${PROJECT_SOURCE_DIR}/src/gmf/io/kitti.cpp
+    ${PROJECT_SOURCE_DIR}/src/gmf/io/npy.cpp
+    ${PROJECT_SOURCE_DIR}/src/gmf/io/npz.cpp
     ${PROJECT_SOURCE_DIR}/src/gmf/io/pcd.cpp
     ${PROJECT_SOURCE_DIR}/src/gmf/io/ply.cpp
     ${PROJECT_SOURCE_DIR}/src/gmf/io/rgbd.cpp
@@ -29,11 +31,11 @@ target_compile_options(gmf_fuzz_io PUBLIC ${GMF_FUZZ_FLAGS}
                        PRIVATE -fsanitize=fuzzer-no-link,${GMF_FUZZ_SANITIZERS})
 target_link_options(gmf_fuzz_io PUBLIC -fsanitize=${GMF_FUZZ_SANITIZERS})
 # libpng / libjpeg stay uninstrumented system libraries: what is fuzzed is gmf's use of them.
-target_link_libraries(gmf_fuzz_io PUBLIC Eigen3::Eigen PRIVATE PNG::PNG JPEG::JPEG)
+target_link_libraries(gmf_fuzz_io PUBLIC Eigen3::Eigen PRIVATE PNG::PNG JPEG::JPEG ZLIB::ZLIB)
 gmf_warnings(gmf_fuzz_io)
 
 # fuzz_<name>.cpp -> fuzz_<name>
-set(GMF_FUZZ_TARGETS ply pcd kitti_bin threedmatch text image)
+set(GMF_FUZZ_TARGETS ply pcd kitti_bin threedmatch text image npz)
 foreach(name IN LISTS GMF_FUZZ_TARGETS)
   add_executable(fuzz_${name} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_${name}.cpp)
   target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,${GMF_FUZZ_SANITIZERS})

@@ -7,8 +7,14 @@
 
 namespace gmf::app {
 
-void add_train(CLI::App& app);  // cmd_train_torch.cpp
+void add_train(CLI::App& app);    // cmd_train_torch.cpp
+void add_prepare(CLI::App& app);  // cmd_prepare_torch.cpp
+void add_experiment(CLI::App& app);  // cmd_experiment_torch.cpp
 
-void add_torch_commands(CLI::App& app) { add_train(app); }
+void add_torch_commands(CLI::App& app) {
+    add_prepare(app);
+    add_experiment(app);
+    add_train(app);
+}
 
 }  // namespace gmf::app

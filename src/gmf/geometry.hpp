@@ -6,5 +6,6 @@
 #include "gmf/geometry/fpfh.hpp"
 #include "gmf/geometry/kdtree.hpp"
 #include "gmf/geometry/normals.hpp"
+#include "gmf/geometry/point_render.hpp"
 #include "gmf/geometry/procrustes.hpp"
 #include "gmf/geometry/voxel.hpp"

@@ -7,11 +7,13 @@
 #include <array>
 #include <cstdio>
 #include <map>
+#include <optional>
 #include <memory>
 #include <nlohmann/json.hpp>
 
 #include "gmf/core/error.hpp"
 #include "gmf/core/progress.hpp"
+#include "gmf/data/datasets/descriptor_cache.hpp"
 #include "gmf/io/atomic_file.hpp"
 #include "gmf/io/point_cloud_io.hpp"
 #include "gmf/models/state_dict.hpp"
@@ -37,7 +39,10 @@ nlohmann::json pair_cache_options_json(const PrepareOptions& o) {
     return {{"voxel_size", o.fpfh.voxel_size},         {"normal_radius", o.fpfh.normal_radius},
             {"normal_max_nn", o.fpfh.normal_max_nn},   {"feature_radius", o.fpfh.feature_radius},
             {"feature_max_nn", o.fpfh.feature_max_nn}, {"l2_normalize", o.fpfh.l2_normalize},
-            {"mutual", o.match.mutual}};
+            {"mutual", o.match.mutual},
+            {"descriptors", o.descriptor_dir.empty() ? std::string("fpfh")
+                                                     : o.descriptor_kind + ":" +
+                                                           fs::absolute(o.descriptor_dir).string()}};
 }
 
 // What a cache file must have been made from: the two clouds as they are now.
@@ -166,11 +171,23 @@ PreparedPairs prepare_pairs(const data::FragmentDataset& dataset, const PrepareO
     // Descriptors per fragment, kept while its scene is being processed.
     std::map<fs::path, std::shared_ptr<const geometry::Keypoints>> keypoints;
     std::string current_scene;
-    const auto fragment = [&](const fs::path& path) {
+    std::optional<data::DescriptorCache> descriptors;
+    if (!options.descriptor_dir.empty()) {
+        descriptors.emplace(options.descriptor_dir,
+                            data::parse_descriptor_kind(options.descriptor_kind));
+    }
+    const auto fragment = [&](const std::string& scene, int k, const fs::path& path) {
         auto it = keypoints.find(path);
         if (it != keypoints.end()) return it->second;
-        auto kp = std::make_shared<const geometry::Keypoints>(
-            geometry::fpfh_keypoints(io::read_point_cloud(path), options.fpfh));
+        std::shared_ptr<const geometry::Keypoints> kp;
+        if (descriptors) {
+            data::DescriptorFrame f = descriptors->load(scene, k);
+            kp = std::make_shared<const geometry::Keypoints>(
+                geometry::Keypoints{std::move(f.keypoints), std::move(f.features)});
+        } else {
+            kp = std::make_shared<const geometry::Keypoints>(
+                geometry::fpfh_keypoints(io::read_point_cloud(path), options.fpfh));
+        }
         keypoints.emplace(path, kp);
         return kp;
     };
@@ -200,7 +217,8 @@ PreparedPairs prepare_pairs(const data::FragmentDataset& dataset, const PrepareO
             ++out.loaded;
         } else {
             s.correspondences = correspondence::match_descriptors(
-                *fragment(p.src_cloud), *fragment(p.tgt_cloud), options.match);
+                *fragment(p.scene, p.j, p.src_cloud), *fragment(p.scene, p.i, p.tgt_cloud),
+                options.match);
             if (!file.empty()) pair_cache_write(file, s.correspondences, fp);
             ++out.computed;
         }

@@ -35,6 +35,11 @@ struct PairSample {
 struct PrepareOptions {
     geometry::FPFHOptions fpfh;          // spec §6 defaults, as `gmf evaluate`
     correspondence::MatchOptions match;  // NN, not mutual
+    // Descriptors read from the caches PointDSC distributes (<descriptor_dir>/<scene>/
+    // cloud_bin_<k>_<kind>.npz, data/datasets/descriptor_cache.hpp; kind fpfh or fcgf) instead of
+    // FPFH computed here; empty: computed. The matching is the same either way.
+    std::filesystem::path descriptor_dir;
+    std::string descriptor_kind = "fcgf";
     // Cache root; empty: no cache. Files go to <cache_dir>/<key>/<scene>/<i>_<j>.pt, <key> a hash
     // of the dataset folder and of the options above, so runs that agree share them.
     std::filesystem::path cache_dir;
