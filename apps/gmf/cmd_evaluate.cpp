@@ -32,7 +32,7 @@ void add_evaluate(CLI::App& app) {
         std::string dataset, split = "test", benchmark = "3DMatch", json, markdown, protocol;
         std::size_t max_pairs = 0;
         bool quiet = false, with_images_only = false;
-        std::string perturb = "none", perturb_view = "tgt";
+        std::string perturb = "none", perturb_view = "tgt", texture_missing = "error";
         pipeline::RegisterOptions options;
         LearnedFlags learned;
     };
@@ -67,6 +67,11 @@ void add_evaluate(CLI::App& app) {
         ->capture_default_str();
     cmd->add_option("--perturb-view", args->perturb_view, "which view --perturb-image changes")
         ->check(CLI::IsMember({"src", "tgt"}))
+        ->capture_default_str();
+    cmd->add_option("--texture-missing", args->texture_missing,
+                    "a GMF model on a fragment without an image: error, or render one from the "
+                    "cloud into a virtual camera (colours, else shaded normals)")
+        ->check(CLI::IsMember({"error", "render"}))
         ->capture_default_str();
     cmd->add_flag("--quiet", args->quiet, "no progress output");
     add_descriptor_flags(cmd, args->options);
@@ -107,6 +112,7 @@ void add_evaluate(CLI::App& app) {
             eopt.progress = !args->quiet;
             eopt.view_perturbation = perturbation;
             eopt.perturbed_view = args->perturb_view == "src" ? 0 : 1;
+            eopt.render_missing_views = args->texture_missing == "render";
             const auto result = pipeline::evaluate_dataset(ds, eopt);
             std::string label = args->options.method;
             if (args->options.estimator.needs_images) label += "+gmf";
@@ -121,6 +127,7 @@ void add_evaluate(CLI::App& app) {
             add_repeated_rows(label, result, &rows);
             nlohmann::json bj = evaluation::summary_json(result.summary);
             bj["seconds"] = result.seconds;
+            bj["rendered_views"] = result.rendered_views;
             per_bench[b] = bj;
             all_pairs.insert(all_pairs.end(), result.pairs.begin(), result.pairs.end());
         }

@@ -9,6 +9,7 @@
 // DIR/<model>+gmf/best.pt. Every row is scored on the pairs whose two fragments have images, so W
 // and Wo see the same pairs.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -21,11 +22,17 @@
 #include "gmf/core/error.hpp"
 #include "gmf/data/datasets/fragment_dataset.hpp"
 #include "gmf/data/image_perturbation.hpp"
+#include "gmf/correspondence/labels.hpp"
+#include "gmf/evaluation/correspondence_render.hpp"
 #include "gmf/evaluation/curves.hpp"
 #include "gmf/evaluation/html_report.hpp"
 #include "gmf/evaluation/plots.hpp"
 #include "gmf/evaluation/report.hpp"
+#include "gmf/geometry/fpfh.hpp"
 #include "gmf/io/atomic_file.hpp"
+#include "gmf/io/image.hpp"
+#include "gmf/io/point_cloud_io.hpp"
+#include "gmf/io/rgbd.hpp"
 #include "gmf/pipeline/evaluate_dataset.hpp"
 #include "learned_methods.hpp"
 
@@ -117,7 +124,55 @@ pipeline::EvaluateResult experiment_evaluate(const ExperimentArgs& a, const Expe
     return pipeline::evaluate_dataset(ds, eo);
 }
 
-void experiment_write(const ExperimentArgs& a, const std::vector<ExperimentRow>& rows,
+// One pair drawn for a person: its putative correspondences over the two images (fragments are
+// expressed in their image's camera, so K alone projects them) and in 3-D after the ground-truth
+// transform, inliers green and outliers red by the ground truth. Written as PNGs and added to the
+// report; a pair without images or intrinsics gets the 3-D view only.
+void experiment_render_pair(const ExperimentArgs& a, const ExperimentSet& set,
+                            evaluation::HtmlReport* html) {
+    data::FragmentDatasetOptions fo;
+    fo.benchmark = set.benchmark;
+    fo.max_pairs = 1;
+    fo.with_images_only = true;
+    const data::FragmentDataset ds(set.root, fo);
+    if (ds.pairs().empty()) return;
+    const data::FragmentPair& p = ds.pairs().front();
+    const PointCloud src = io::read_point_cloud(p.src_cloud), tgt = io::read_point_cloud(p.tgt_cloud);
+    pipeline::RegisterOptions ro;
+    const Correspondences c = pipeline::match_keypoints(geometry::fpfh_keypoints(src, ro.fpfh),
+                                                        geometry::fpfh_keypoints(tgt, ro.fpfh), ro);
+    const double tau = set.benchmark == "KITTI" ? 0.6 : 0.10;
+    const auto labels = correspondence::inlier_labels(c, p.T_gt, tau);
+    const std::string what = p.scene + " (" + std::to_string(p.i) + ", " + std::to_string(p.j) +
+                             "), " + std::to_string(c.size()) + " correspondences, " +
+                             std::to_string(std::count(labels.begin(), labels.end(), 1)) +
+                             " inliers (ground truth)";
+    html->section("A pair: " + p.scene + " (" + std::to_string(p.i) + ", " + std::to_string(p.j) + ")");
+    const fs::path intr = p.src_cloud.parent_path() / "camera-intrinsics.txt";
+    if (fs::exists(intr) && !p.src_image.empty() && !p.tgt_image.empty()) {
+        const ColorImage si = io::read_color_image(p.src_image), ti = io::read_color_image(p.tgt_image);
+        evaluation::CameraView sv, tv;
+        sv.K = io::read_intrinsics(intr, si.width, si.height);
+        tv.K = io::read_intrinsics(intr, ti.width, ti.height);
+        evaluation::Render2DOptions o2;
+        o2.lines.max_lines = 150;
+        const auto r = evaluation::render_correspondences_2d(si, sv, ti, tv, c, labels, o2);
+        io::write_png(fs::path(a.out) / (a.name + "_pair_2d.png"), r.image);
+        html->image(r.image, "correspondences over the two images",
+                    what + "; source image left, target right", 900);
+    }
+    evaluation::Render3DOptions o3;
+    o3.lines.max_lines = 150;
+    o3.separation = 0.6;
+    const auto r3 = evaluation::render_correspondences_3d(src, tgt, p.T_gt, c, labels, o3);
+    io::write_png(fs::path(a.out) / (a.name + "_pair_3d.png"), r3.image);
+    html->image(r3.image, "correspondences in 3-D",
+                what + "; source (orange) after the ground-truth transform, shifted aside; target blue",
+                900);
+}
+
+void experiment_write(const ExperimentArgs& a, const std::vector<ExperimentSet>& sets,
+                      const std::vector<ExperimentRow>& rows,
                       const std::vector<evaluation::MethodComparison>& comparisons,
                       const std::string& intro) {
     const fs::path out = a.out;
@@ -198,6 +253,7 @@ void experiment_write(const ExperimentArgs& a, const std::vector<ExperimentRow>&
         html.svg(evaluation::histogram_svg(evaluation::inlier_ratio_histogram(rows.front().result.pairs),
                                            co));
     }
+    experiment_render_pair(a, sets.front(), &html);
     html.write(out / (a.name + ".html"));
     std::fprintf(stderr, "gmf experiment: wrote %s.{md,json,html} in %s\n", a.name.c_str(),
                  out.string().c_str());
@@ -235,7 +291,7 @@ void run_generalization(const ExperimentArgs& a) {
         throw IoError(a.models + ": no backbone has both <model>.pt and <model>+gmf.pt (or run "
                       "folders <model>/best.pt, <model>+gmf/best.pt)");
     }
-    experiment_write(a, rows, comparisons,
+    experiment_write(a, sets, rows, comparisons,
                      "W (with GMF) vs Wo (the plain backbone) on the pairs with two images, next to "
                      "RANSAC on the same correspondences (paper Table 2).");
 }
@@ -261,7 +317,7 @@ void run_robustness(const ExperimentArgs& a, const std::vector<std::string>& spe
         }
     }
     if (found == 0) throw IoError(a.models + ": no <model>+gmf.pt (or <model>+gmf/best.pt) model");
-    experiment_write(a, rows, {}, intro);
+    experiment_write(a, sets, rows, {}, intro);
 }
 
 }  // namespace

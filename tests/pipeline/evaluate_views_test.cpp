@@ -141,6 +141,33 @@ TEST_F(EvaluateViews, AMissingViewIsAnErrorOrThePairIsDropped) {
     }
     EXPECT_GT(without, 0u);
     EXPECT_EQ(kept.pairs().size(), all.pairs().size() - without);
+
+    // Texture-missing mode: the fragment's view is rendered from its cloud, once, and only that
+    // fragment's; the others are still the files.
+    auto shown = std::make_shared<SeenViews>();
+    EvaluateOptions render = options(shown, true);
+    render.render_missing_views = true;
+    const EvaluateResult r = evaluate_dataset(ds, render);
+    EXPECT_EQ(r.rendered_views, 1u);
+    ASSERT_EQ(shown->tgt_name.size(), ds.pairs().size());
+    std::size_t shown_rendered = 0;
+    for (std::size_t k = 0; k < ds.pairs().size(); ++k) {
+        const auto& p = ds.pairs()[k];
+        const bool missing = p.scene == first.scene;
+        for (const auto* name : {&shown->src_name[k], &shown->tgt_name[k]}) {
+            if (name->rfind("rendered from ", 0) == 0) {
+                ++shown_rendered;
+                EXPECT_TRUE(missing);
+                EXPECT_THAT(*name, HasSubstr("cloud_bin_" + std::to_string(first.i) + ".ply"));
+            }
+        }
+        if (!missing) EXPECT_EQ(shown->src_name[k], p.src_image.string());
+    }
+    EXPECT_EQ(shown_rendered, without);
+    // A rendered view is a real picture of the fragment: not blank.
+    for (std::size_t k = 0; k < ds.pairs().size(); ++k) {
+        if (shown->tgt_name[k].rfind("rendered from ", 0) == 0) EXPECT_GT(shown->tgt_mean[k], 1.0);
+    }
 }
 
 }  // namespace

@@ -105,6 +105,12 @@ TEST(ExperimentCli, GeneralizationLightingAndNoiseWriteTheirTablesAndReports) {
     EXPECT_THAT(html, Not(HasSubstr("http://")));
     EXPECT_THAT(html, Not(HasSubstr("https://")));
     EXPECT_EQ(io::read_file(dir / "out" / "generalization.md").rfind("# generalization", 0), 0u);
+    // The pair rendering: a 3-D PNG (the fixture has no intrinsics, so no 2-D one), embedded.
+    const ColorImage render = io::read_color_image(dir / "out" / "generalization_pair_3d.png");
+    EXPECT_EQ(render.width, 960);
+    EXPECT_FALSE(fs::exists(dir / "out" / "generalization_pair_2d.png"));
+    EXPECT_THAT(html, HasSubstr("data:image/png;base64,"));
+    EXPECT_THAT(html, HasSubstr("inliers (ground truth)"));
 
     const ExperimentCliRun l = experiment_cli_run("experiment", "lighting" + common);
     ASSERT_EQ(l.code, 0) << l.out;

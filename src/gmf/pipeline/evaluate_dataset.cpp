@@ -31,33 +31,73 @@ std::uint64_t pair_seed(std::uint64_t seed, const data::FragmentPair& p) {
     return h;
 }
 
-// The two reference views of a pair, for estimators that fuse images. A missing one is an error
-// naming the pair and the file the dataset layout expects: a GMF model must not be scored on
-// pairs it cannot see.
-PairViews pair_views(const data::FragmentPair& p, const std::string& method) {
-    PairViews v;
-    const auto load = [&](const std::filesystem::path& image, const std::filesystem::path& cloud,
-                          int k, ColorImage* out, std::string* name) {
-        if (image.empty()) {
-            std::filesystem::path expected = cloud;
-            expected.replace_extension(".color.png");
-            throw IoError(p.scene + " pair (" + std::to_string(p.i) + ", " + std::to_string(p.j) +
-                          "): method '" + method + "' needs fragment " + std::to_string(k) +
-                          "'s image, and " + expected.string() + " does not exist");
+// The reference views of the fragments, decoded (or rendered) once per fragment and shared by its
+// pairs. A missing view is an error naming the pair and the file the dataset layout expects (a GMF
+// model must not be scored on pairs it cannot see), unless texture-missing mode renders one.
+class ViewCache {
+   public:
+    explicit ViewCache(const EvaluateOptions& options) : options_(options) {}
+
+    PairViews views(const data::FragmentPair& p) {
+        if (p.scene != scene_) {  // pairs come scene by scene: keep one scene's views at a time
+            cache_.clear();
+            scene_ = p.scene;
         }
-        *out = io::read_color_image(image);
-        *name = image.string();
+        PairViews v;
+        load(p, p.src_image, p.src_cloud, p.j, &v.src_image, &v.src_name);
+        load(p, p.tgt_image, p.tgt_cloud, p.i, &v.tgt_image, &v.tgt_name);
+        return v;
+    }
+    std::size_t rendered() const { return rendered_; }
+
+   private:
+    struct Entry {
+        ColorImage image;
+        std::string name;
     };
-    load(p.src_image, p.src_cloud, p.j, &v.src_image, &v.src_name);
-    load(p.tgt_image, p.tgt_cloud, p.i, &v.tgt_image, &v.tgt_name);
-    return v;
-}
+    void load(const data::FragmentPair& p, const std::filesystem::path& image,
+              const std::filesystem::path& cloud, int k, ColorImage* out, std::string* name) {
+        const std::filesystem::path key = image.empty() ? cloud : image;
+        auto it = cache_.find(key);
+        if (it == cache_.end()) {
+            Entry e;
+            if (!image.empty()) {
+                e.image = io::read_color_image(image);
+                e.name = image.string();
+            } else if (options_.render_missing_views) {
+                const PointCloud c = io::read_point_cloud(cloud);
+                const auto T = geometry::default_virtual_camera(c, options_.render.intrinsics);
+                e.image = geometry::render_points(c, T, options_.render).image;
+                e.name = "rendered from " + cloud.string();
+                ++rendered_;
+            } else {
+                std::filesystem::path expected = cloud;
+                expected.replace_extension(".color.png");
+                throw IoError(p.scene + " pair (" + std::to_string(p.i) + ", " +
+                              std::to_string(p.j) + "): method '" + options_.registration.method +
+                              "' needs fragment " + std::to_string(k) + "'s image, and " +
+                              expected.string() +
+                              " does not exist (texture-missing mode renders one: "
+                              "--texture-missing render)");
+            }
+            it = cache_.emplace(key, std::move(e)).first;
+        }
+        *out = it->second.image;
+        *name = it->second.name;
+    }
+
+    const EvaluateOptions& options_;
+    std::map<std::filesystem::path, Entry> cache_;
+    std::string scene_;
+    std::size_t rendered_ = 0;
+};
 
 }  // namespace
 
 EvaluateResult evaluate_dataset(const data::FragmentDataset& dataset,
                                 const EvaluateOptions& options) {
     options.registration.validate();
+    if (options.render_missing_views) options.render.validate();
     options.view_perturbation.validate();
     if (options.perturbed_view != 0 && options.perturbed_view != 1) {
         throw InvalidArgument("EvaluateOptions.perturbed_view = " +
@@ -77,6 +117,7 @@ EvaluateResult evaluate_dataset(const data::FragmentDataset& dataset,
         return kp;
     };
 
+    ViewCache view_cache(options);
     const auto& pairs = dataset.pairs();
     Progress progress("evaluate " + options.registration.method, pairs.size(), options.progress);
     std::size_t successes = 0;
@@ -99,7 +140,7 @@ EvaluateResult evaluate_dataset(const data::FragmentDataset& dataset,
         r.num_correspondences = c.size();
         r.input_inlier_ratio = correspondence::inlier_ratio(labels);
 
-        PairViews views = ro.estimator.needs_images ? pair_views(p, ro.method) : PairViews();
+        PairViews views = ro.estimator.needs_images ? view_cache.views(p) : PairViews();
         if (ro.estimator.needs_images && options.view_perturbation.kind != data::PerturbationKind::none) {
             Rng rng = Rng(ro.seed).fork(0x7065727475ULL);  // its own stream, the pair's seed
             data::perturb_one_view(&views, options.view_perturbation, options.perturbed_view, rng);
@@ -125,6 +166,7 @@ EvaluateResult evaluate_dataset(const data::FragmentDataset& dataset,
     }
     progress.finish();
     out.summary = evaluation::summarize(out.pairs);
+    out.rendered_views = view_cache.rendered();
     out.seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
     return out;

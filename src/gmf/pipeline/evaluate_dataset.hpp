@@ -7,6 +7,7 @@
 #include "gmf/data/datasets/fragment_dataset.hpp"
 #include "gmf/data/image_perturbation.hpp"
 #include "gmf/evaluation/protocol.hpp"
+#include "gmf/geometry/point_render.hpp"
 #include "gmf/pipeline/register_pair.hpp"
 
 namespace gmf::pipeline {
@@ -19,12 +20,19 @@ struct EvaluateOptions {
     // before an estimator that needs images sees it. 0 = the source view, 1 = the target view.
     data::ImagePerturbation view_perturbation;
     int perturbed_view = 1;
+    // Texture-missing mode (issue 4 item 6c, the paper's discussion): a fragment without a
+    // reference view gets one rendered from its own cloud into a virtual camera
+    // (geometry/point_render.hpp: the identity for a fragment in its reference camera's frame)
+    // instead of being an error. Only estimators that need images see it.
+    bool render_missing_views = false;
+    geometry::PointRenderOptions render;
 };
 
 struct EvaluateResult {
     std::vector<evaluation::PairResult> pairs;  // dataset order
     evaluation::Summary summary;
     double seconds = 0.0;
+    std::size_t rendered_views = 0;  // fragments whose view was rendered (texture-missing mode)
 };
 
 // Descriptors are computed once per fragment and shared by its pairs. The seed of a pair is derived
