@@ -3,7 +3,11 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <array>
+#include <cstdio>
 
 #include <cstdlib>
 
@@ -35,5 +39,17 @@ std::filesystem::path scratch_dir() {
 }
 
 std::string gmf_binary() { return GMF_BINARY; }
+
+CliRun run_gmf(const std::string& verb, const std::string& args) {
+    CliRun r;
+    const std::string cmd = gmf_binary() + " " + verb + " " + args + " 2>&1";
+    FILE* pipe = popen(cmd.c_str(), "r");
+    if (!pipe) return r;
+    std::array<char, 4096> buf{};
+    while (fgets(buf.data(), buf.size(), pipe)) r.out += buf.data();
+    const int status = pclose(pipe);
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return r;
+}
 
 }  // namespace gmf::test

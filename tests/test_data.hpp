@@ -18,6 +18,14 @@ std::filesystem::path scratch_dir();
 // The path of the built `gmf` executable.
 std::string gmf_binary();
 
+// `gmf VERB ARGS` through the shell: its exit code (-1 when it did not exit normally) and its
+// stdout + stderr.
+struct CliRun {
+    int code = -1;
+    std::string out;
+};
+CliRun run_gmf(const std::string& verb, const std::string& args);
+
 }  // namespace gmf::test
 
 // Skips the test with a message naming the missing path.

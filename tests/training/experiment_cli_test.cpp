@@ -5,8 +5,6 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <array>
-#include <cstdio>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -22,40 +20,8 @@ namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 using ::testing::Not;
 
-struct ExperimentCliRun {
-    int code = -1;
-    std::string out;  // stdout + stderr
-};
-
-ExperimentCliRun experiment_cli_run(const std::string& verb, const std::string& args) {
-    ExperimentCliRun r;
-    const std::string cmd = test::gmf_binary() + " " + verb + " " + args + " 2>&1";
-    FILE* pipe = popen(cmd.c_str(), "r");
-    if (!pipe) return r;
-    std::array<char, 4096> buf{};
-    while (fgets(buf.data(), buf.size(), pipe)) r.out += buf.data();
-    const int status = pclose(pipe);
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return r;
-}
-
-// The fixture dataset with a view per fragment (cloud_bin_<k>.color.png).
-void experiment_write_dataset(const fs::path& root) {
-    fixtures::write_fragment_dataset(root, {"train", "test"});
-    for (const char* split : {"train", "test"}) {
-        for (const auto& scene : fs::directory_iterator(root / split / "fragments")) {
-            for (int k = 0; k < 2; ++k) {
-                ColorImage im;
-                im.width = 64;
-                im.height = 48;
-                im.data.resize(64 * 48 * 3);
-                for (std::size_t v = 0; v < im.data.size(); ++v) {
-                    im.data[v] = static_cast<std::uint8_t>((v * (7 + 5 * k)) % 251);
-                }
-                io::write_png(scene.path() / ("cloud_bin_" + std::to_string(k) + ".color.png"), im);
-            }
-        }
-    }
+test::CliRun experiment_cli_run(const std::string& verb, const std::string& args) {
+    return test::run_gmf(verb, args);
 }
 
 void experiment_expect_rows(const fs::path& json, std::size_t rows) {
@@ -74,14 +40,15 @@ void experiment_expect_rows(const fs::path& json, std::size_t rows) {
 TEST(ExperimentCli, GeneralizationLightingAndNoiseWriteTheirTablesAndReports) {
     const fs::path dir = test::scratch_dir();
     const fs::path data = dir / "data", models = dir / "models";
-    experiment_write_dataset(data);
+    fixtures::write_fragment_dataset(data, {"train", "test"});
+    fixtures::write_fragment_views(data, {"train", "test"});
     fs::create_directories(models);
     const std::string train = "--model pointcn --dataset " + data.string() +
                               " --val-split '' --layers 1 --channels 8 --batch-size 1 "
                               "--correspondences 64 --threads 1 --quiet --epochs 1";
     for (const char* gmf : {"off", "on"}) {
         const fs::path run = dir / (std::string("run-") + gmf);
-        const ExperimentCliRun t =
+        const test::CliRun t =
             experiment_cli_run("train", train + " --gmf " + gmf + " --out " + run.string());
         ASSERT_EQ(t.code, 0) << t.out;
         fs::copy_file(run / "last.pt",
@@ -91,7 +58,7 @@ TEST(ExperimentCli, GeneralizationLightingAndNoiseWriteTheirTablesAndReports) {
     const std::string common = " --data " + data.string() + " --models " + models.string() +
                                " --out " + (dir / "out").string() +
                                " --ransac-iterations 1000 --threads 1 --quiet";
-    const ExperimentCliRun g = experiment_cli_run("experiment", "generalization" + common);
+    const test::CliRun g = experiment_cli_run("experiment", "generalization" + common);
     ASSERT_EQ(g.code, 0) << g.out;
     EXPECT_THAT(g.out, HasSubstr("| ransac-1k / 3DMatch | 1 |"));
     EXPECT_THAT(g.out, HasSubstr("| pointcn / 3DMatch | 1 |"));
@@ -112,19 +79,19 @@ TEST(ExperimentCli, GeneralizationLightingAndNoiseWriteTheirTablesAndReports) {
     EXPECT_THAT(html, HasSubstr("data:image/png;base64,"));
     EXPECT_THAT(html, HasSubstr("inliers (ground truth)"));
 
-    const ExperimentCliRun l = experiment_cli_run("experiment", "lighting" + common);
+    const test::CliRun l = experiment_cli_run("experiment", "lighting" + common);
     ASSERT_EQ(l.code, 0) << l.out;
     EXPECT_THAT(l.out, HasSubstr("| pointcn+gmf [even:0.3-1.8] / 3DMatch | 1 |"));
     EXPECT_THAT(l.out, HasSubstr("| pointcn+gmf [uneven:0.9-1.1] / 3DMatch | 1 |"));
     experiment_expect_rows(dir / "out" / "lighting.json", 9);
 
-    const ExperimentCliRun n = experiment_cli_run("experiment", "noise" + common);
+    const test::CliRun n = experiment_cli_run("experiment", "noise" + common);
     ASSERT_EQ(n.code, 0) << n.out;
     experiment_expect_rows(dir / "out" / "noise.json", 4);
 
     // No model pair: a clear error naming the folder.
     fs::create_directories(dir / "empty");
-    const ExperimentCliRun e = experiment_cli_run(
+    const test::CliRun e = experiment_cli_run(
         "experiment", "generalization --data " + data.string() + " --models " +
                           (dir / "empty").string() + " --out " + (dir / "o2").string() + " --quiet");
     EXPECT_EQ(e.code, 2);

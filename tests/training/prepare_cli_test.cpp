@@ -4,8 +4,6 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <array>
-#include <cstdio>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -19,29 +17,14 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-struct PrepareCliRun {
-    int code = -1;
-    std::string out;  // stdout + stderr
-};
-
-PrepareCliRun prepare_cli_run(const std::string& args) {
-    PrepareCliRun r;
-    const std::string cmd = test::gmf_binary() + " prepare " + args + " 2>&1";
-    FILE* pipe = popen(cmd.c_str(), "r");
-    if (!pipe) return r;
-    std::array<char, 4096> buf{};
-    while (fgets(buf.data(), buf.size(), pipe)) r.out += buf.data();
-    const int status = pclose(pipe);
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return r;
-}
+test::CliRun prepare_cli_run(const std::string& args) { return test::run_gmf("prepare", args); }
 
 TEST(PrepareCli, SynthDatasetGivesASummaryAManifestAndResumes) {
     const fs::path dir = test::scratch_dir();
     fixtures::write_fragment_dataset(dir / "data", {"train", "val"});
     const std::string args = "synth --root " + (dir / "data").string() + " --out " +
                              (dir / "cache").string() + " --quiet";
-    const PrepareCliRun first = prepare_cli_run(args);
+    const test::CliRun first = prepare_cli_run(args);
     ASSERT_EQ(first.code, 0) << first.out;
     EXPECT_THAT(first.out, HasSubstr("| train | 3DMatch | 1 | 0 |"));
     EXPECT_THAT(first.out, HasSubstr("| val | 3DMatch | 1 | 0 |"));
@@ -62,7 +45,7 @@ TEST(PrepareCli, SynthDatasetGivesASummaryAManifestAndResumes) {
     EXPECT_DOUBLE_EQ(train["mean_inlier_ratio"].get<double>(), pair["inlier_ratio"].get<double>());
     EXPECT_TRUE(fs::is_directory(train["cache_folder"].get<std::string>()));
 
-    const PrepareCliRun second = prepare_cli_run(args);
+    const test::CliRun second = prepare_cli_run(args);
     ASSERT_EQ(second.code, 0) << second.out;
     const auto m2 = nlohmann::json::parse(io::read_file(dir / "cache" / "prepared.json"));
     EXPECT_EQ(m2["sets"][0]["computed"], 0);
@@ -72,7 +55,7 @@ TEST(PrepareCli, SynthDatasetGivesASummaryAManifestAndResumes) {
 
 TEST(PrepareCli, BadInputIsAClearError) {
     const fs::path dir = test::scratch_dir();
-    PrepareCliRun r = prepare_cli_run("synth --root " + (dir / "nope").string() + " --out " +
+    test::CliRun r = prepare_cli_run("synth --root " + (dir / "nope").string() + " --out " +
                                       (dir / "c").string());
     EXPECT_EQ(r.code, 2);
     EXPECT_THAT(r.out, HasSubstr("nope: no such dataset folder"));

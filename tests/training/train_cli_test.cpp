@@ -22,22 +22,10 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-struct TrainCliRun {
-    int code = -1;
-    std::string out;  // stdout + stderr
-};
+using TrainCliRun = test::CliRun;
 
-// `gmf VERB ARGS`; out holds stdout + stderr.
 TrainCliRun gmf_cli_run(const std::string& verb, const std::string& args) {
-    TrainCliRun r;
-    const std::string cmd = test::gmf_binary() + " " + verb + " " + args + " 2>&1";
-    FILE* pipe = popen(cmd.c_str(), "r");
-    if (!pipe) return r;
-    std::array<char, 4096> buf{};
-    while (fgets(buf.data(), buf.size(), pipe)) r.out += buf.data();
-    const int status = pclose(pipe);
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return r;
+    return test::run_gmf(verb, args);
 }
 
 TrainCliRun train_cli_run(const std::string& args) { return gmf_cli_run("train", args); }
@@ -149,21 +137,7 @@ TEST(TrainCli, EvaluateAndRegisterUseTheTrainedWeights) {
 TEST(TrainCli, GMFTrainsEvaluatesAndRegistersWithTheViews) {
     const fs::path dir = test::scratch_dir();
     fixtures::write_fragment_dataset(dir / "data", {"train", "val"});
-    // A view per fragment: cloud_bin_<k>.color.png beside the cloud.
-    for (const char* split : {"train", "val"}) {
-        for (const auto& scene : fs::directory_iterator(dir / "data" / split / "fragments")) {
-            for (int k = 0; k < 2; ++k) {
-                ColorImage im;
-                im.width = 64;
-                im.height = 48;
-                im.data.resize(64 * 48 * 3);
-                for (std::size_t v = 0; v < im.data.size(); ++v) {
-                    im.data[v] = static_cast<std::uint8_t>((v * (7 + 5 * k)) % 251);
-                }
-                io::write_png(scene.path() / ("cloud_bin_" + std::to_string(k) + ".color.png"), im);
-            }
-        }
-    }
+    fixtures::write_fragment_views(dir / "data", {"train", "val"});
     const TrainCliRun trained = train_cli_run(
         "--model pointcn --gmf on --out " + (dir / "run").string() + " --dataset " +
         (dir / "data").string() +

@@ -11,6 +11,7 @@
 
 #include "gmf/core/point_cloud.hpp"
 #include "gmf/core/rng.hpp"
+#include "gmf/io/image.hpp"
 #include "gmf/io/point_cloud_io.hpp"
 #include "gmf/io/threedmatch.hpp"
 #include "gmf/training/pair_cache.hpp"
@@ -123,6 +124,27 @@ inline void write_fragment_dataset(const std::filesystem::path& root,
         e.n = 2;
         e.T = T;
         io::write_gt_log(bench / "gt.log", {e});
+    }
+}
+
+// A view per fragment of write_fragment_dataset's splits: cloud_bin_<k>.color.png beside the
+// cloud, a 64x48 pattern that differs between the two fragments (GMF needs both views of a pair).
+inline void write_fragment_views(const std::filesystem::path& root,
+                                 const std::vector<std::string>& splits) {
+    namespace fs = std::filesystem;
+    for (const auto& split : splits) {
+        for (const auto& scene : fs::directory_iterator(root / split / "fragments")) {
+            for (int k = 0; k < 2; ++k) {
+                ColorImage im;
+                im.width = 64;
+                im.height = 48;
+                im.data.resize(64 * 48 * 3);
+                for (std::size_t v = 0; v < im.data.size(); ++v) {
+                    im.data[v] = static_cast<std::uint8_t>((v * (7 + 5 * k)) % 251);
+                }
+                io::write_png(scene.path() / ("cloud_bin_" + std::to_string(k) + ".color.png"), im);
+            }
+        }
     }
 }
 
