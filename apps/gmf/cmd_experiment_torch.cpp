@@ -86,6 +86,11 @@ std::vector<ExperimentSet> experiment_sets(const ExperimentArgs& a) {
     return sets;
 }
 
+// KITTI's thresholds for the KITTI benchmark, 3DMatch's for every other (spec §6).
+evaluation::Protocol experiment_protocol(const std::string& benchmark) {
+    return evaluation::Protocol::for_dataset(benchmark == "KITTI" ? "KITTI" : "3DMatch");
+}
+
 // DIR/<name>.pt or DIR/<name>/best.pt; empty when neither exists.
 fs::path experiment_model(const fs::path& dir, const std::string& name) {
     if (fs::exists(dir / (name + ".pt"))) return dir / (name + ".pt");
@@ -113,7 +118,7 @@ pipeline::EvaluateResult experiment_evaluate(const ExperimentArgs& a, const Expe
         lf.threads = a.threads;
         bind_learned_method(eo.registration, lf);
     }
-    eo.protocol = evaluation::Protocol::for_dataset(set.benchmark == "KITTI" ? "KITTI" : "3DMatch");
+    eo.protocol = experiment_protocol(set.benchmark);
     eo.progress = !a.quiet;
     eo.view_perturbation = perturbation;
     data::FragmentDatasetOptions fo;
@@ -141,7 +146,7 @@ void experiment_render_pair(const ExperimentArgs& a, const ExperimentSet& set,
     pipeline::RegisterOptions ro;
     const Correspondences c = pipeline::match_keypoints(geometry::fpfh_keypoints(src, ro.fpfh),
                                                         geometry::fpfh_keypoints(tgt, ro.fpfh), ro);
-    const double tau = set.benchmark == "KITTI" ? 0.6 : 0.10;
+    const double tau = experiment_protocol(set.benchmark).inlier_threshold_m;
     const auto labels = correspondence::inlier_labels(c, p.T_gt, tau);
     const std::string what = p.scene + " (" + std::to_string(p.i) + ", " + std::to_string(p.j) +
                              "), " + std::to_string(c.size()) + " correspondences, " +
@@ -222,10 +227,8 @@ void experiment_write(const ExperimentArgs& a, const std::vector<ExperimentSet>&
     }
     html.section("Registration recall against the thresholds");
     std::map<std::string, std::vector<evaluation::Series>> rot, trans;
-    std::map<std::string, evaluation::Protocol> protocols;
     for (const auto& r : rows) {
-        const auto p = evaluation::Protocol::for_dataset(r.benchmark == "KITTI" ? "KITTI" : "3DMatch");
-        protocols[r.benchmark] = p;
+        const auto p = experiment_protocol(r.benchmark);
         const std::string name = r.label.substr(0, r.label.find(" / "));
         rot[r.benchmark].push_back(
             evaluation::recall_series(evaluation::recall_vs_rotation(r.result.pairs, p), name));

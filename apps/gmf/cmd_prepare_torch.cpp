@@ -22,6 +22,7 @@
 #include "gmf/data/datasets/kitti_layout.hpp"
 #include "gmf/data/datasets/kitti_odometry.hpp"
 #include "gmf/data/datasets/rgbd_fragments.hpp"
+#include "gmf/evaluation/protocol.hpp"
 #include "gmf/io/atomic_file.hpp"
 #include "gmf/training/pair_cache.hpp"
 
@@ -144,29 +145,27 @@ void run_prepare(const PrepareArgs& a) {
     }
 
     training::PrepareOptions po;
-    if (kitti) {
-        // PointDSC's KITTI FPFH: voxel 0.3 m, normals at 2 voxels, features at 5 (spec §6).
-        po.fpfh.voxel_size = 0.3;
-        po.fpfh.normal_radius = 0.6;
-        po.fpfh.feature_radius = 1.5;
-    }
-    if (a.voxel > 0) {  // the same ×2 / ×5 radii at another voxel size
-        po.fpfh.voxel_size = a.voxel;
-        po.fpfh.normal_radius = 2 * a.voxel;
-        po.fpfh.feature_radius = 5 * a.voxel;
+    // PointDSC's FPFH radii are 2 and 5 voxels; its KITTI voxel is 0.3 m (spec §6). Otherwise the
+    // 3DMatch defaults (0.05 m) stand unless --voxel changes them.
+    const double voxel = a.voxel > 0 ? a.voxel : (kitti ? 0.3 : 0.0);
+    if (voxel > 0) {
+        po.fpfh.voxel_size = voxel;
+        po.fpfh.normal_radius = 2 * voxel;
+        po.fpfh.feature_radius = 5 * voxel;
     }
     if (a.descriptors != "fpfh") {
+        const std::string kind = a.descriptors == "fcgf" ? "fcgf" : "fpfh";
         if (a.descriptor_root.empty()) {
             throw InvalidArgument("--descriptors " + a.descriptors +
                                   ": give --descriptor-root (the folder of <scene>/cloud_bin_<k>_" +
-                                  a.descriptors + ".npz)");
+                                  kind + ".npz)");
         }
         po.descriptor_dir = a.descriptor_root;
-        po.descriptor_kind = a.descriptors == "fcgf" ? "fcgf" : "fpfh";
+        po.descriptor_kind = kind;
     }
     po.cache_dir = out / "correspondences";
     po.progress = !a.quiet;
-    const double tau = kitti ? 0.6 : 0.10;  // spec §6 inlier thresholds
+    const double tau = evaluation::Protocol::for_dataset(kitti ? "KITTI" : "3DMatch").inlier_threshold_m;
 
     nlohmann::json sets = nlohmann::json::array();
     std::printf("| data | benchmark | pairs | skipped | mean inlier ratio (%%) | mean correspondences | pairs with images |\n");
