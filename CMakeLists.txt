@@ -55,6 +55,11 @@ file(GLOB GMF_APP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/apps/gmf/*.cpp
 list(FILTER GMF_APP_SOURCES EXCLUDE REGEX "(_torch|/main)\\.cpp$")  # *_torch: cmake/gmf_torch.cmake
 target_sources(gmf PRIVATE ${GMF_APP_SOURCES})
 target_link_libraries(gmf PRIVATE gmf_core CLI11::CLI11)
+# The models shipped in the repository are the defaults of a learned --method (shipped_models.hpp).
+target_compile_definitions(gmf PRIVATE GMF_SOURCE_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+install(TARGETS gmf RUNTIME DESTINATION bin)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/models/ DESTINATION share/gmf/models
+        FILES_MATCHING PATTERN "*.pt" PATTERN "README.md")
 if(GMF_TCMALLOC)
   target_link_libraries(gmf PRIVATE ${GMF_TCMALLOC})
 endif()

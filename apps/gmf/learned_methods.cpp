@@ -19,6 +19,10 @@ std::vector<std::string> all_method_names() {
 std::vector<std::string> learned_method_names() { return {}; }
 
 void bind_learned_method(pipeline::RegisterOptions& options, const LearnedFlags& flags) {
+    if (flags.no_safeguard) {
+        throw InvalidArgument("--no-safeguard: this gmf was built without LibTorch "
+                              "(GMF_WITH_TORCH=OFF), so it has no dgr");
+    }
     if (!flags.weights.empty()) {
         throw InvalidArgument("--weights " + flags.weights +
                               ": this gmf was built without LibTorch (GMF_WITH_TORCH=OFF), so "

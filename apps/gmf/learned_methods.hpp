@@ -16,6 +16,7 @@ struct LearnedFlags {
     std::string device = "cpu"; // a torch::Device string
     int threads = 0;            // LibTorch intra-op threads; 0 = all cores
     std::string gmf = "auto";   // --gmf on|off|auto: auto = as the checkpoint was trained
+    bool no_safeguard = false;  // DGR without its RANSAC safeguard (the paper's "DGR" row)
 };
 
 // The learned backbones this build can run (empty without LibTorch).
@@ -24,8 +25,9 @@ std::vector<std::string> learned_method_names();
 // Every name `--method` accepts: the classical estimators, then the learned ones.
 std::vector<std::string> all_method_names();
 
-// For a learned options.method, loads its weights and sets options.estimator; a classical method
-// with --weights, or a learned one without, is a usage error naming the flag.
+// For a learned options.method, loads its weights and sets options.estimator; without --weights
+// it takes the model shipped with gmf (shipped_models.hpp) and is a usage error naming the flag
+// when there is none. A classical method with --weights is a usage error.
 void bind_learned_method(pipeline::RegisterOptions& options, const LearnedFlags& flags);
 
 }  // namespace gmf::app

@@ -5,6 +5,7 @@
 #include "gmf/core/error.hpp"
 #include "gmf/training/learned_estimator.hpp"
 #include "learned_methods.hpp"
+#include "shipped_models.hpp"
 
 namespace gmf::app {
 
@@ -29,14 +30,28 @@ void bind_learned_method(pipeline::RegisterOptions& options, const LearnedFlags&
         }
         return;
     }
-    if (flags.weights.empty()) {
-        throw InvalidArgument("--method " + options.method +
-                              " is a learned model: give its weights with --weights CKPT (a "
-                              "`gmf train` checkpoint, e.g. RUN/best.pt)");
+    std::string weights = flags.weights;
+    if (weights.empty()) {
+        // The shipped model: --gmf on picks the GMF one, off or auto the plain backbone.
+        weights = shipped_model(options.method, flags.gmf == "on").string();
+        if (weights.empty()) {
+            const auto dir = shipped_models_dir();
+            throw InvalidArgument(
+                "--method " + options.method + (flags.gmf == "on" ? " --gmf on" : "") +
+                ": no model of this kind ships with gmf (" +
+                (dir.empty() ? std::string("no models folder found") : "not in " + dir.string()) +
+                "); give its weights with --weights CKPT (a `gmf train` checkpoint, e.g. "
+                "RUN/best.pt)");
+        }
+    }
+    if (flags.no_safeguard && options.method != "dgr") {
+        throw InvalidArgument("--no-safeguard: only dgr has a RANSAC safeguard, not " +
+                              options.method);
     }
     training::LearnedEstimatorOptions lo;
     lo.model = options.method;
-    lo.weights = flags.weights;
+    lo.weights = weights;
+    lo.dgr_safeguard = !flags.no_safeguard;
     lo.device = flags.device;
     lo.threads = flags.threads;
     if (flags.gmf != "auto") lo.gmf = flags.gmf == "on";

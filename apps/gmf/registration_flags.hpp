@@ -38,7 +38,8 @@ inline void add_estimator_flags(CLI::App* cmd, pipeline::RegisterOptions& o, Lea
         ->capture_default_str()
         ->check(CLI::IsMember(all_method_names()));
     cmd->add_option("--weights", learned.weights,
-                    "weights of a learned --method: a `gmf train` checkpoint or a plain state dict");
+                    "weights of a learned --method: a `gmf train` checkpoint or a plain state "
+                    "dict (default: the model shipped with gmf, see `gmf models`)");
     cmd->add_option("--device", learned.device, "torch device of a learned method (cpu, cuda:0)")
         ->capture_default_str();
     cmd->add_option("--gmf", learned.gmf,
@@ -46,6 +47,9 @@ inline void add_estimator_flags(CLI::App* cmd, pipeline::RegisterOptions& o, Lea
                     "on/off = the architecture of a plain state dict, or a check of a checkpoint")
         ->check(CLI::IsMember({"auto", "on", "off"}))
         ->capture_default_str();
+    cmd->add_flag("--no-safeguard", learned.no_safeguard,
+                  "dgr: no RANSAC fallback when the weights are too few (the paper's 'DGR'; "
+                  "default 'DGR (s.g)')");
     cmd->add_option("--iterations", o.ransac.max_iterations, "RANSAC iterations")
         ->capture_default_str();
     cmd->add_option("--confidence", o.ransac.confidence, "RANSAC stopping confidence")

@@ -64,6 +64,7 @@
 #include "gmf/models/backbones/pointdsc.hpp"
 #include "gmf/models/nn/geometry.hpp"
 #include "gmf/models/state_dict.hpp"
+#include "gmf/training/gmf_timing.hpp"
 #include "gmf/training/losses.hpp"
 #include "gmf/training/train_transform.hpp"
 #include "gmf/training/trainer.hpp"
@@ -710,74 +711,24 @@ int run_breakdown(int64_t n, int repetitions) {
 }
 
 // --gmf-timing: each GMF component on its own and the whole GMF-PointDSC forward against the plain
-// one, on the same points (tiled form, the one inference uses). Medians of `repetitions` runs
-// after one warm-up; the weights are the seeded initialisation (the cost does not depend on them).
+// one, on the same points (training/gmf_timing.hpp; `gmf experiment timing` does the same on a
+// pair of the user's data). Random views: the cost does not depend on the pixels.
 int run_gmf_timing(const std::vector<int64_t>& sizes, int repetitions) {
-    const auto wall_ms = [] {
-        return std::chrono::duration<double, std::milli>(
-                   std::chrono::steady_clock::now().time_since_epoch())
-            .count();
-    };
-    const auto median_ms = [&](const std::function<void()>& f) {
-        f();  // warm-up
-        std::vector<double> t;
-        for (int r = 0; r < repetitions; ++r) {
-            const double t0 = wall_ms();
-            f();
-            t.push_back(wall_ms() - t0);
-        }
-        std::sort(t.begin(), t.end());
-        return t[t.size() / 2];
-    };
-    torch::NoGradGuard no_grad;
-    torch::manual_seed(0);
-    PointDSC plain(PointDSCOptions().evaluation(PointDSCEvaluation::kTiled));
-    torch::manual_seed(0);
-    PointDSC gmf(PointDSCOptions()
-                     .evaluation(PointDSCEvaluation::kTiled)
-                     .gmf(GMFOptions().enabled(true)));
-    plain->eval();
-    gmf->eval();
     const torch::Tensor src_image = torch::rand({1, 3, 120, 160});
     const torch::Tensor tgt_image = torch::rand({1, 3, 120, 160});
-    std::printf("| component | N | wall ms | share of the GMF forward |\n|---|---:|---:|---:|\n");
-    for (const int64_t n : sizes) {
-        BackboneInput in = bench_input(bench_set(n));
-        in.src_image = src_image;
-        in.tgt_image = tgt_image;
-        NonLocalNetImpl& enc = *gmf->encoder;
-        const torch::Tensor tokens = enc.image_encoder->tokens(src_image);
-        const torch::Tensor f_i = enc.image_context(src_image, tgt_image);
-        const torch::Tensor f_p = torch::randn({1, n, 128});
-        FusionLayerImpl& fusion2 = *enc.nonlocal[0]->fusion_layer_2;
-        const CompatibilityGraph graph = gmf->compatibility_graph(in);
-        const torch::Tensor corr = in.corr.permute({0, 2, 1});
-        const double t_encoder = median_ms([&] { enc.image_encoder->tokens(src_image); });
-        const double t_fusion1 = median_ms([&] { enc.fusion_layer_1->forward(tokens, tokens); });
-        const double t_lcpe = median_ms([&] {
-            fusion2.cpe->encode_query(f_p);
-            fusion2.cpe->encode_context(f_i);
-        });
-        const double t_fusion2 = median_ms([&] { fusion2.forward(f_i, f_p); });
-        const double t_features = median_ms([&] { plain->encoder->forward(corr, graph); });
-        const double t_features_gmf = median_ms([&] { enc.forward(corr, graph, f_i); });
-        const double t_plain = median_ms([&] { plain->infer(in); });
-        const double t_gmf = median_ms([&] { gmf->infer(in); });
-        const auto row = [&](const char* name, double ms) {
-            std::printf("| %s | %ld | %.1f | %.1f%% |\n", name, static_cast<long>(n), ms,
-                        100.0 * ms / t_gmf);
-        };
-        row("image encoder (ResNet34 to layer2, one image)", t_encoder);
-        row("Fusion-1 (300 × 300 tokens)", t_fusion1);
-        row("one LCPE (queries + context)", t_lcpe);
-        row("one Fusion-2 (LCPE included)", t_fusion2);
-        row("feature network, plain (12 × PointCN + NonLocal)", t_features);
-        row("feature network, GMF (+ 12 Fusion-2)", t_features_gmf);
-        row("full forward + solver, plain PointDSC", t_plain);
-        row("full forward + solver, GMF-PointDSC", t_gmf);
-        std::printf("| **GMF overhead** | %ld | %.1f | **+%.1f%% of plain** |\n",
-                    static_cast<long>(n), t_gmf - t_plain, 100.0 * (t_gmf - t_plain) / t_plain);
-    }
+    gmf::training::GMFTimingOptions o;
+    o.sizes = sizes;
+    o.repetitions = repetitions;
+    o.threads = 0;  // main() set them
+    const auto r = gmf::training::time_gmf_components(
+        [&](int64_t n) {
+            BackboneInput in = bench_input(bench_set(n));
+            in.src_image = src_image;
+            in.tgt_image = tgt_image;
+            return in;
+        },
+        o);
+    std::printf("%s", gmf::training::gmf_timing_markdown(r).c_str());
     return 0;
 }
 

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
-// `gmf experiment` end to end on a two-split fragment dataset with views: tiny W and Wo models
-// trained here, then generalization, lighting and noise, checking each table's shape, the metric
-// ranges, the JSON rows and the self-contained HTML.
+// `gmf experiment` end to end on a small fragment dataset with views: tiny W and Wo models
+// trained here, then generalization, lighting and noise; losses and ablation training their
+// missing models with --train; timing. Each checks its table's shape, the metric ranges, the JSON
+// rows and the self-contained HTML.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -64,7 +65,7 @@ TEST(ExperimentCli, GeneralizationLightingAndNoiseWriteTheirTablesAndReports) {
     EXPECT_THAT(g.out, HasSubstr("| pointcn / 3DMatch | 1 |"));
     EXPECT_THAT(g.out, HasSubstr("| pointcn+gmf / 3DMatch | 1 |"));
     EXPECT_THAT(g.out, HasSubstr("| W − Wo | ΔRR |"));
-    EXPECT_THAT(g.out, HasSubstr("dgr: dgr.pt missing"));
+    EXPECT_THAT(g.out, HasSubstr("dgr: no dgr in"));
     experiment_expect_rows(dir / "out" / "generalization.json", 3);
     const std::string html = io::read_file(dir / "out" / "generalization.html");
     EXPECT_THAT(html, HasSubstr("<svg"));
@@ -96,6 +97,83 @@ TEST(ExperimentCli, GeneralizationLightingAndNoiseWriteTheirTablesAndReports) {
                           (dir / "empty").string() + " --out " + (dir / "o2").string() + " --quiet");
     EXPECT_EQ(e.code, 2);
     EXPECT_THAT(e.out, HasSubstr("no backbone has both"));
+}
+
+// A study whose models are missing trains them with --train (into OUT/models/<name>/), and a
+// second run reuses them; without --train the error names what is missing.
+TEST(ExperimentCli, LossesAndAblationTrainTheirModels) {
+    const fs::path dir = test::scratch_dir();
+    const fs::path data = dir / "data", out = dir / "out";
+    fixtures::write_fragment_dataset(data, {"train", "val", "test"});
+    fixtures::write_fragment_views(data, {"train", "val", "test"});
+    fs::create_directories(dir / "none");
+    const std::string common = " --data " + data.string() + " --models " + (dir / "none").string() +
+                               " --out " + out.string() +
+                               " --ransac-iterations 1000 --threads 1 --quiet";
+    const std::string budget = " --train --train-epochs 1 --train-steps 1 --train-batch 1 "
+                               "--train-correspondences 64 --train-layers 1 --train-channels 8";
+    // The loss study needs the similarity matrix of PointDSC (SM); the ablation runs on pointcn.
+    const std::string losses_args = "losses" + common + " --study-backbone pointdsc";
+    const test::CliRun missing = experiment_cli_run("experiment", losses_args);
+    EXPECT_EQ(missing.code, 2);
+    EXPECT_THAT(missing.out, HasSubstr("no model pointdsc-bce, pointdsc+gmf-bce"));
+    EXPECT_THAT(missing.out, HasSubstr("--train"));
+
+    const test::CliRun losses = experiment_cli_run("experiment", losses_args + budget);
+    ASSERT_EQ(losses.code, 0) << losses.out;
+    EXPECT_THAT(losses.out, HasSubstr("| pointdsc [BCE] / 3DMatch | 1 |"));
+    EXPECT_THAT(losses.out, HasSubstr("| pointdsc+gmf [BCE+T] / 3DMatch | 1 |"));
+    EXPECT_THAT(losses.out, HasSubstr("| pointdsc [BCE+SM] / 3DMatch |"));
+    experiment_expect_rows(out / "losses.json", 7);  // RANSAC + 3 losses × W/Wo
+    for (const char* m : {"pointdsc-bce", "pointdsc+gmf-bce", "pointdsc-bce+t", "pointdsc+gmf-bce+sm"}) {
+        EXPECT_TRUE(fs::exists(out / "models" / m / "best.pt")) << m;
+    }
+    // Each variant trained with its own loss weights (PointDSC's default is BCE + SM).
+    const auto weights = [&](const char* m) {
+        return nlohmann::json::parse(io::read_file(out / "models" / m / "log.json"))["options"]["losses"];
+    };
+    EXPECT_EQ(weights("pointdsc-bce")["spectral_matching"].get<double>(), 0.0);
+    EXPECT_EQ(weights("pointdsc-bce")["transformation"].get<double>(), 0.0);
+    EXPECT_EQ(weights("pointdsc-bce+sm")["spectral_matching"].get<double>(), 1.0);
+    EXPECT_EQ(weights("pointdsc+gmf-bce+t")["transformation"].get<double>(), 1.0);
+    EXPECT_EQ(weights("pointdsc+gmf-bce+t")["spectral_matching"].get<double>(), 0.0);
+
+    const test::CliRun ablation = experiment_cli_run("experiment", "ablation" + common + " --study-backbone pointcn" + budget);
+    ASSERT_EQ(ablation.code, 0) << ablation.out;
+    EXPECT_THAT(ablation.out, HasSubstr("| pointcn none (plain pointcn) / 3DMatch | 1 |"));
+    EXPECT_THAT(ablation.out, HasSubstr("| pointcn w/o Fusion-1 / 3DMatch | 1 |"));
+    EXPECT_THAT(ablation.out, HasSubstr("| pointcn w/o LCPE / 3DMatch | 1 |"));
+    EXPECT_THAT(ablation.out, HasSubstr("| pointcn full GMF / 3DMatch | 1 |"));
+    experiment_expect_rows(out / "ablation.json", 4);
+    EXPECT_THAT(io::read_file(out / "ablation.html"), HasSubstr("<svg"));
+    // A second run finds the models it trained and trains nothing.
+    const auto mtime = fs::last_write_time(out / "models" / "pointcn+gmf-no-lcpe" / "best.pt");
+    const test::CliRun again = experiment_cli_run("experiment", "ablation" + common + " --study-backbone pointcn");
+    ASSERT_EQ(again.code, 0) << again.out;
+    EXPECT_EQ(fs::last_write_time(out / "models" / "pointcn+gmf-no-lcpe" / "best.pt"), mtime);
+}
+
+TEST(ExperimentCli, TimingWritesTheComponentTable) {
+    const fs::path dir = test::scratch_dir();
+    const fs::path data = dir / "data", out = dir / "out";
+    fixtures::write_fragment_dataset(data, {"test"});
+    fixtures::write_fragment_views(data, {"test"});
+    const test::CliRun t = experiment_cli_run(
+        "experiment", "timing --data " + data.string() + " --out " + out.string() +
+                          " --timing-sizes 64 200 --timing-repetitions 1 --threads 1 --quiet");
+    ASSERT_EQ(t.code, 0) << t.out;
+    EXPECT_THAT(t.out, HasSubstr("| one Fusion-2 (LCPE included) | 64 |"));
+    EXPECT_THAT(t.out, HasSubstr("| Fusion-1 (300 × 300 tokens) | 200 |"));
+    EXPECT_THAT(t.out, HasSubstr("| **GMF overhead** | 200 |"));
+    const auto j = nlohmann::json::parse(io::read_file(out / "timing.json"));
+    ASSERT_EQ(j["rows"].size(), 16u);  // 8 components × 2 sizes
+    for (const auto& r : j["rows"]) {
+        EXPECT_GT(r["ms"].get<double>(), 0.0) << r["component"];
+        EXPECT_LE(r["share"].get<double>(), 1.5) << r["component"];  // a part of the GMF forward
+    }
+    // The GMF forward contains the plain network's work and more.
+    EXPECT_GT(j["overhead_percent"][1].get<double>(), 0.0);
+    EXPECT_THAT(io::read_file(out / "timing.html"), HasSubstr("<svg"));
 }
 
 }  // namespace

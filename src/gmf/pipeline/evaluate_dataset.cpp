@@ -107,14 +107,10 @@ EvaluateResult evaluate_dataset(const data::FragmentDataset& dataset,
     options.protocol.validate();
     const auto t_start = std::chrono::steady_clock::now();
     EvaluateResult out;
-    std::map<std::filesystem::path, std::shared_ptr<const geometry::Keypoints>> cache;
+    const std::shared_ptr<KeypointCache> cache =
+        options.keypoints ? options.keypoints : std::make_shared<KeypointCache>();
     auto keypoints = [&](const std::filesystem::path& path) {
-        auto it = cache.find(path);
-        if (it != cache.end()) return it->second;
-        auto kp = std::make_shared<const geometry::Keypoints>(
-            geometry::fpfh_keypoints(io::read_point_cloud(path), options.registration.fpfh));
-        cache.emplace(path, kp);
-        return kp;
+        return cache->get(path, options.registration.fpfh);
     };
 
     ViewCache view_cache(options);

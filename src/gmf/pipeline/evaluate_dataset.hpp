@@ -2,12 +2,14 @@
 // Runs a method over every pair of a fragment benchmark under the protocol of spec §6.
 #pragma once
 
+#include <memory>
 #include <vector>
 
 #include "gmf/data/datasets/fragment_dataset.hpp"
 #include "gmf/data/image_perturbation.hpp"
 #include "gmf/evaluation/protocol.hpp"
 #include "gmf/geometry/point_render.hpp"
+#include "gmf/pipeline/keypoint_cache.hpp"
 #include "gmf/pipeline/register_pair.hpp"
 
 namespace gmf::pipeline {
@@ -26,6 +28,9 @@ struct EvaluateOptions {
     // instead of being an error. Only estimators that need images see it.
     bool render_missing_views = false;
     geometry::PointRenderOptions render;
+    // Descriptors shared across calls (e.g. every method of an experiment on one benchmark);
+    // null = a cache of this call only.
+    std::shared_ptr<KeypointCache> keypoints;
 };
 
 struct EvaluateResult {
@@ -35,7 +40,8 @@ struct EvaluateResult {
     std::size_t rendered_views = 0;  // fragments whose view was rendered (texture-missing mode)
 };
 
-// Descriptors are computed once per fragment and shared by its pairs. The seed of a pair is derived
+// Descriptors are computed once per fragment and shared by its pairs (and by later calls given
+// the same options.keypoints). The seed of a pair is derived
 // from (options seed, scene, i, j), so a pair's result does not depend on which other pairs run.
 // Ground-truth labels use protocol.inlier_threshold_m.
 EvaluateResult evaluate_dataset(const data::FragmentDataset& dataset,

@@ -43,6 +43,22 @@ void write_checkpoint(const std::filesystem::path& path, const torch::nn::Module
     models::write_tensor_dict(path, dict);
 }
 
+void write_checkpoint(const std::filesystem::path& path, const models::TensorDict& weights,
+                      const nlohmann::json& meta) {
+    const std::string prefix = kCheckpointPrefix;
+    models::TensorDict dict;
+    for (const auto& [key, tensor] : weights) {
+        if (key.rfind(prefix, 0) == 0) {
+            throw InvalidArgument(path.string() + ": weight key '" + key + "' uses the reserved "
+                                  "prefix '" + prefix + "'");
+        }
+        dict.emplace_back(key, tensor);
+    }
+    dict.emplace_back(prefix + "meta", checkpoint_bytes_tensor(meta.dump()));
+    if (!path.parent_path().empty()) std::filesystem::create_directories(path.parent_path());
+    models::write_tensor_dict(path, dict);
+}
+
 Checkpoint read_checkpoint(const std::filesystem::path& path) {
     const std::string source = path.string();
     Checkpoint ck;

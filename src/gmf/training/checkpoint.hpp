@@ -31,6 +31,11 @@ struct Checkpoint {
 void write_checkpoint(const std::filesystem::path& path, const torch::nn::Module& model,
                       const torch::optim::Optimizer* optimizer, const nlohmann::json& meta);
 
+// A checkpoint of given weights (any floating dtype, e.g. float16 for the models shipped with gmf:
+// load_state_dict converts them to the module's dtype) and meta, without optimizer. Atomic.
+void write_checkpoint(const std::filesystem::path& path, const models::TensorDict& weights,
+                      const nlohmann::json& meta);
+
 // A checkpoint of write_checkpoint or a plain state dict. Throws IoError/FormatError naming the
 // file (read_tensor_dict's messages, e.g. the OrderedDict conversion hint).
 Checkpoint read_checkpoint(const std::filesystem::path& path);

@@ -11,6 +11,7 @@
 #include "gmf/core/error.hpp"
 #include "gmf/core/pair_views.hpp"
 #include "gmf/models/backbone.hpp"
+#include "gmf/models/backbones/dgr.hpp"
 #include "gmf/models/gmf/image_preprocessing.hpp"
 #include "gmf/training/checkpoint.hpp"
 #include "gmf/training/inference.hpp"
@@ -66,6 +67,9 @@ CorrespondenceEstimator make_learned_estimator(const LearnedEstimatorOptions& op
                               (config.gmf ? " trained with GMF" : " trained without GMF") +
                               ", but --gmf " + (*options.gmf ? "on" : "off") +
                               " was asked for (omit --gmf to use it as trained)");
+    }
+    if (auto* dgr = dynamic_cast<models::DGRImpl*>(backbone.get())) {
+        dgr->options.safeguard(options.dgr_safeguard);
     }
     backbone->module().to(device);
     models::ImagePreprocessing preprocessing;

@@ -31,6 +31,9 @@ struct LearnedEstimatorOptions {
     int64_t image_width = 160;
     int64_t image_height = 120;
     bool imagenet_normalize = false;
+    // DGR only: "DGR (s.g)" falls back to RANSAC when Σw < max(200, 0.05·N) (spec §4); false is
+    // the plain "DGR" row of the paper's tables. Ignored by the other backbones.
+    bool dgr_safeguard = true;
     int threads = 0;             // LibTorch intra-op threads of each call; 0 = all cores
     std::string device = "cpu";  // a torch::Device string
     void validate() const;       // throws InvalidArgument naming the field

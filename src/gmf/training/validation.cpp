@@ -7,6 +7,7 @@
 #include "gmf/core/rng.hpp"
 #include "gmf/correspondence/labels.hpp"
 #include "gmf/correspondence/sampling.hpp"
+#include "gmf/models/backbones/dgr.hpp"
 #include "gmf/training/inference.hpp"
 
 namespace gmf::training {
@@ -16,6 +17,18 @@ std::vector<evaluation::PairResult> validate_backbone(models::Backbone& backbone
                                                       const ValidationOptions& options,
                                                       Progress* progress) {
     options.protocol.validate();
+    // The safeguard is an inference option of the model: set for this call, restored after it.
+    struct SafeguardScope {
+        models::DGRImpl* dgr;
+        bool previous;
+        ~SafeguardScope() {
+            if (dgr) dgr->options.safeguard(previous);
+        }
+    } scope{dynamic_cast<models::DGRImpl*>(&backbone), false};
+    if (scope.dgr) {
+        scope.previous = scope.dgr->options.safeguard();
+        scope.dgr->options.safeguard(options.dgr_safeguard);
+    }
     std::vector<evaluation::PairResult> out;
     const Rng base(options.seed ^ 0x76616c6964ULL);  // its own stream: not the training draws
     for (std::size_t k = 0; k < pairs.size(); ++k) {

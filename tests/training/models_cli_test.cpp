@@ -1,0 +1,76 @@
+// SPDX-License-Identifier: MIT
+// `gmf models export` and the shipped models as defaults: a trained checkpoint exported to
+// float16, found through GMF_MODELS_DIR by `gmf models` and by `gmf register --method pointdsc`
+// without --weights (same transform as with --weights), and a clear error when none ships.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "test_data.hpp"
+#include "training_fixtures.hpp"
+
+namespace gmf::training {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+// Sets an environment variable for the scope of a test (the gmf child process inherits it).
+struct ModelsCliEnv {
+    ModelsCliEnv(const char* name, const std::string& value) : name_(name) {
+        setenv(name, value.c_str(), 1);
+    }
+    ~ModelsCliEnv() { unsetenv(name_); }
+    const char* name_;
+};
+
+TEST(ModelsCli, ExportedModelIsTheDefaultOfItsMethod) {
+    const fs::path dir = test::scratch_dir();
+    fixtures::write_fragment_dataset(dir / "data", {"train", "val"});
+    const test::CliRun t = test::run_gmf(
+        "train", "--model pointdsc --dataset " + (dir / "data").string() + " --out " +
+                     (dir / "run").string() +
+                     " --layers 2 --channels 16 --batch-size 1 --correspondences 64 "
+                     "--val-correspondences 64 --threads 1 --quiet --epochs 1");
+    ASSERT_EQ(t.code, 0) << t.out;
+    fs::create_directories(dir / "models");
+    const test::CliRun e = test::run_gmf(
+        "models", "export " + (dir / "run" / "best.pt").string() + " " +
+                      (dir / "models" / "pointdsc.pt").string());
+    ASSERT_EQ(e.code, 0) << e.out;
+    EXPECT_THAT(e.out, HasSubstr("float16"));
+    EXPECT_LT(fs::file_size(dir / "models" / "pointdsc.pt"), fs::file_size(dir / "run" / "best.pt"));
+
+    const ModelsCliEnv env("GMF_MODELS_DIR", (dir / "models").string());
+    const test::CliRun list = test::run_gmf("models", "");
+    ASSERT_EQ(list.code, 0) << list.out;
+    EXPECT_THAT(list.out, HasSubstr("| pointdsc | off | pointdsc.pt |"));
+    EXPECT_THAT(list.out, HasSubstr("float16"));
+
+    const fs::path frag = dir / "data" / "train" / "fragments" / "tiny-0";
+    const std::string clouds = (frag / "cloud_bin_1.ply").string() + " " + (frag / "cloud_bin_0.ply").string();
+    const test::CliRun shipped = test::run_gmf("register", clouds + " --method pointdsc");
+    ASSERT_EQ(shipped.code == 0 || shipped.code == 1, true) << shipped.out;
+    const test::CliRun explicit_weights = test::run_gmf(
+        "register", clouds + " --method pointdsc --weights " + (dir / "models" / "pointdsc.pt").string());
+    const auto transform = [](const std::string& out) {
+        return nlohmann::json::parse(out.substr(0, out.rfind('}') + 1))["transform"];
+    };
+    EXPECT_EQ(transform(shipped.out), transform(explicit_weights.out));
+
+    // No GMF model ships in this folder: the error says so and how to give weights.
+    const test::CliRun gmf = test::run_gmf("register", clouds + " --method pointdsc --gmf on");
+    EXPECT_EQ(gmf.code, 2);
+    EXPECT_THAT(gmf.out, HasSubstr("no model of this kind ships with gmf"));
+    EXPECT_THAT(gmf.out, HasSubstr("--weights"));
+    // --no-safeguard is DGR's only.
+    const test::CliRun sg = test::run_gmf("register", clouds + " --method pointdsc --no-safeguard");
+    EXPECT_EQ(sg.code, 2);
+    EXPECT_THAT(sg.out, HasSubstr("only dgr"));
+}
+
+}  // namespace
+}  // namespace gmf::training
