@@ -148,6 +148,22 @@ void add_train(CLI::App& app) {
                   "tokens directly");
     cmd->add_flag("--gmf-no-lcpe{false}", o.gmf_lcpe,
                   "ablation (with --gmf on): no LCPE before the Fusion-2 layers");
+    cmd->add_option("--texture-concat", o.texture_concat,
+                    "the paper's concatenation baselines (with --gmf off; pointdsc, pointcn): "
+                    "rgb = [x y z r g b] per end point (12-d input), features = ResNet34-layer2 "
+                    "features at both end points' pixels concatenated to F_p; needs the views "
+                    "and camera-intrinsics.txt")
+        ->check(CLI::IsMember({"none", "rgb", "features"}))
+        ->capture_default_str();
+    cmd->add_option("--gmf-lcpe-order", o.gmf_lcpe_order,
+                    "with --gmf on (pointdsc, pointcn): the order LCPE convolves the "
+                    "correspondences in: index (the paper) or morton (Z-order of the source points)")
+        ->check(CLI::IsMember({"index", "morton"}))
+        ->capture_default_str();
+    cmd->add_flag("--gmf-pixel-pe", o.gmf_pixel_pe,
+                  "with --gmf on (pointdsc, pointcn): a sinusoidal encoding of each "
+                  "correspondence's two pixels added to Fusion-2's queries; needs "
+                  "camera-intrinsics.txt");
     cmd->add_option("--image-augment", a->image_augment,
                     "with --gmf on: perturb one view of each training pair: none, even[:MIN-MAX], "
                     "uneven[:MIN-MAX], random[:A], salt[:FRACTION], gaussian[:SIGMA]")

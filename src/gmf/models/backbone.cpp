@@ -151,6 +151,8 @@ void BackboneInput::validate(int64_t corr_dim) const {
     check_points(tgt, "tgt", b, n, 3, src);
     check_points(corr, "corr", b, n, corr_dim, src);
     if (descriptors.defined()) check_points(descriptors, "descriptors", b, n, -1, src);
+    if (src_pixels.defined()) check_points(src_pixels, "src_pixels", b, n, 2, src);
+    if (tgt_pixels.defined()) check_points(tgt_pixels, "tgt_pixels", b, n, 2, src);
 }
 
 void BackboneConfig::validate() const {
@@ -170,6 +172,20 @@ void BackboneConfig::validate() const {
     // An ablation of GMF without GMF would silently train the plain backbone.
     if (!gmf && !gmf_fusion1) fail("gmf_fusion1", "false", "a GMF ablation; needs gmf on");
     if (!gmf && !gmf_lcpe) fail("gmf_lcpe", "false", "a GMF ablation; needs gmf on");
+    if (texture_concat != "none" && texture_concat != "rgb" && texture_concat != "features") {
+        fail("texture_concat", "'" + texture_concat + "'", "must be none, rgb or features");
+    }
+    // The baselines are the paper's alternatives to the fusion layers, not additions to them.
+    if (gmf && texture_concat != "none") {
+        fail("texture_concat", texture_concat, "a baseline without fusion layers; needs gmf off");
+    }
+    if (gmf_lcpe_order != "index" && gmf_lcpe_order != "morton") {
+        fail("gmf_lcpe_order", "'" + gmf_lcpe_order + "'", "must be index or morton");
+    }
+    if (gmf_lcpe_order == "morton" && !(gmf && gmf_lcpe)) {
+        fail("gmf_lcpe_order", "morton", "orders LCPE; needs gmf on and LCPE");
+    }
+    if (gmf_pixel_pe && !gmf) fail("gmf_pixel_pe", "true", "encodes Fusion-2's queries; needs gmf on");
 }
 
 void WeightedSVDOptions::validate() const {
@@ -256,6 +272,14 @@ std::shared_ptr<Backbone> make_backbone(const std::string& name, const BackboneC
                           std::end(with_gmf)) {
         throw InvalidArgument("backbone '" + name + "': has no GMF integration (available: " +
                               "pointdsc, pointcn, 3dregnet, dgr); use it without GMF");
+    }
+    // The texture baselines and the beyond-the-paper variants are built into these two only; any
+    // other backbone would silently ignore them.
+    const bool variant = config.texture_concat != "none" || config.gmf_lcpe_order != "index" ||
+                         config.gmf_pixel_pe;
+    if (variant && name != "pointdsc" && name != "pointcn") {
+        throw InvalidArgument("backbone '" + name + "': texture_concat, gmf_lcpe_order and " +
+                              "gmf_pixel_pe are implemented for pointdsc and pointcn only");
     }
     return factory(config);
 }

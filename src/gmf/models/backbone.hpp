@@ -25,6 +25,13 @@ struct BackboneInput {
     // backbones with GMF on check them (validate_gmf_images in models/gmf/gmf.hpp).
     torch::Tensor src_image;
     torch::Tensor tgt_image;
+    // Each end point's pixel in its view (models/pixel_projection.hpp): [B, N, 2] float32
+    // normalised coordinates (grid_sample, align_corners = false), kPixelOutside where the view
+    // did not see it. Needed by the texture baselines and GMF's pixel encoding
+    // (BackboneConfig::needs_pixels); computed from the points *before* any augmentation moves
+    // them out of their camera's frame, and exchanged with the clouds. Undefined otherwise.
+    torch::Tensor src_pixels;
+    torch::Tensor tgt_pixels;
 
     // corr = (src ‖ tgt) − its mean over N, as the reference data loaders centre it. float32.
     static BackboneInput from_points(const torch::Tensor& src, const torch::Tensor& tgt);
@@ -86,7 +93,20 @@ struct BackboneConfig {
     // attends to the target image's tokens directly), no LCPE before the Fusion-2 layers.
     bool gmf_fusion1 = true;
     bool gmf_lcpe = true;
+    // The paper's concatenation baselines (Table 7, issue 4 item 5; models/texture_concat.hpp):
+    // "none"; "rgb": [x y z r g b] per end point, a 12-d input; "features": ResNet34-layer2
+    // features sampled at both end points' pixels, concatenated to F_p after layer0. Not with gmf.
+    std::string texture_concat = "none";
+    // Beyond the paper (issue 4 item 6), with gmf on: the order LCPE's depthwise convolution runs
+    // over the correspondences, "index" (the paper) or "morton" (Z-order of the source points,
+    // models/gmf/morton_order.hpp); and a sinusoidal encoding of both pixels added to each
+    // Fusion-2's attention queries (models/gmf/pixel_encoding.hpp).
+    std::string gmf_lcpe_order = "index";
+    bool gmf_pixel_pe = false;
     void validate() const;           // throws InvalidArgument naming the field
+    // Whether the input needs src_image / tgt_image, and src_pixels / tgt_pixels.
+    bool needs_images() const { return gmf || texture_concat != "none"; }
+    bool needs_pixels() const { return texture_concat != "none" || gmf_pixel_pe; }
 };
 
 // The solver of backbones whose logits are inlier weights (pointcn, 3dregnet; spec §4, issue 3):

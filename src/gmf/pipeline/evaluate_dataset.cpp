@@ -11,6 +11,7 @@
 #include "gmf/correspondence/labels.hpp"
 #include "gmf/io/image.hpp"
 #include "gmf/io/point_cloud_io.hpp"
+#include "gmf/io/rgbd.hpp"
 
 namespace gmf::pipeline {
 
@@ -44,8 +45,8 @@ class ViewCache {
             scene_ = p.scene;
         }
         PairViews v;
-        load(p, p.src_image, p.src_cloud, p.j, &v.src_image, &v.src_name);
-        load(p, p.tgt_image, p.tgt_cloud, p.i, &v.tgt_image, &v.tgt_name);
+        load(p, p.src_image, p.src_cloud, p.j, &v.src_image, &v.src_name, &v.src_camera);
+        load(p, p.tgt_image, p.tgt_cloud, p.i, &v.tgt_image, &v.tgt_name, &v.tgt_camera);
         return v;
     }
     std::size_t rendered() const { return rendered_; }
@@ -54,9 +55,11 @@ class ViewCache {
     struct Entry {
         ColorImage image;
         std::string name;
+        std::optional<ViewCamera> camera;  // the fragment layout's intrinsics, or the render's
     };
     void load(const data::FragmentPair& p, const std::filesystem::path& image,
-              const std::filesystem::path& cloud, int k, ColorImage* out, std::string* name) {
+              const std::filesystem::path& cloud, int k, ColorImage* out, std::string* name,
+              std::optional<ViewCamera>* camera) {
         const std::filesystem::path key = image.empty() ? cloud : image;
         auto it = cache_.find(key);
         if (it == cache_.end()) {
@@ -64,10 +67,17 @@ class ViewCache {
             if (!image.empty()) {
                 e.image = io::read_color_image(image);
                 e.name = image.string();
+                // Fragments are in their image's camera frame, so K alone projects them.
+                const auto intrinsics = cloud.parent_path() / "camera-intrinsics.txt";
+                if (std::filesystem::exists(intrinsics)) {
+                    e.camera = ViewCamera{io::read_intrinsics(intrinsics, e.image.width,
+                                                              e.image.height)};
+                }
             } else if (options_.render_missing_views) {
                 const PointCloud c = io::read_point_cloud(cloud);
                 const auto T = geometry::default_virtual_camera(c, options_.render.intrinsics);
                 e.image = geometry::render_points(c, T, options_.render).image;
+                e.camera = ViewCamera{options_.render.intrinsics, T};
                 e.name = "rendered from " + cloud.string();
                 ++rendered_;
             } else {
@@ -84,6 +94,7 @@ class ViewCache {
         }
         *out = it->second.image;
         *name = it->second.name;
+        *camera = it->second.camera;
     }
 
     const EvaluateOptions& options_;

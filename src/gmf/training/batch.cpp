@@ -5,6 +5,7 @@
 
 #include "gmf/core/error.hpp"
 #include "gmf/correspondence/sampling.hpp"
+#include "gmf/models/pixel_projection.hpp"
 
 namespace gmf::training {
 
@@ -32,8 +33,13 @@ torch::Tensor inlier_label_tensor(const Correspondences& c, const Eigen::Matrix4
 
 TrainingBatch make_batch(const std::vector<const PairSample*>& pairs,
                          std::size_t num_correspondences, const AugmentOptions& augment,
-                         double inlier_threshold, Rng& rng) {
+                         double inlier_threshold, Rng& rng,
+                         const std::vector<PairCameras>* cameras) {
     if (pairs.empty()) throw InvalidArgument("make_batch: no pairs");
+    if (cameras && cameras->size() != pairs.size()) {
+        throw InvalidArgument("make_batch: " + std::to_string(cameras->size()) +
+                              " camera pairs for " + std::to_string(pairs.size()) + " pairs");
+    }
     if (num_correspondences < 3) {
         throw InvalidArgument("make_batch: num_correspondences = " +
                               std::to_string(num_correspondences) + ": must be >= 3");
@@ -43,7 +49,7 @@ TrainingBatch make_batch(const std::vector<const PairSample*>& pairs,
     torch::Tensor src = torch::empty({b, n, 3}, torch::kFloat32);
     torch::Tensor tgt = torch::empty({b, n, 3}, torch::kFloat32);
     torch::Tensor T = torch::empty({b, 4, 4}, torch::kFloat32);
-    std::vector<torch::Tensor> labels;
+    std::vector<torch::Tensor> labels, src_pixels, tgt_pixels;
     std::vector<bool> swaps;
     auto s = src.accessor<float, 3>();
     auto q = tgt.accessor<float, 3>();
@@ -57,9 +63,19 @@ TrainingBatch make_batch(const std::vector<const PairSample*>& pairs,
             c.src.push_back(pair.correspondences.src[i]);
             c.tgt.push_back(pair.correspondences.tgt[i]);
         }
+        torch::Tensor ps, pt;
+        if (cameras) {
+            ps = models::project_to_grid(c.src, (*cameras)[static_cast<size_t>(k)].src);
+            pt = models::project_to_grid(c.tgt, (*cameras)[static_cast<size_t>(k)].tgt);
+        }
         Eigen::Matrix4d T_gt = pair.T_gt;
         bool swapped = false;
         augment_set(&c.src, &c.tgt, &T_gt, augment, rng, &swapped);
+        if (cameras) {
+            if (swapped) std::swap(ps, pt);
+            src_pixels.push_back(ps);
+            tgt_pixels.push_back(pt);
+        }
         swaps.push_back(swapped);
         labels.push_back(inlier_label_tensor(c, T_gt, inlier_threshold));
         for (int64_t i = 0; i < n; ++i) {
@@ -74,6 +90,10 @@ TrainingBatch make_batch(const std::vector<const PairSample*>& pairs,
     }
     TrainingBatch batch;
     batch.input = models::BackboneInput::from_points(src, tgt);
+    if (cameras) {
+        batch.input.src_pixels = torch::stack(src_pixels, 0);
+        batch.input.tgt_pixels = torch::stack(tgt_pixels, 0);
+    }
     batch.labels = torch::cat(labels, 0);
     batch.T_gt = T;
     batch.swapped = std::move(swaps);

@@ -28,11 +28,22 @@ struct TrainingBatch {
 // needs N rows in a batch; the reference samples keypoints with replacement too).
 std::vector<std::size_t> sample_with_fill(std::size_t size, std::size_t n, Rng& rng);
 
+// The cameras of a pair's two views (ImageCache::camera), for the end points' pixels.
+struct PairCameras {
+    ViewCamera src;  // fragment j's view
+    ViewCamera tgt;  // fragment i's view
+};
+
 // One batch from `pairs` (each sampled to num_correspondences, then augment_set): all random
 // draws come from `rng`, pair by pair, so a seed gives the same batch. τ in metres.
+// `cameras`, when given (one per pair), also fills input.src_pixels / tgt_pixels
+// (models/pixel_projection.hpp): each end point is projected in its fragment's frame *before* the
+// augmentation moves it, and the pixels are exchanged with the clouds. It draws nothing, so the
+// batch is otherwise the same as without it.
 TrainingBatch make_batch(const std::vector<const PairSample*>& pairs,
                          std::size_t num_correspondences, const AugmentOptions& augment,
-                         double inlier_threshold, Rng& rng);
+                         double inlier_threshold, Rng& rng,
+                         const std::vector<PairCameras>* cameras = nullptr);
 
 // GMF: fills batch->input.src_image / tgt_image [B, 3, H, W] with the pairs' views from `images`,
 // exchanged where the augmentation exchanged the clouds. IoError naming the pair when one has no

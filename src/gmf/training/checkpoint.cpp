@@ -99,7 +99,9 @@ nlohmann::json backbone_config_json(const models::BackboneConfig& c) {
     return {{"in_dim", c.in_dim},   {"num_layers", c.num_layers},
             {"num_channels", c.num_channels}, {"sigma_d", c.sigma_d},
             {"inlier_threshold", c.inlier_threshold}, {"gmf", c.gmf},
-            {"gmf_fusion1", c.gmf_fusion1}, {"gmf_lcpe", c.gmf_lcpe}};
+            {"gmf_fusion1", c.gmf_fusion1}, {"gmf_lcpe", c.gmf_lcpe},
+            {"texture_concat", c.texture_concat}, {"gmf_lcpe_order", c.gmf_lcpe_order},
+            {"gmf_pixel_pe", c.gmf_pixel_pe}};
 }
 
 models::BackboneConfig backbone_config_from_json(const nlohmann::json& j,
@@ -114,6 +116,10 @@ models::BackboneConfig backbone_config_from_json(const nlohmann::json& j,
         c.gmf = j.value("gmf", false);  // absent in checkpoints written before GMF existed
         c.gmf_fusion1 = j.value("gmf_fusion1", true);  // and before its ablations
         c.gmf_lcpe = j.value("gmf_lcpe", true);
+        // and before the concatenation baselines and the beyond-the-paper variants
+        c.texture_concat = j.value("texture_concat", std::string("none"));
+        c.gmf_lcpe_order = j.value("gmf_lcpe_order", std::string("index"));
+        c.gmf_pixel_pe = j.value("gmf_pixel_pe", false);
     } catch (const nlohmann::json::exception& e) {
         throw FormatError(source + ": meta.config: " + e.what());
     }

@@ -3,6 +3,7 @@
 
 #include "gmf/core/error.hpp"
 #include "gmf/io/image.hpp"
+#include "gmf/io/rgbd.hpp"
 
 namespace gmf::training {
 
@@ -27,6 +28,31 @@ torch::Tensor ImageCache::perturbed(const std::filesystem::path& path,
         it = decoded_.emplace(path, io::read_color_image(path)).first;
     }
     return models::image_tensor(data::perturb_image(it->second, p, rng), options_);
+}
+
+const ViewCamera& ImageCache::camera(const std::filesystem::path& image) {
+    auto it = cameras_.find(image);
+    if (it != cameras_.end()) return it->second;
+    if (image.empty()) throw IoError("ImageCache: an empty image path (the pair has no view)");
+    const std::filesystem::path intrinsics = image.parent_path() / "camera-intrinsics.txt";
+    if (!std::filesystem::exists(intrinsics)) {
+        throw IoError(intrinsics.string() + ": no such file; the pixels of " + image.string() +
+                      " need its camera's intrinsics");
+    }
+    // K is for the image's own size: decoded once here for it (not kept).
+    const auto d = decoded_.find(image);
+    int width = 0, height = 0;
+    if (d != decoded_.end()) {
+        width = d->second.width;
+        height = d->second.height;
+    } else {
+        const ColorImage im = io::read_color_image(image);
+        width = im.width;
+        height = im.height;
+    }
+    ViewCamera c;
+    c.K = io::read_intrinsics(intrinsics, width, height);
+    return cameras_.emplace(image, c).first->second;
 }
 
 torch::Tensor ImageCache::batch(const std::vector<std::filesystem::path>& paths) {

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "gmf/core/image.hpp"
+#include "gmf/core/pair_views.hpp"
 #include "gmf/core/rng.hpp"
 #include "gmf/data/image_perturbation.hpp"
 #include "gmf/models/gmf/image_preprocessing.hpp"
@@ -32,6 +33,12 @@ class ImageCache {
     torch::Tensor perturbed(const std::filesystem::path& path, const data::ImagePerturbation& p,
                             Rng& rng);
 
+    // The camera of a view (core/pair_views.hpp): camera-intrinsics.txt beside the image (the
+    // 3DMatch / `gmf synth` fragment layout), for the image's own size, T_cam_cloud = identity
+    // (fragments are expressed in their image's camera). Read once per file. IoError naming the
+    // intrinsics file when it is missing.
+    const ViewCamera& camera(const std::filesystem::path& image);
+
     const models::ImagePreprocessing& options() const { return options_; }
     std::size_t size() const { return images_.size(); }
 
@@ -39,6 +46,7 @@ class ImageCache {
     models::ImagePreprocessing options_;
     std::map<std::filesystem::path, torch::Tensor> images_;
     std::map<std::filesystem::path, ColorImage> decoded_;
+    std::map<std::filesystem::path, ViewCamera> cameras_;
 };
 
 }  // namespace gmf::training

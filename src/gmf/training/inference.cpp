@@ -3,6 +3,9 @@
 
 #include <string>
 
+#include "gmf/core/error.hpp"
+#include "gmf/models/pixel_projection.hpp"
+
 namespace gmf::training {
 
 namespace {
@@ -49,7 +52,9 @@ estimators::RegistrationResult to_registration_result(const models::BackboneOutp
 estimators::RegistrationResult infer_correspondences(models::Backbone& backbone,
                                                      const Correspondences& c,
                                                      const torch::Tensor& src_image,
-                                                     const torch::Tensor& tgt_image) {
+                                                     const torch::Tensor& tgt_image,
+                                                     const ViewCamera* src_camera,
+                                                     const ViewCamera* tgt_camera) {
     validate_correspondences(c, "infer_correspondences");
     if (c.size() < 3) {
         estimators::RegistrationResult r;
@@ -68,6 +73,13 @@ estimators::RegistrationResult infer_correspondences(models::Backbone& backbone,
     };
     input.src_image = as_batch(src_image);
     input.tgt_image = as_batch(tgt_image);
+    if ((src_camera == nullptr) != (tgt_camera == nullptr)) {
+        throw InvalidArgument("infer_correspondences: give both views' cameras or neither");
+    }
+    if (src_camera) {
+        input.src_pixels = models::project_to_grid(c.src, *src_camera).unsqueeze(0).to(device);
+        input.tgt_pixels = models::project_to_grid(c.tgt, *tgt_camera).unsqueeze(0).to(device);
+    }
     return to_registration_result(backbone.infer(input), 0);
 }
 

@@ -7,6 +7,7 @@
 #include <torch/torch.h>
 
 #include "gmf/core/correspondences.hpp"
+#include "gmf/core/pair_views.hpp"
 #include "gmf/estimators/registration_result.hpp"
 #include "gmf/models/backbone.hpp"
 
@@ -33,9 +34,15 @@ estimators::RegistrationResult to_registration_result(const models::BackboneOutp
 // correspondences give valid = false (no rigid transform), not an error; non-finite coordinates
 // throw InvalidArgument. A GMF backbone also takes the pair's views, preprocessed
 // ([3, H, W] or [1, 3, H, W] float in [0, 1], e.g. ImageCache::get); others leave them undefined.
+// The views' cameras, when given (both or neither), give each end point's pixel
+// (BackboneInput::src_pixels / tgt_pixels; models/pixel_projection.hpp), which the texture
+// baselines and GMF's pixel encoding read; such a model without them is an InvalidArgument that
+// says so.
 estimators::RegistrationResult infer_correspondences(models::Backbone& backbone,
                                                      const Correspondences& c,
                                                      const torch::Tensor& src_image = {},
-                                                     const torch::Tensor& tgt_image = {});
+                                                     const torch::Tensor& tgt_image = {},
+                                                     const ViewCamera* src_camera = nullptr,
+                                                     const ViewCamera* tgt_camera = nullptr);
 
 }  // namespace gmf::training

@@ -78,15 +78,18 @@ CorrespondenceEstimator make_learned_estimator(const LearnedEstimatorOptions& op
     preprocessing.imagenet_normalize = options.imagenet_normalize;
     auto mutex = std::make_shared<std::mutex>();
     CorrespondenceEstimator estimator;
-    estimator.needs_images = config.gmf;
-    estimator.function = [backbone, mutex, threads, preprocessing, gmf = config.gmf,
+    // GMF and the texture baselines read the views; the baselines and the pixel encoding also
+    // their cameras (PairViews::src_camera / tgt_camera).
+    estimator.needs_images = config.needs_images();
+    estimator.function = [backbone, mutex, threads, preprocessing, gmf = config.needs_images(),
+                          pixels = config.needs_pixels(),
                           model = options.model](const Correspondences& c,
                                                  const PairViews& views) {
         std::lock_guard<std::mutex> lock(*mutex);
         const ScopedTorchThreads scoped(threads);
         if (!gmf) return infer_correspondences(*backbone, c);
         if (!views.has_images()) {
-            throw InvalidArgument("the " + model + " model fuses images (GMF), and the " +
+            throw InvalidArgument("the " + model + " model reads images, and the " +
                                   (views.src_image.empty() ? "source" : "target") +
                                   " view is missing");
         }
@@ -98,8 +101,15 @@ CorrespondenceEstimator make_learned_estimator(const LearnedEstimatorOptions& op
                                       e.what());
             }
         };
+        if (pixels && !views.has_cameras()) {
+            throw InvalidArgument("the " + model + " model reads each correspondence's pixel, "
+                                  "and the " + (views.src_camera ? "target" : "source") +
+                                  " view has no camera (camera-intrinsics.txt)");
+        }
         return infer_correspondences(*backbone, c, tensor(views.src_image, views.src_name),
-                                     tensor(views.tgt_image, views.tgt_name));
+                                     tensor(views.tgt_image, views.tgt_name),
+                                     pixels ? &*views.src_camera : nullptr,
+                                     pixels ? &*views.tgt_camera : nullptr);
     };
     return estimator;
 }

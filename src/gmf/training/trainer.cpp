@@ -16,6 +16,7 @@
 #include "gmf/data/datasets/fragment_dataset.hpp"
 #include "gmf/evaluation/protocol.hpp"
 #include "gmf/models/backbone.hpp"
+#include "gmf/models/pixel_projection.hpp"
 #include "gmf/training/batch.hpp"
 #include "gmf/training/checkpoint.hpp"
 #include "gmf/training/inference.hpp"
@@ -44,7 +45,55 @@ models::BackboneConfig trainer_backbone_config(const TrainOptions& o) {
     c.gmf = o.gmf;
     c.gmf_fusion1 = o.gmf_fusion1;
     c.gmf_lcpe = o.gmf_lcpe;
+    c.texture_concat = o.texture_concat;
+    c.gmf_lcpe_order = o.gmf_lcpe_order;
+    c.gmf_pixel_pe = o.gmf_pixel_pe;
     return c;
+}
+
+// The variants' options and their defaults: absent from the JSON of a run that used the default.
+const std::vector<std::pair<std::string, nlohmann::json>>& trainer_variant_defaults() {
+    static const std::vector<std::pair<std::string, nlohmann::json>> d = {
+        {"texture_concat", "none"}, {"gmf_lcpe_order", "index"}, {"gmf_pixel_pe", false}};
+    return d;
+}
+
+// Validation (validation.cpp) builds each set's input from its correspondences and views only, so
+// the pixels are added here, on the way into infer(): the val pairs' end points are in their
+// fragments' frames there (no augmentation), and one camera per side serves every pair, which
+// train_on checks. TODO(lead): pass each pair's cameras through validate_backbone instead.
+class TrainerPixelBackbone : public models::Backbone {
+   public:
+    TrainerPixelBackbone(models::Backbone& inner, ViewCamera src, ViewCamera tgt)
+        : inner_(inner), src_(std::move(src)), tgt_(std::move(tgt)) {}
+    models::BackboneOutput forward(const models::BackboneInput& input) override {
+        return inner_.forward(with_pixels(input));
+    }
+    models::BackboneOutput infer(const models::BackboneInput& input) override {
+        return inner_.infer(with_pixels(input));
+    }
+    torch::nn::Module& module() override { return inner_.module(); }
+
+   private:
+    models::BackboneInput with_pixels(const models::BackboneInput& input) const {
+        models::BackboneInput in = input;
+        std::vector<torch::Tensor> s, t;
+        for (int64_t b = 0; b < input.batch_size(); ++b) {
+            s.push_back(models::project_to_grid(input.src[b], src_));
+            t.push_back(models::project_to_grid(input.tgt[b], tgt_));
+        }
+        in.src_pixels = torch::stack(s, 0);
+        in.tgt_pixels = torch::stack(t, 0);
+        return in;
+    }
+    models::Backbone& inner_;
+    ViewCamera src_, tgt_;
+};
+
+bool trainer_same_camera(const ViewCamera& a, const ViewCamera& b) {
+    return a.K.width == b.K.width && a.K.height == b.K.height && a.K.fx == b.K.fx &&
+           a.K.fy == b.K.fy && a.K.cx == b.K.cx && a.K.cy == b.K.cy &&
+           a.T_cam_cloud == b.T_cam_cloud;
 }
 
 std::unique_ptr<torch::optim::Optimizer> trainer_optimizer(const TrainOptions& o,
@@ -70,8 +119,19 @@ void trainer_check_resume(const nlohmann::json& stored, const nlohmann::json& gi
         return k == "out" || k == "cache_dir" || k == "epochs" || k == "resume" ||
                k == "progress" || k == "threads";
     };
+    // The variants are written only when not the default: compare them with defaults filled in.
+    for (const auto& [key, def] : trainer_variant_defaults()) {
+        const nlohmann::json a = stored.contains(key) ? stored[key] : def;
+        const nlohmann::json b = given.contains(key) ? given[key] : def;
+        if (a != b) {
+            throw InvalidArgument("--resume: option '" + key + "' is " + b.dump() +
+                                  " here, but the run in " + last.string() + " used " + a.dump() +
+                                  " (resume with the run's options)");
+        }
+    }
     for (const auto& [key, value] : given.items()) {
         if (is_free(key)) continue;
+        if (key == "texture_concat" || key == "gmf_lcpe_order" || key == "gmf_pixel_pe") continue;
         // Runs from before GMF existed have no "gmf" and were trained without it.
         if (key == "gmf" && !stored.contains(key) && value == false) continue;
         if (key == "image_augment" && !stored.contains(key) && value == "none") continue;
@@ -168,9 +228,11 @@ void TrainOptions::validate() const {
     if (threads < 0) fail("threads", std::to_string(threads), "must be >= 0");
     trainer_backbone_config(*this).validate();
     image_augment.validate();
-    if (image_augment.kind != data::PerturbationKind::none && !gmf) {
+    if (image_augment.kind != data::PerturbationKind::none &&
+        !trainer_backbone_config(*this).needs_images()) {
         fail("image_augment", "'" + image_augment.to_string() + "'",
-             "an image augmentation needs gmf on (the plain backbones see no image)");
+             "an image augmentation needs gmf on or a texture baseline (the plain backbones see "
+             "no image)");
     }
     losses.validate();
     augment.validate();
@@ -178,7 +240,7 @@ void TrainOptions::validate() const {
 }
 
 nlohmann::json TrainOptions::to_json() const {
-    return {
+    nlohmann::json j = {
         {"model", model},
         {"dataset", dataset.string()},
         {"out", out.string()},
@@ -232,6 +294,13 @@ nlohmann::json TrainOptions::to_json() const {
         {"init_weights", init_weights.string()},
         {"progress", progress},
     };
+    const nlohmann::json variants = {{"texture_concat", texture_concat},
+                                     {"gmf_lcpe_order", gmf_lcpe_order},
+                                     {"gmf_pixel_pe", gmf_pixel_pe}};
+    for (const auto& [key, def] : trainer_variant_defaults()) {
+        if (variants[key] != def) j[key] = variants[key];
+    }
+    return j;
 }
 
 TrainResult train(const TrainOptions& options, const EpochCallback& on_epoch) {
@@ -281,12 +350,15 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
     if (train_pairs.empty()) throw InvalidArgument("train: no training pairs");
     trainer_reject_test_scenes(train_pairs, "training");
     trainer_reject_test_scenes(val_pairs, "validation");
-    if (options.gmf) {
+    const models::BackboneConfig wanted = trainer_backbone_config(options);
+    if (wanted.needs_images()) {
         // Before any work: a missing view would otherwise stop the run at its first batch.
         for (const auto* set : {&train_pairs, &val_pairs}) {
             for (const auto& p : *set) {
-                require_views(p, "--gmf on needs each fragment's reference view, "
-                                 "cloud_bin_<k>.color.{png,jpg}");
+                require_views(p, options.gmf ? "--gmf on needs each fragment's reference view, "
+                                               "cloud_bin_<k>.color.{png,jpg}"
+                                             : "--texture-concat needs each fragment's reference "
+                                               "view, cloud_bin_<k>.color.{png,jpg}");
             }
         }
     }
@@ -364,10 +436,37 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
     vo.protocol.inlier_threshold_m = options.inlier_threshold;
     // One cache for train and val views: each file is decoded once per run.
     std::unique_ptr<ImageCache> images;
-    if (options.gmf) {
+    if (config.needs_images() || config.needs_pixels()) {
         images = std::make_unique<ImageCache>();
-        vo.images = images.get();
+        if (config.needs_images()) vo.images = images.get();
     }
+    // The end points' pixels: every pair's cameras before the first step (a missing
+    // camera-intrinsics.txt is an error now, not at some batch), and validation's one camera.
+    const auto pair_cameras = [&](const PairSample& p) {
+        require_views(p, "the pixels of the texture baselines / --gmf-pixel-pe need both views");
+        return PairCameras{images->camera(p.src_image), images->camera(p.tgt_image)};
+    };
+    std::vector<PairCameras> train_cameras;
+    std::unique_ptr<TrainerPixelBackbone> val_backbone;
+    if (config.needs_pixels()) {
+        for (const auto& p : train_pairs) train_cameras.push_back(pair_cameras(p));
+        if (!val_pairs.empty()) {
+            const PairCameras first = pair_cameras(val_pairs.front());
+            for (const auto& p : val_pairs) {
+                const PairCameras c = pair_cameras(p);
+                if (!trainer_same_camera(c.src, first.src) || !trainer_same_camera(c.tgt, first.tgt)) {
+                    throw InvalidArgument(
+                        "validation of a model that reads pixels supports one camera for all val "
+                        "pairs, and " + p.scene + " pair (" + std::to_string(p.i) + ", " +
+                        std::to_string(p.j) + ") has another (validation.cpp does not pass "
+                        "per-pair cameras yet)");
+                }
+            }
+            val_backbone = std::make_unique<TrainerPixelBackbone>(*backbone, first.src, first.tgt);
+        }
+    }
+    models::Backbone& val_model = val_backbone ? static_cast<models::Backbone&>(*val_backbone)
+                                               : *backbone;
 
     for (int epoch = result.start_epoch + 1; epoch <= options.epochs; ++epoch) {
         EpochRecord rec;
@@ -389,9 +488,19 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
             for (std::size_t b = 0; b < options.batch_size; ++b) {
                 pairs.push_back(&train_pairs[order[(step * options.batch_size + b) % order.size()]]);
             }
-            TrainingBatch batch = make_batch(pairs, options.num_correspondences, options.augment,
-                                             options.inlier_threshold, rng);
-            if (images) attach_images(&batch, pairs, *images, options.image_augment, &rng);
+            std::vector<PairCameras> cameras;
+            if (!train_cameras.empty()) {
+                for (std::size_t b = 0; b < options.batch_size; ++b) {
+                    cameras.push_back(
+                        train_cameras[order[(step * options.batch_size + b) % order.size()]]);
+                }
+            }
+            TrainingBatch batch =
+                make_batch(pairs, options.num_correspondences, options.augment,
+                           options.inlier_threshold, rng, cameras.empty() ? nullptr : &cameras);
+            if (config.needs_images()) {
+                attach_images(&batch, pairs, *images, options.image_augment, &rng);
+            }
             const models::BackboneOutput out = backbone->forward(batch.input);
             const torch::Tensor T = options.losses.transformation > 0
                                         ? training_transform(*backbone, batch.input, out)
@@ -436,7 +545,7 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
 
         if (!val_pairs.empty()) {
             const auto t_val = std::chrono::steady_clock::now();
-            const auto pairs = validate_backbone(*backbone, val_pairs, vo, &progress);
+            const auto pairs = validate_backbone(val_model, val_pairs, vo, &progress);
             const evaluation::Summary s = evaluation::summarize(pairs);
             rec.validated = true;
             rec.val_pairs = s.pairs;

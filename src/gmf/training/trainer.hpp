@@ -48,6 +48,14 @@ struct TrainOptions {
     bool gmf = false;
     bool gmf_fusion1 = true;  // ablations (models::BackboneConfig), with gmf on
     bool gmf_lcpe = true;
+    // The paper's concatenation baselines and the beyond-the-paper GMF variants
+    // (models::BackboneConfig): texture_concat none|rgb|features (gmf off); gmf_lcpe_order
+    // index|morton and gmf_pixel_pe (gmf on). Each needs what it reads: the views (rgb,
+    // features) and their cameras (camera-intrinsics.txt beside each fragment; all but morton).
+    // Written to the options JSON only when not the default, so the paper's runs log as before.
+    std::string texture_concat = "none";
+    std::string gmf_lcpe_order = "index";
+    bool gmf_pixel_pe = false;
     // GMF image augmentation: one view of each training pair perturbed (data/image_perturbation).
     data::ImagePerturbation image_augment;
 

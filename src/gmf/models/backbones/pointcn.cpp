@@ -15,6 +15,8 @@ PointCNOptions PointCNOptions::from_config(const BackboneConfig& config) {
     o.in_dim(config.in_dim).num_layers(config.num_layers).num_channels(config.num_channels);
     o.solver().inlier_threshold = config.inlier_threshold;
     o.gmf().enabled(config.gmf).fusion1(config.gmf_fusion1).lcpe(config.gmf_lcpe);
+    o.gmf().morton_lcpe(config.gmf_lcpe_order == "morton").pixel_pe(config.gmf_pixel_pe);
+    o.texture(parse_texture_concat(config.texture_concat));
     return o;
 }
 
@@ -28,9 +30,15 @@ void PointCNImpl::reset() {
                 ": must be positive");
     TORCH_CHECK(c > 0, "PointCNOptions.num_channels = ", c, ": must be positive");
     options.solver().validate();
-    layer0 = register_module("layer0", nn::Conv1d(nn::Conv1dOptions(options.in_dim(), c, 1)));
+    layer0 = register_module(
+        "layer0",
+        nn::Conv1d(nn::Conv1dOptions(texture_input_dim(options.in_dim(), options.texture()), c, 1)));
     const GMFOptions& gmf = options.gmf();
     register_gmf_image_modules(*this, gmf, &image_encoder, &fusion_layer_1);
+    texture = nullptr;
+    if (options.texture() == TextureConcat::kFeatures) {
+        texture = register_module("texture", TextureFeatures(c));
+    }
     blocks = register_module("blocks", nn::ModuleDict());
     for (int64_t i = 0; i < options.num_layers(); ++i) {
         nn::Sequential block(nn::Conv1d(nn::Conv1dOptions(c, c, 1)));
@@ -107,17 +115,22 @@ BackboneOutput PointCNImpl::forward(const BackboneInput& input) {
                               layer0->weight.device().str() + " (move one with .to())");
     }
     torch::Tensor image_feat;  // F_i, once per forward, shared by every block's Fusion-2
+    FusionQueryExtras extras;
     if (options.gmf().enabled()) {
         validate_gmf_images(input, "PointCN (GMF)");
         image_feat = image_context(input.src_image, input.tgt_image);
+        extras = fusion2_extras(options.gmf(), input, "PointCN (GMF)");
     }
-    torch::Tensor feat = layer0->forward(input.corr.permute({0, 2, 1}));
+    validate_texture_input(input, options.texture(),
+                           "PointCN (texture " + texture_concat_name(options.texture()) + ")");
+    torch::Tensor feat = layer0->forward(texture_corr(input, options.texture()).permute({0, 2, 1}));
+    if (texture) feat = texture->fuse(feat, texture->sample(input));
     for (size_t i = 0; i < pointcn.size(); ++i) {
         feat = pointcn[i]->forward(feat);
         if (image_feat.defined()) {
             // Fusion-2 keeps the identity on feat inside (its residuals): F_p + image message.
             feat = fusion_layer_2[i]
-                       ->forward(image_feat, /*queries=*/feat.permute({0, 2, 1}))
+                       ->forward(image_feat, /*queries=*/feat.permute({0, 2, 1}), extras)
                        .permute({0, 2, 1});
         }
     }

@@ -16,6 +16,7 @@
 
 #include "gmf/models/backbone.hpp"
 #include "gmf/models/gmf/gmf.hpp"
+#include "gmf/models/texture_concat.hpp"
 
 namespace gmf::models {
 
@@ -32,6 +33,9 @@ struct PointCNOptions {
     TORCH_ARG(WeightedSVDOptions, solver) = {};
     // GMF-3DRegNet when enabled: image encoder, Fusion-1, a Fusion-2 after every block.
     TORCH_ARG(GMFOptions, gmf) = {};
+    // The paper's concatenation baselines (models/texture_concat.hpp): kRgb makes layer0
+    // Conv1d(in_dim + 6, C); kFeatures builds `texture`, applied after layer0. kNone = PointCN.
+    TORCH_ARG(TextureConcat, texture) = TextureConcat::kNone;
 };
 
 // Module names follow PointDSC's encoder minus the NonLocal blocks: `layer0`,
@@ -71,6 +75,7 @@ class PointCNImpl : public torch::nn::Cloneable<PointCNImpl>, public Backbone {
     torch::nn::Conv1d layer0{nullptr};
     ImageEncoder image_encoder{nullptr};  // GMF only
     FusionLayer fusion_layer_1{nullptr};  // GMF only
+    TextureFeatures texture{nullptr};     // texture "features" baseline only
     torch::nn::ModuleDict blocks{nullptr};
     std::vector<torch::nn::Sequential> pointcn;  // blocks.PointCN_layer_i
     std::vector<FusionLayer> fusion_layer_2;     // blocks.fusion_layer_2_i (GMF only; else empty)

@@ -26,6 +26,10 @@ void NonLocalNetImpl::reset() {
     layer0 = register_module("layer0", nn::Conv1d(nn::Conv1dOptions(options.in_dim(), c, 1)));
     const GMFOptions& gmf = options.gmf();
     register_gmf_image_modules(*this, gmf, &image_encoder, &fusion_layer_1);
+    texture = nullptr;
+    if (options.texture() == TextureConcat::kFeatures) {
+        texture = register_module("texture", TextureFeatures(c));
+    }
     for (int64_t i = 0; i < options.num_layers(); ++i) {
         blocks->update(
             {{"PointCN_layer_" + std::to_string(i),
@@ -62,24 +66,40 @@ torch::Tensor NonLocalNetImpl::image_context(const torch::Tensor& src_image,
                              "NonLocalNetOptions");
 }
 
+torch::Tensor NonLocalNetImpl::first_features(const torch::Tensor& corr,
+                                              const torch::Tensor& texture_features) {
+    torch::Tensor feat = layer0->forward(corr);
+    if (texture) {
+        if (!texture_features.defined()) {
+            throw InvalidArgument("NonLocalNet: the texture features baseline needs its samples");
+        }
+        feat = texture->fuse(feat, texture_features);
+    }
+    return feat;
+}
+
 torch::Tensor NonLocalNetImpl::forward(const torch::Tensor& corr,
                                        const torch::Tensor& compatibility,
-                                       const torch::Tensor& image_context) {
-    torch::Tensor feat = layer0->forward(corr);
+                                       const torch::Tensor& image_context,
+                                       const FusionQueryExtras& extras,
+                                       const torch::Tensor& texture_features) {
+    torch::Tensor feat = first_features(corr, texture_features);
     for (size_t i = 0; i < pointcn.size(); ++i) {
         feat = pointcn[i]->forward(feat);
-        feat = nonlocal[i]->forward(feat, compatibility, image_context);
+        feat = nonlocal[i]->forward(feat, compatibility, image_context, extras);
     }
     return feat;
 }
 
 torch::Tensor NonLocalNetImpl::forward(const torch::Tensor& corr,
                                        const CompatibilityGraph& compatibility,
-                                       const torch::Tensor& image_context) {
-    torch::Tensor feat = layer0->forward(corr);
+                                       const torch::Tensor& image_context,
+                                       const FusionQueryExtras& extras,
+                                       const torch::Tensor& texture_features) {
+    torch::Tensor feat = first_features(corr, texture_features);
     for (size_t i = 0; i < pointcn.size(); ++i) {
         feat = pointcn[i]->forward(feat);
-        feat = nonlocal[i]->forward(feat, compatibility, image_context);
+        feat = nonlocal[i]->forward(feat, compatibility, image_context, extras);
     }
     return feat;
 }
@@ -93,6 +113,8 @@ PointDSCOptions PointDSCOptions::from_config(const BackboneConfig& config) {
     o.solver().nms_radius = config.inlier_threshold;
     o.solver().refine_threshold = config.inlier_threshold;
     o.gmf().enabled(config.gmf).fusion1(config.gmf_fusion1).lcpe(config.gmf_lcpe);
+    o.gmf().morton_lcpe(config.gmf_lcpe_order == "morton").pixel_pe(config.gmf_pixel_pe);
+    o.texture(parse_texture_concat(config.texture_concat));
     return o;
 }
 
@@ -128,8 +150,10 @@ void PointDSCImpl::reset() {
                            /*requires_grad=*/false);
     encoder = register_module(
         "encoder",
-        NonLocalNet(
-            NonLocalNetOptions(options.in_dim(), options.num_layers(), c).gmf(options.gmf())));
+        NonLocalNet(NonLocalNetOptions(texture_input_dim(options.in_dim(), options.texture()),
+                                       options.num_layers(), c)
+                        .gmf(options.gmf())
+                        .texture(options.texture())));
     classification = register_module(
         "classification", nn::Sequential(nn::Conv1d(nn::Conv1dOptions(c, 32, 1)), nn::ReLU(),
                                          nn::Conv1d(nn::Conv1dOptions(32, 32, 1)), nn::ReLU(),
@@ -183,10 +207,16 @@ PointDSCInference PointDSCImpl::run_network(const BackboneInput& input, torch::T
                               sigma.device().str() + " (move one with .to())");
     }
     PointDSCInference out;
-    const torch::Tensor corr = input.corr.permute({0, 2, 1});
+    validate_texture_input(input, options.texture(), "PointDSC (texture " +
+                                                         texture_concat_name(options.texture()) + ")");
+    const torch::Tensor corr = texture_corr(input, options.texture()).permute({0, 2, 1});
+    const torch::Tensor texture_features =
+        encoder->texture ? encoder->texture->sample(input) : torch::Tensor();
+    FusionQueryExtras extras;
     if (options.gmf().enabled()) {
         validate_gmf_images(input, "PointDSC (GMF)");
         out.image_context = encoder->image_context(input.src_image, input.tgt_image);
+        extras = fusion2_extras(options.gmf(), input, "PointDSC (GMF)");
     }
     if (uses_tiled(input)) {
         if (!input.src.device().is_cpu()) {
@@ -196,7 +226,7 @@ PointDSCInference PointDSCImpl::run_network(const BackboneInput& input, torch::T
         *src_dist = torch::Tensor();
         out.graph = std::make_shared<const CompatibilityGraph>(
             CompatibilityGraph::build(input.src, input.tgt, sigma_spat, options.tiling()));
-        out.features = encoder->forward(corr, *out.graph, out.image_context);
+        out.features = encoder->forward(corr, *out.graph, out.image_context, extras, texture_features);
     } else {
         {
             torch::NoGradGuard no_grad;
@@ -204,7 +234,8 @@ PointDSCInference PointDSCImpl::run_network(const BackboneInput& input, torch::T
             out.compatibility =
                 spatial_compatibility(*src_dist, pairwise_distance(input.tgt), sigma_spat);
         }
-        out.features = encoder->forward(corr, out.compatibility, out.image_context);
+        out.features =
+            encoder->forward(corr, out.compatibility, out.image_context, extras, texture_features);
     }
     out.logits = classification->forward(out.features).squeeze(1);
     out.normed_features = nn::functional::normalize(

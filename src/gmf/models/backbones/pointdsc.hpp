@@ -17,6 +17,7 @@
 #include "gmf/models/backbones/pointdsc_solver.hpp"
 #include "gmf/models/gmf/gmf.hpp"
 #include "gmf/models/nn/nonlocal_block.hpp"
+#include "gmf/models/texture_concat.hpp"
 
 namespace gmf::models {
 
@@ -27,6 +28,9 @@ struct NonLocalNetOptions {
     TORCH_ARG(int64_t, num_layers);    // 12 in the released 3DMatch model
     TORCH_ARG(int64_t, num_channels);  // 128
     TORCH_ARG(GMFOptions, gmf) = {};   // enabled: image encoder, Fusion-1, Fusion-2 per block
+    // kFeatures builds `texture` (models/texture_concat.hpp), applied after layer0. (kRgb only
+    // widens in_dim, which the caller sets.)
+    TORCH_ARG(TextureConcat, texture) = TextureConcat::kNone;
 };
 
 // PointDSC's encoder (reference name `encoder`): layer0, then blocks.PointCN_layer_i and
@@ -43,11 +47,17 @@ class NonLocalNetImpl : public torch::nn::Cloneable<NonLocalNetImpl> {
 
     // corr [B, in_dim, N], compatibility β [B, N, N] -> features [B, C, N]. image_context: F_i
     // [B, M, C_i] from image_context() (GMF only; required with GMF on).
+    // extras: the Fusion-2 variants (fusion_layer.hpp); texture: TextureFeatures::sample's
+    // [B, 256, N] (kFeatures only). Undefined = the paper's network.
     torch::Tensor forward(const torch::Tensor& corr, const torch::Tensor& compatibility,
-                          const torch::Tensor& image_context = {});
+                          const torch::Tensor& image_context = {},
+                          const FusionQueryExtras& extras = {},
+                          const torch::Tensor& texture_features = {});
     // The same with the tiled attention (inference only, CPU; tiled_attention.hpp).
     torch::Tensor forward(const torch::Tensor& corr, const CompatibilityGraph& compatibility,
-                          const torch::Tensor& image_context = {});
+                          const torch::Tensor& image_context = {},
+                          const FusionQueryExtras& extras = {},
+                          const torch::Tensor& texture_features = {});
 
     // GMF: F_i = Fusion1(source tokens, queries = target tokens), [B, M, C_i]; images
     // [B, 3, H, W]. Computed once per pair and shared by the 12 Fusion-2s.
@@ -58,11 +68,13 @@ class NonLocalNetImpl : public torch::nn::Cloneable<NonLocalNetImpl> {
     torch::nn::Conv1d layer0{nullptr};
     ImageEncoder image_encoder{nullptr};         // GMF only (reference: encoder.image_encoder)
     FusionLayer fusion_layer_1{nullptr};         // GMF only (reference: encoder.fusion_layer_1)
+    TextureFeatures texture{nullptr};            // texture "features" baseline only
     std::vector<torch::nn::Sequential> pointcn;  // blocks.PointCN_layer_i: Conv1d, BN, ReLU
     std::vector<NonLocalBlock> nonlocal;         // blocks.NonLocal_layer_i
 
    private:
     void link_blocks();  // fills pointcn / nonlocal from blocks
+    torch::Tensor first_features(const torch::Tensor& corr, const torch::Tensor& texture_features);
 };
 TORCH_MODULE(NonLocalNet);
 
@@ -88,6 +100,8 @@ struct PointDSCOptions {
     // GMF-PointDSC when enabled (both images then required in BackboneInput). Fusion-2 does not
     // depend on β, so the dense and the tiled forms both take it.
     TORCH_ARG(GMFOptions, gmf) = {};
+    // The paper's concatenation baselines (models/texture_concat.hpp); kNone = PointDSC.
+    TORCH_ARG(TextureConcat, texture) = TextureConcat::kNone;
 };
 
 // Everything inference computes, for tests and diagnostics.

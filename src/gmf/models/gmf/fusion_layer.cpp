@@ -6,6 +6,7 @@
 #include <string>
 
 #include "gmf/core/error.hpp"
+#include "gmf/models/gmf/morton_order.hpp"
 
 namespace gmf::models {
 
@@ -58,6 +59,7 @@ void FusionLayerOptions::validate() const {
     require_fusion_option(heads() > 0, "heads", heads(), "must be positive");
     require_fusion_option(dim_head() > 0, "dim_head", dim_head(), "must be positive");
     require_fusion_option(ff_mult() > 0, "ff_mult", ff_mult(), "must be positive");
+    require_fusion_option(pixel_pe_dim() >= 0, "pixel_pe_dim", pixel_pe_dim(), "must be >= 0");
 }
 
 // ---- attention ----------------------------------------------------------------------------
@@ -139,8 +141,11 @@ void PreNormAttentionImpl::reset() {
                                    nn::LayerNorm(nn::LayerNormOptions({options.context_dim()})));
 }
 
-torch::Tensor PreNormAttentionImpl::forward(const torch::Tensor& x, const torch::Tensor& context) {
-    return fn->forward(norm->forward(x), norm_context->forward(context));
+torch::Tensor PreNormAttentionImpl::forward(const torch::Tensor& x, const torch::Tensor& context,
+                                            const torch::Tensor& query_offset) {
+    torch::Tensor q = norm->forward(x);
+    if (query_offset.defined()) q = q + query_offset;
+    return fn->forward(q, norm_context->forward(context));
 }
 
 PreNormFeedForwardImpl::PreNormFeedForwardImpl(int64_t dim_, int64_t mult_)
@@ -179,6 +184,16 @@ void LCPEImpl::reset() {
 
 torch::Tensor LCPEImpl::encode_query(const torch::Tensor& q) { return lcpe_branch(proj_q, q); }
 
+torch::Tensor LCPEImpl::encode_query(const torch::Tensor& q, const torch::Tensor& order,
+                                    const torch::Tensor& inverse) {
+    if (!order.defined()) return encode_query(q);
+    if (!inverse.defined() || order.dim() != 2 || order.size(0) != q.size(0) ||
+        order.size(1) != q.size(1) || inverse.sizes() != order.sizes()) {
+        throw InvalidArgument("LCPE: the query order must be [B, N] with its inverse");
+    }
+    return permute_tokens(lcpe_branch(proj_q, permute_tokens(q, order)), inverse);
+}
+
 torch::Tensor LCPEImpl::encode_context(const torch::Tensor& context) {
     return lcpe_branch(proj_content, context);
 }
@@ -198,6 +213,13 @@ void FusionLayerImpl::reset() {
     cross_attend_blocks = register_module("cross_attend_blocks", nn::ModuleList());
     cross_attend_blocks->push_back(PreNormAttention(options));
     cross_attend_blocks->push_back(PreNormFeedForward(options.query_dim(), options.ff_mult()));
+    // After the reference's modules, so their state_dict order is unchanged.
+    pixel_pe = nullptr;
+    if (options.pixel_pe_dim() > 0) {
+        pixel_pe = register_module("pixel_pe",
+                                   nn::Linear(nn::LinearOptions(options.pixel_pe_dim(),
+                                                                options.query_dim())));
+    }
 }
 
 PreNormAttentionImpl& FusionLayerImpl::cross_attn() {
@@ -208,21 +230,41 @@ PreNormFeedForwardImpl& FusionLayerImpl::cross_ff() {
     return *cross_attend_blocks->ptr<PreNormFeedForwardImpl>(1);
 }
 
-torch::Tensor FusionLayerImpl::forward(const torch::Tensor& context, const torch::Tensor& queries) {
+torch::Tensor FusionLayerImpl::forward(const torch::Tensor& context, const torch::Tensor& queries,
+                                       const FusionQueryExtras& extras) {
     require_tokens(queries, options.query_dim(), "queries");
     require_tokens(context, options.context_dim(), "context");
     if (queries.size(0) != context.size(0)) {
         throw InvalidArgument("FusionLayer: queries have batch " + std::to_string(queries.size(0)) +
                               ", context " + std::to_string(context.size(0)));
     }
+    if (extras.order.defined() && !cpe) {
+        throw InvalidArgument("FusionLayer: a query order was given, but the layer has no LCPE");
+    }
+    torch::Tensor offset;
+    if (extras.pixel_encoding.defined() != static_cast<bool>(pixel_pe)) {
+        throw InvalidArgument(pixel_pe ? "FusionLayer: built with pixel_pe and given no pixel "
+                                         "encoding (BackboneInput src_pixels / tgt_pixels)"
+                                       : "FusionLayer: a pixel encoding was given, but the layer "
+                                         "has no pixel_pe (FusionLayerOptions.pixel_pe_dim)");
+    }
+    if (pixel_pe) {
+        const torch::Tensor& e = extras.pixel_encoding;
+        if (e.dim() != 3 || e.size(0) != queries.size(0) || e.size(1) != queries.size(1) ||
+            e.size(2) != options.pixel_pe_dim()) {
+            throw InvalidArgument("FusionLayer: the pixel encoding must be [B, N, " +
+                                  std::to_string(options.pixel_pe_dim()) + "]");
+        }
+        offset = reference_linear(*pixel_pe, e);
+    }
     torch::Tensor x = queries;
     torch::Tensor ctx = context;
     if (cpe) {
         // The residuals below start from the position-encoded x, as in the reference.
-        x = cpe->encode_query(x);
+        x = cpe->encode_query(x, extras.order, extras.inverse);
         ctx = cpe->encode_context(ctx);
     }
-    x = cross_attn().forward(x, ctx) + x;
+    x = cross_attn().forward(x, ctx, offset) + x;
     x = cross_ff().forward(x) + x;
     return x;
 }

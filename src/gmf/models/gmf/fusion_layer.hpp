@@ -27,6 +27,18 @@ struct FusionLayerOptions {
     TORCH_ARG(int64_t, dim_head) = 64;  // cross_dim_head (PointDSC: C/2 = 64; DGR: 128)
     TORCH_ARG(int64_t, ff_mult) = 4;    // GEGLU width: Linear(C, 2·mult·C) → Linear(mult·C, C)
     TORCH_ARG(bool, lcpe) = false;      // the reference's `pe`: LCPE before the attention
+    // Beyond the paper (models/gmf/pixel_encoding.hpp): > 0 builds `pixel_pe` = Linear(this,
+    // query_dim), whose output is added to the attention's normalised queries. 0: not built.
+    TORCH_ARG(int64_t, pixel_pe_dim) = 0;
+};
+
+// Per-query inputs of a Fusion-2 beyond the paper; all undefined = the paper's layer.
+struct FusionQueryExtras {
+    torch::Tensor pixel_encoding;  // [B, N, pixel_pe_dim]: needs options.pixel_pe_dim
+    // LCPE's order over the queries (models/gmf/morton_order.hpp): the convolution runs over
+    // queries gathered by `order` and is put back with `inverse`. Undefined: index order.
+    torch::Tensor order;    // [B, N] int64
+    torch::Tensor inverse;  // [B, N] int64
 };
 
 // Multi-head cross-attention without biases on q/kv (reference `Attention`).
@@ -69,7 +81,9 @@ class PreNormAttentionImpl : public torch::nn::Cloneable<PreNormAttentionImpl> {
    public:
     explicit PreNormAttentionImpl(const FusionLayerOptions& options);
     void reset() override;
-    torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& context);
+    // query_offset, when defined, [B, N, C_q], is added to norm(x) (the pixel encoding).
+    torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& context,
+                          const torch::Tensor& query_offset = {});
 
     FusionLayerOptions options;
     FusionAttention fn{nullptr};
@@ -100,6 +114,10 @@ class LCPEImpl : public torch::nn::Cloneable<LCPEImpl> {
     void reset() override;
     // One branch: t [B, L, C] -> t + conv(t) [B, L, C].
     torch::Tensor encode_query(const torch::Tensor& q);
+    // The query branch in another token order: q gathered by `order`, convolved, put back by
+    // `inverse` (models/gmf/morton_order.hpp). Undefined order: encode_query(q).
+    torch::Tensor encode_query(const torch::Tensor& q, const torch::Tensor& order,
+                               const torch::Tensor& inverse);
     torch::Tensor encode_context(const torch::Tensor& context);
 
     int64_t query_dim, context_dim, kernel_size;
@@ -115,7 +133,8 @@ class FusionLayerImpl : public torch::nn::Cloneable<FusionLayerImpl> {
 
     // context [B, M, C_c] (the reference's `data`), queries [B, N, C_q] (`queries_encoder`) ->
     // [B, N, C_q]. The argument order is the reference's: fusion_layer(data, queries_encoder=x).
-    torch::Tensor forward(const torch::Tensor& context, const torch::Tensor& queries);
+    torch::Tensor forward(const torch::Tensor& context, const torch::Tensor& queries,
+                          const FusionQueryExtras& extras = {});
 
     // cross_attend_blocks[0] and [1], looked up in the list: clone() replaces a ModuleList's
     // elements with new objects, so a separate holder would go stale.
@@ -125,6 +144,7 @@ class FusionLayerImpl : public torch::nn::Cloneable<FusionLayerImpl> {
     FusionLayerOptions options;
     LCPE cpe{nullptr};  // null unless options.lcpe()
     torch::nn::ModuleList cross_attend_blocks{nullptr};
+    torch::nn::Linear pixel_pe{nullptr};  // null unless options.pixel_pe_dim() > 0
 };
 TORCH_MODULE(FusionLayer);
 

@@ -5,6 +5,8 @@
 #include <string>
 
 #include "gmf/core/error.hpp"
+#include "gmf/models/gmf/morton_order.hpp"
+#include "gmf/models/gmf/pixel_encoding.hpp"
 
 namespace gmf::models {
 
@@ -53,6 +55,10 @@ void GMFOptions::validate() const {
     require_gmf_option(image_channels() > 0, "image_channels", image_channels());
     require_gmf_option(heads() > 0, "heads", heads());
     require_gmf_option(dim_head() > 0, "dim_head", dim_head());
+    require_gmf_option(pixel_pe_frequencies() > 0, "pixel_pe_frequencies", pixel_pe_frequencies());
+    if (morton_lcpe() && !lcpe()) {
+        throw InvalidArgument("GMFOptions.morton_lcpe = true: orders LCPE, which is off");
+    }
 }
 
 FusionLayerOptions fusion1_options(const GMFOptions& gmf) {
@@ -66,7 +72,30 @@ FusionLayerOptions fusion2_options(const GMFOptions& gmf, int64_t point_channels
     return FusionLayerOptions(point_channels, gmf.image_channels())
         .heads(gmf.heads())
         .dim_head(gmf.dim_head())
-        .lcpe(gmf.lcpe());
+        .lcpe(gmf.lcpe())
+        .pixel_pe_dim(gmf.pixel_pe() ? pixel_encoding_dim(gmf.pixel_pe_frequencies()) : 0);
+}
+
+FusionQueryExtras fusion2_extras(const GMFOptions& gmf, const BackboneInput& input,
+                                 const std::string& who) {
+    FusionQueryExtras e;
+    if (!gmf.enabled()) return e;
+    if (gmf.morton_lcpe()) {
+        const MortonOrder m = morton_order(input.src, input.tgt);
+        e.order = m.order;
+        e.inverse = m.inverse;
+    }
+    if (gmf.pixel_pe()) {
+        if (!input.src_pixels.defined() || !input.tgt_pixels.defined()) {
+            throw InvalidArgument(who + ": BackboneInput." +
+                                  (input.src_pixels.defined() ? "tgt_pixels" : "src_pixels") +
+                                  " is undefined; the pixel encoding needs each end point's pixel "
+                                  "(the views' intrinsics, models/pixel_projection.hpp)");
+        }
+        e.pixel_encoding =
+            pixel_encoding(input.src_pixels, input.tgt_pixels, gmf.pixel_pe_frequencies());
+    }
+    return e;
 }
 
 torch::Tensor fuse_images(ImageEncoderImpl& encoder, FusionLayerImpl* fusion1,

@@ -33,7 +33,20 @@ struct GMFOptions {
     TORCH_ARG(int64_t, image_channels) = ResNet34Layer2Impl::kOutChannels;  // C_i = 128
     TORCH_ARG(int64_t, heads) = 1;                                          // cross_heads
     TORCH_ARG(int64_t, dim_head) = 64;  // cross_dim_head (PointDSC: C/2)
+    // Beyond the paper (issue 4 item 6): LCPE over the correspondences in the Morton order of
+    // their source points instead of index order (models/gmf/morton_order.hpp), and a sinusoidal
+    // encoding of both pixels added to each Fusion-2's queries (models/gmf/pixel_encoding.hpp;
+    // the input then needs src_pixels / tgt_pixels). Both off: the paper's layers, same keys.
+    TORCH_ARG(bool, morton_lcpe) = false;
+    TORCH_ARG(bool, pixel_pe) = false;
+    TORCH_ARG(int64_t, pixel_pe_frequencies) = 4;
 };
+
+// The per-set inputs of the Fusion-2 variants of `gmf` from the backbone's input: the Morton
+// order (morton_lcpe) and the pixel encoding (pixel_pe; InvalidArgument naming the field when the
+// pixels are missing). All undefined with both off.
+FusionQueryExtras fusion2_extras(const GMFOptions& gmf, const BackboneInput& input,
+                                 const std::string& who);
 
 // Fusion-1's options for image tokens of width C_i (no LCPE: the reference's pe = False).
 FusionLayerOptions fusion1_options(const GMFOptions& gmf);

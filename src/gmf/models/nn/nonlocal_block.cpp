@@ -73,15 +73,18 @@ torch::Tensor NonLocalBlockImpl::attention_message(const torch::Tensor& feat,
 }
 
 torch::Tensor NonLocalBlockImpl::fuse_image(const torch::Tensor& feat,
-                                            const torch::Tensor& image_context) {
+                                            const torch::Tensor& image_context,
+                                            const FusionQueryExtras& extras) {
     if (!fusion_layer_2) {
         throw InvalidArgument("NonLocalBlock::fuse_image: GMF is off for this block");
     }
-    return fusion_layer_2->forward(image_context, feat.permute({0, 2, 1})).permute({0, 2, 1});
+    return fusion_layer_2->forward(image_context, feat.permute({0, 2, 1}), extras)
+        .permute({0, 2, 1});
 }
 
 torch::Tensor NonLocalBlockImpl::combine(const torch::Tensor& feat, const torch::Tensor& message,
-                                         const torch::Tensor& image_context) {
+                                         const torch::Tensor& image_context,
+                                         const FusionQueryExtras& extras) {
     if (!fusion_layer_2) {
         if (image_context.defined()) {
             throw InvalidArgument("NonLocalBlock: an image context was given, but GMF is off");
@@ -92,19 +95,21 @@ torch::Tensor NonLocalBlockImpl::combine(const torch::Tensor& feat, const torch:
         throw InvalidArgument(
             "NonLocalBlock: GMF is on and needs the image context F_i [B, M, C_i]");
     }
-    return fc_message->forward(message) + fuse_image(feat, image_context);
+    return fc_message->forward(message) + fuse_image(feat, image_context, extras);
 }
 
 torch::Tensor NonLocalBlockImpl::forward(const torch::Tensor& feat,
                                          const torch::Tensor& compatibility,
-                                         const torch::Tensor& image_context) {
-    return combine(feat, attention_message(feat, compatibility), image_context);
+                                         const torch::Tensor& image_context,
+                                         const FusionQueryExtras& extras) {
+    return combine(feat, attention_message(feat, compatibility), image_context, extras);
 }
 
 torch::Tensor NonLocalBlockImpl::forward(const torch::Tensor& feat,
                                          const CompatibilityGraph& compatibility,
-                                         const torch::Tensor& image_context) {
-    return combine(feat, attention_message(feat, compatibility), image_context);
+                                         const torch::Tensor& image_context,
+                                         const FusionQueryExtras& extras) {
+    return combine(feat, attention_message(feat, compatibility), image_context, extras);
 }
 
 }  // namespace gmf::models

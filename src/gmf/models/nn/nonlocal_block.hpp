@@ -38,15 +38,19 @@ class NonLocalBlockImpl : public torch::nn::Cloneable<NonLocalBlockImpl> {
 
     // feat [B, C, N], compatibility β [B, N, N] -> [B, C, N] (the reference's dense form).
     // image_context: F_i [B, M, C_i], required with GMF on and an error without it.
+    // extras: the Fusion-2 variants beyond the paper (fusion_layer.hpp), undefined = the paper's.
     torch::Tensor forward(const torch::Tensor& feat, const torch::Tensor& compatibility,
-                          const torch::Tensor& image_context = {});
+                          const torch::Tensor& image_context = {},
+                          const FusionQueryExtras& extras = {});
     // The same with β as a CompatibilityGraph: the tiled, memory-bounded attention (inference
     // only, CPU; see tiled_attention.hpp). Fusion-2 does not depend on β, so GMF works here too.
     torch::Tensor forward(const torch::Tensor& feat, const CompatibilityGraph& compatibility,
-                          const torch::Tensor& image_context = {});
+                          const torch::Tensor& image_context = {},
+                          const FusionQueryExtras& extras = {});
 
     // Fusion2(F_i, feat) transposed back: [B, C, N] (GMF only; exposed for tests).
-    torch::Tensor fuse_image(const torch::Tensor& feat, const torch::Tensor& image_context);
+    torch::Tensor fuse_image(const torch::Tensor& feat, const torch::Tensor& image_context,
+                             const FusionQueryExtras& extras = {});
 
     // The attention message before fc_message, [B, C, N] (exposed for GMF and for tests).
     torch::Tensor attention_message(const torch::Tensor& feat, const torch::Tensor& compatibility);
@@ -63,7 +67,7 @@ class NonLocalBlockImpl : public torch::nn::Cloneable<NonLocalBlockImpl> {
    private:
     // The block's output from its message: feat + message (plain) or message + Fusion-2 (GMF).
     torch::Tensor combine(const torch::Tensor& feat, const torch::Tensor& message,
-                          const torch::Tensor& image_context);
+                          const torch::Tensor& image_context, const FusionQueryExtras& extras);
     // q, k, v [B, H, D, N] from the 1×1 projections.
     std::array<torch::Tensor, 3> project(const torch::Tensor& feat);
 };
