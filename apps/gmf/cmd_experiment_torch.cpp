@@ -7,7 +7,8 @@
 //   losses          the study backbone trained with BCE, BCE+SM, BCE+T, W vs Wo (paper Table 4)
 //   lighting        the GMF models under even / uneven brightness maps, four intervals (Table 5)
 //   noise           the GMF models under random, salt and Gaussian image noise (Table 6)
-//   ablation        GMF without Fusion-1, without LCPE, without Fusion-2 (Table 7)
+//   ablation        GMF without Fusion-1, without LCPE, without Fusion-2, the two
+//                   concatenation baselines (Table 7), and the beyond-the-paper variants
 //   timing          each GMF component and the whole forward, plain vs GMF (Table 1)
 // Models: DIR/<name>.pt or a run folder DIR/<name>/best.pt, where <name> is <model> (Wo),
 // <model>+gmf (W), and for the studies e.g. pointdsc-bce, pointdsc+gmf-no-lcpe (docs/experiments.md);
@@ -498,6 +499,24 @@ void run_ablation(const ExperimentArgs& a) {
                           o.gmf_lcpe = false;
                       }}},
         {"full GMF", experiment_gmf(m)},
+        // The paper's two baselines: colours sampled through each camera as 6 more inputs, and
+        // ResNet features at the end points' pixels concatenated to F_p (no fusion layers).
+        {"[xyz rgb] concatenation", {m + "-concat-rgb", {}, m, [](training::TrainOptions& o) {
+                                         o.texture_concat = "rgb";
+                                     }}},
+        {"texture-feature concatenation",
+         {m + "-concat-features", {}, m, [](training::TrainOptions& o) {
+              o.texture_concat = "features";
+          }}},
+        // Beyond the paper (issue 4 item 6), each against the same plain backbone.
+        {"GMF, LCPE in Morton order", {m + "+gmf-morton", {}, m, [](training::TrainOptions& o) {
+                                           o.gmf = true;
+                                           o.gmf_lcpe_order = "morton";
+                                       }}},
+        {"GMF + pixel encoding", {m + "+gmf-pixel-pe", {}, m, [](training::TrainOptions& o) {
+                                      o.gmf = true;
+                                      o.gmf_pixel_pe = true;
+                                  }}},
     };
     std::vector<ModelVariant> vs;
     for (const auto& v : variants) vs.push_back(v.second);
@@ -519,8 +538,9 @@ void run_ablation(const ExperimentArgs& a) {
         for (auto& r : set_rows) rows.push_back(std::move(r));
     }
     experiment_write(a, sets, rows, comparisons,
-                     "GMF on " + m + " with one component removed (paper Table 7); the deltas "
-                     "are each variant minus the plain backbone.");
+                     "GMF on " + m + " with one component removed, and the two concatenation "
+                     "baselines (paper Table 7); the deltas are each variant minus the plain "
+                     "backbone.");
 }
 
 // lighting / noise: every GMF model under each perturbation of one view (the target's).

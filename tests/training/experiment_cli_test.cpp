@@ -106,6 +106,13 @@ TEST(ExperimentCli, LossesAndAblationTrainTheirModels) {
     const fs::path data = dir / "data", out = dir / "out";
     fixtures::write_fragment_dataset(data, {"train", "val", "test"});
     fixtures::write_fragment_views(data, {"train", "val", "test"});
+    // The concatenation baselines project the end points: each scene gets 3DMatch's intrinsics.
+    for (const char* split : {"train", "val", "test"}) {
+        for (const auto& scene : fs::directory_iterator(data / split / "fragments")) {
+            io::write_file_atomic(scene.path() / "camera-intrinsics.txt",
+                                  "585 0 320\n0 585 240\n0 0 1\n");
+        }
+    }
     fs::create_directories(dir / "none");
     const std::string common = " --data " + data.string() + " --models " + (dir / "none").string() +
                                " --out " + out.string() +
@@ -144,7 +151,16 @@ TEST(ExperimentCli, LossesAndAblationTrainTheirModels) {
     EXPECT_THAT(ablation.out, HasSubstr("| pointcn w/o Fusion-1 / 3DMatch | 1 |"));
     EXPECT_THAT(ablation.out, HasSubstr("| pointcn w/o LCPE / 3DMatch | 1 |"));
     EXPECT_THAT(ablation.out, HasSubstr("| pointcn full GMF / 3DMatch | 1 |"));
-    experiment_expect_rows(out / "ablation.json", 4);
+    EXPECT_THAT(ablation.out, HasSubstr("| pointcn [xyz rgb] concatenation / 3DMatch | 1 |"));
+    EXPECT_THAT(ablation.out, HasSubstr("| pointcn texture-feature concatenation / 3DMatch | 1 |"));
+    EXPECT_THAT(ablation.out, HasSubstr("| pointcn GMF, LCPE in Morton order / 3DMatch | 1 |"));
+    EXPECT_THAT(ablation.out, HasSubstr("| pointcn GMF + pixel encoding / 3DMatch | 1 |"));
+    experiment_expect_rows(out / "ablation.json", 8);
+    // The rgb baseline's first layer reads 12 inputs: 6 coordinates and 6 colours.
+    {
+        const auto ck = nlohmann::json::parse(io::read_file(out / "models" / "pointcn-concat-rgb" / "log.json"));
+        EXPECT_EQ(ck["options"]["texture_concat"], "rgb");
+    }
     EXPECT_THAT(io::read_file(out / "ablation.html"), HasSubstr("<svg"));
     // A second run finds the models it trained and trains nothing.
     const auto mtime = fs::last_write_time(out / "models" / "pointcn+gmf-no-lcpe" / "best.pt");
