@@ -11,7 +11,7 @@ namespace gmf::models {
 
 namespace {
 
-torch::Tensor encode_one_view(const torch::Tensor& grid, int64_t frequencies) {
+torch::Tensor pixel_encoding_view(const torch::Tensor& grid, int64_t frequencies) {
     const torch::Tensor visible = pixel_visible(grid).unsqueeze(-1).to(torch::kFloat32);
     std::vector<torch::Tensor> parts = {visible};
     const torch::Tensor g = grid.to(torch::kFloat32);
@@ -38,7 +38,7 @@ torch::Tensor pixel_encoding(const torch::Tensor& src_grid, const torch::Tensor&
             throw InvalidArgument("pixel_encoding: pixels must be [B, N, 2]");
         }
     }
-    return torch::cat({encode_one_view(src_grid, frequencies), encode_one_view(tgt_grid, frequencies)},
+    return torch::cat({pixel_encoding_view(src_grid, frequencies), pixel_encoding_view(tgt_grid, frequencies)},
                       -1);
 }
 
