@@ -4,10 +4,16 @@
 // photo) and the bilinear sampling that reads a pixel's colour back exactly at its centre.
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <vector>
 
 #include "gmf/core/error.hpp"
+#include "gmf/io/image.hpp"
+#include "gmf/io/point_cloud_io.hpp"
+#include "gmf/io/rgbd.hpp"
+#include "gmf/models/gmf/image_preprocessing.hpp"
 #include "gmf/models/pixel_projection.hpp"
+#include "test_data.hpp"
 
 namespace gmf::models {
 namespace {
@@ -93,6 +99,49 @@ TEST(PixelProjection, BadCameraIsAnError) {
     EXPECT_THROW(project_to_grid({Eigen::Vector3d(0, 0, 1)}, cam), InvalidArgument);
     EXPECT_THROW(sample_at_pixels(torch::zeros({1, 3, 4, 4}), torch::zeros({2, 5, 2})),
                  InvalidArgument);
+}
+
+// Real 7-scenes-redkitchen data (read, never trained on): fragment 6 mapped into fragment 0 by the
+// ground truth. A surface point seen in both reference views (frames 0 and 300, each fragment in
+// its own view's camera) must read about the same colour in the two 160×120 encoder inputs, much
+// closer than random pairs of visible points do: this checks the projection convention (K alone,
+// pixel centres at integers) on the real layout.
+TEST(PixelProjection, RealFragmentsReadTheSameColourAtTheSamePoint) {
+    const auto dir = test::real_data("3dmatch_fragments_redkitchen/geotransformer_demo_pair_0_6");
+    const auto frames = test::real_data("3dmatch_rgbd_7scenes_redkitchen/rgbd-frames");
+    GMF_REQUIRE_DATA(dir);
+    GMF_REQUIRE_DATA(frames);
+    const PointCloud c6 = io::read_point_cloud(dir / "cloud_bin_6.ply");
+    Eigen::Matrix4d T;  // p_0 = T p_6
+    std::ifstream f(dir / "gt_T_0_6.txt");
+    for (int i = 0; i < 16; ++i) f >> T(i / 4, i % 4);
+    ASSERT_TRUE(f) << "gt_T_0_6.txt";
+    const ColorImage im0 = io::read_color_image(frames / "frame-000000.color.jpg");
+    const ColorImage im6 = io::read_color_image(frames / "frame-000300.color.jpg");
+    ViewCamera cam;
+    cam.K = io::read_intrinsics(frames / "camera-intrinsics.txt", im0.width, im0.height);
+    std::vector<Eigen::Vector3d> p6, p0;
+    for (size_t i = 0; i < c6.points.size(); i += 5) {
+        p6.push_back(c6.points[i]);
+        p0.push_back(T.topLeftCorner<3, 3>() * c6.points[i] + T.topRightCorner<3, 1>());
+    }
+    const torch::Tensor g6 = project_to_grid(p6, cam).unsqueeze(0);
+    const torch::Tensor g0 = project_to_grid(p0, cam).unsqueeze(0);
+    const torch::Tensor rgb6 = sample_at_pixels(image_tensor(im6).unsqueeze(0), g6)[0];  // [3, N]
+    const torch::Tensor rgb0 = sample_at_pixels(image_tensor(im0).unsqueeze(0), g0)[0];
+    // A fragment fuses 50 frames: most of it, not all, is in its first frame's view.
+    EXPECT_GT(pixel_visible(g6).to(torch::kFloat).mean().item<double>(), 0.8);
+    const torch::Tensor both = pixel_visible(g6)[0] & pixel_visible(g0)[0];
+    const int64_t n = both.sum().item<int64_t>();
+    ASSERT_GT(n, 500) << "points of fragment 6 seen in both views";
+    const torch::Tensor a = rgb6.index({torch::indexing::Slice(), both});
+    const torch::Tensor b = rgb0.index({torch::indexing::Slice(), both});
+    const double same = (a - b).abs().mean().item<double>();
+    torch::manual_seed(1);
+    const double shuffled = (a - b.index({torch::indexing::Slice(), torch::randperm(n)})).abs().mean().item<double>();
+    // Measured 0.196 vs 0.294 over 1498 points (the two frames differ in exposure and some points
+    // are occluded in frame 0); a wrong convention (axes, frame, K) reads unrelated pixels: ~1.
+    EXPECT_LT(same, 0.75 * shuffled) << "mean |Δrgb| " << same << " vs " << shuffled << " over " << n;
 }
 
 }  // namespace
