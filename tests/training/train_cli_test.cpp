@@ -116,9 +116,11 @@ TEST(TrainCli, EvaluateAndRegisterUseTheTrainedWeights) {
         EXPECT_EQ(r.code, 1) << r.out;
     }
 
+    // No --weights and no such model shipped with gmf (models/ has pointdsc only).
     const TrainCliRun no_weights =
-        gmf_cli_run("register", ply.string() + " " + ply.string() + " --method pointdsc");
+        gmf_cli_run("register", ply.string() + " " + ply.string() + " --method 3dregnet");
     EXPECT_EQ(no_weights.code, 2);
+    EXPECT_THAT(no_weights.out, HasSubstr("no model of this kind ships with gmf"));
     EXPECT_THAT(no_weights.out, HasSubstr("give its weights with --weights"));
     const TrainCliRun classical = gmf_cli_run(
         "register", ply.string() + " " + ply.string() + " --method ransac --weights " + weights);
