@@ -20,7 +20,8 @@ namespace gmf::app {
 
 void add_register(CLI::App& app) {
     struct Args {
-        std::string src, tgt, src_image, tgt_image, json, corr, gt, protocol = "3DMatch";
+        std::string src, tgt, src_image, tgt_image, src_intrinsics, tgt_intrinsics, json, corr, gt,
+            protocol = "3DMatch";
         pipeline::RegisterOptions options;
         LearnedFlags learned;
     };
@@ -35,6 +36,11 @@ void add_register(CLI::App& app) {
                     "source colour image: the view a GMF model fuses (read and checked for "
                     "every method)");
     cmd->add_option("--tgt-image", args->tgt_image, "target colour image");
+    cmd->add_option("--src-intrinsics", args->src_intrinsics,
+                    "the source image's camera-intrinsics.txt (3×3 K; the cloud in that camera's "
+                    "frame, as 3DMatch fragments are): for models that read each "
+                    "correspondence's pixel (--texture-concat, --gmf-pixel-pe)");
+    cmd->add_option("--tgt-intrinsics", args->tgt_intrinsics, "the target image's intrinsics");
     cmd->add_option("--json", args->json, "also write the result to this JSON file");
     cmd->add_option("--corr", args->corr,
                     "use these putative correspondences (gmf match output, or 6-column "
@@ -60,6 +66,20 @@ void add_register(CLI::App& app) {
         if (!args->tgt_image.empty()) {
             views.tgt_image = io::read_color_image(args->tgt_image);
             views.tgt_name = args->tgt_image;
+        }
+        const auto camera = [](const std::string& intrinsics, const std::string& image,
+                               const ColorImage& im, const char* side) {
+            if (image.empty()) {
+                throw InvalidArgument(std::string("--") + side + "-intrinsics " + intrinsics +
+                                      ": needs --" + side + "-image (K is that image's camera)");
+            }
+            return ViewCamera{io::read_intrinsics(intrinsics, im.width, im.height)};
+        };
+        if (!args->src_intrinsics.empty()) {
+            views.src_camera = camera(args->src_intrinsics, args->src_image, views.src_image, "src");
+        }
+        if (!args->tgt_intrinsics.empty()) {
+            views.tgt_camera = camera(args->tgt_intrinsics, args->tgt_image, views.tgt_image, "tgt");
         }
         if (args->options.estimator.needs_images && !views.has_images()) {
             throw InvalidArgument("--method " + args->options.method +

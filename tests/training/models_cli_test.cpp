@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "gmf/io/atomic_file.hpp"
 #include "test_data.hpp"
 #include "training_fixtures.hpp"
 
@@ -70,6 +71,46 @@ TEST(ModelsCli, ExportedModelIsTheDefaultOfItsMethod) {
     const test::CliRun sg = test::run_gmf("register", clouds + " --method pointdsc --no-safeguard");
     EXPECT_EQ(sg.code, 2);
     EXPECT_THAT(sg.out, HasSubstr("only dgr"));
+}
+
+// A model that reads each correspondence's pixel ([xyz rgb] concatenation) trains and validates
+// with each pair's cameras, and `gmf register` takes them from --src/--tgt-intrinsics.
+TEST(ModelsCli, RegisterGivesPixelModelsTheirCameras) {
+    const fs::path dir = test::scratch_dir();
+    const fs::path data = dir / "data";
+    fixtures::write_fragment_dataset(data, {"train", "val"});
+    fixtures::write_fragment_views(data, {"train", "val"});
+    const std::string K = "585 0 320\n0 585 240\n0 0 1\n";
+    for (const char* split : {"train", "val"}) {
+        for (const auto& scene : fs::directory_iterator(data / split / "fragments")) {
+            io::write_file_atomic(scene.path() / "camera-intrinsics.txt", K);
+        }
+    }
+    const test::CliRun t = test::run_gmf(
+        "train", "--model pointcn --texture-concat rgb --dataset " + data.string() + " --out " +
+                     (dir / "run").string() +
+                     " --layers 1 --channels 8 --batch-size 1 --correspondences 64 "
+                     "--val-correspondences 64 --threads 1 --quiet --epochs 1");
+    ASSERT_EQ(t.code, 0) << t.out;
+    const fs::path frag = data / "train" / "fragments" / "tiny-0";
+    const std::string args = (frag / "cloud_bin_1.ply").string() + " " +
+                             (frag / "cloud_bin_0.ply").string() + " --method pointcn --weights " +
+                             (dir / "run" / "best.pt").string() + " --src-image " +
+                             (frag / "cloud_bin_1.color.png").string() + " --tgt-image " +
+                             (frag / "cloud_bin_0.color.png").string();
+    const test::CliRun without = test::run_gmf("register", args);
+    EXPECT_EQ(without.code, 2);
+    EXPECT_THAT(without.out, HasSubstr("has no camera"));
+    const std::string intr = (frag / "camera-intrinsics.txt").string();
+    const test::CliRun with = test::run_gmf(
+        "register", args + " --src-intrinsics " + intr + " --tgt-intrinsics " + intr);
+    EXPECT_TRUE(with.code == 0 || with.code == 1) << with.out;
+    EXPECT_THAT(with.out, HasSubstr("\"transform\""));
+    const test::CliRun no_image = test::run_gmf(
+        "register", (frag / "cloud_bin_1.ply").string() + " " + (frag / "cloud_bin_0.ply").string() +
+                        " --src-intrinsics " + intr);
+    EXPECT_EQ(no_image.code, 2);
+    EXPECT_THAT(no_image.out, HasSubstr("needs --src-image"));
 }
 
 }  // namespace

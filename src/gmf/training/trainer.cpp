@@ -16,7 +16,6 @@
 #include "gmf/data/datasets/fragment_dataset.hpp"
 #include "gmf/evaluation/protocol.hpp"
 #include "gmf/models/backbone.hpp"
-#include "gmf/models/pixel_projection.hpp"
 #include "gmf/training/batch.hpp"
 #include "gmf/training/checkpoint.hpp"
 #include "gmf/training/inference.hpp"
@@ -56,44 +55,6 @@ const std::vector<std::pair<std::string, nlohmann::json>>& trainer_variant_defau
     static const std::vector<std::pair<std::string, nlohmann::json>> d = {
         {"texture_concat", "none"}, {"gmf_lcpe_order", "index"}, {"gmf_pixel_pe", false}};
     return d;
-}
-
-// Validation (validation.cpp) builds each set's input from its correspondences and views only, so
-// the pixels are added here, on the way into infer(): the val pairs' end points are in their
-// fragments' frames there (no augmentation), and one camera per side serves every pair, which
-// train_on checks. TODO(lead): pass each pair's cameras through validate_backbone instead.
-class TrainerPixelBackbone : public models::Backbone {
-   public:
-    TrainerPixelBackbone(models::Backbone& inner, ViewCamera src, ViewCamera tgt)
-        : inner_(inner), src_(std::move(src)), tgt_(std::move(tgt)) {}
-    models::BackboneOutput forward(const models::BackboneInput& input) override {
-        return inner_.forward(with_pixels(input));
-    }
-    models::BackboneOutput infer(const models::BackboneInput& input) override {
-        return inner_.infer(with_pixels(input));
-    }
-    torch::nn::Module& module() override { return inner_.module(); }
-
-   private:
-    models::BackboneInput with_pixels(const models::BackboneInput& input) const {
-        models::BackboneInput in = input;
-        std::vector<torch::Tensor> s, t;
-        for (int64_t b = 0; b < input.batch_size(); ++b) {
-            s.push_back(models::project_to_grid(input.src[b], src_));
-            t.push_back(models::project_to_grid(input.tgt[b], tgt_));
-        }
-        in.src_pixels = torch::stack(s, 0);
-        in.tgt_pixels = torch::stack(t, 0);
-        return in;
-    }
-    models::Backbone& inner_;
-    ViewCamera src_, tgt_;
-};
-
-bool trainer_same_camera(const ViewCamera& a, const ViewCamera& b) {
-    return a.K.width == b.K.width && a.K.height == b.K.height && a.K.fx == b.K.fx &&
-           a.K.fy == b.K.fy && a.K.cx == b.K.cx && a.K.cy == b.K.cy &&
-           a.T_cam_cloud == b.T_cam_cloud;
 }
 
 std::unique_ptr<torch::optim::Optimizer> trainer_optimizer(const TrainOptions& o,
@@ -441,32 +402,18 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
         if (config.needs_images()) vo.images = images.get();
     }
     // The end points' pixels: every pair's cameras before the first step (a missing
-    // camera-intrinsics.txt is an error now, not at some batch), and validation's one camera.
+    // camera-intrinsics.txt is an error now, not at some batch or in validation).
     const auto pair_cameras = [&](const PairSample& p) {
         require_views(p, "the pixels of the texture baselines / --gmf-pixel-pe need both views");
         return PairCameras{images->camera(p.src_image), images->camera(p.tgt_image)};
     };
     std::vector<PairCameras> train_cameras;
-    std::unique_ptr<TrainerPixelBackbone> val_backbone;
     if (config.needs_pixels()) {
         for (const auto& p : train_pairs) train_cameras.push_back(pair_cameras(p));
-        if (!val_pairs.empty()) {
-            const PairCameras first = pair_cameras(val_pairs.front());
-            for (const auto& p : val_pairs) {
-                const PairCameras c = pair_cameras(p);
-                if (!trainer_same_camera(c.src, first.src) || !trainer_same_camera(c.tgt, first.tgt)) {
-                    throw InvalidArgument(
-                        "validation of a model that reads pixels supports one camera for all val "
-                        "pairs, and " + p.scene + " pair (" + std::to_string(p.i) + ", " +
-                        std::to_string(p.j) + ") has another (validation.cpp does not pass "
-                        "per-pair cameras yet)");
-                }
-            }
-            val_backbone = std::make_unique<TrainerPixelBackbone>(*backbone, first.src, first.tgt);
-        }
+        for (const auto& p : val_pairs) pair_cameras(p);
+        vo.pixels = true;  // validation reads each val pair's own cameras
     }
-    models::Backbone& val_model = val_backbone ? static_cast<models::Backbone&>(*val_backbone)
-                                               : *backbone;
+    models::Backbone& val_model = *backbone;
 
     for (int epoch = result.start_epoch + 1; epoch <= options.epochs; ++epoch) {
         EpochRecord rec;

@@ -3,6 +3,7 @@
 
 #include <chrono>
 
+#include "gmf/core/error.hpp"
 #include "gmf/core/progress.hpp"
 #include "gmf/core/rng.hpp"
 #include "gmf/correspondence/labels.hpp"
@@ -55,9 +56,19 @@ std::vector<evaluation::PairResult> validate_backbone(models::Backbone& backbone
             src_image = options.images->get(p.src_image);
             tgt_image = options.images->get(p.tgt_image);
         }
+        const ViewCamera *src_camera = nullptr, *tgt_camera = nullptr;
+        if (options.pixels) {
+            if (!options.images) {
+                throw InvalidArgument("ValidationOptions.pixels needs ValidationOptions.images "
+                                      "(the cameras sit beside the views)");
+            }
+            require_views(p, "a model that reads pixels needs both views' cameras");
+            src_camera = &options.images->camera(p.src_image);
+            tgt_camera = &options.images->camera(p.tgt_image);
+        }
         const auto t0 = std::chrono::steady_clock::now();
         const estimators::RegistrationResult est =
-            infer_correspondences(backbone, c, src_image, tgt_image);
+            infer_correspondences(backbone, c, src_image, tgt_image, src_camera, tgt_camera);
         r.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
                         .count();
         r.valid = est.valid;

@@ -26,6 +26,9 @@ struct ValidationOptions {
     // GMF: the pairs' views come from here (each pair must have both); null for geometry-only
     // backbones.
     ImageCache* images = nullptr;
+    // Models that read each correspondence's pixel (the texture baselines, --gmf-pixel-pe): each
+    // pair's two cameras come from `images` (ImageCache::camera, camera-intrinsics.txt).
+    bool pixels = false;
     // DGR's RANSAC safeguard during validation. Off by default: with it on, the val RR that picks
     // best.pt measures the safeguard's RANSAC whenever the classifier's Σw is small, not the
     // network (found 2026-12-18: 72.7% val RR while the weights had collapsed to 0).
