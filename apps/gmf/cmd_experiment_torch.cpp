@@ -23,6 +23,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -149,12 +150,9 @@ fs::path experiment_models_dir(const ExperimentArgs& a) {
 // this OUT, or trained now with --train; empty when none and --train is off.
 fs::path experiment_resolve(const ExperimentArgs& a, const ModelVariant& v) {
     const fs::path dir = experiment_models_dir(a);
-    for (const auto& stem : [&] {
-             std::vector<std::string> s{v.name};
-             s.insert(s.end(), v.aliases.begin(), v.aliases.end());
-             return s;
-         }()) {
-        if (auto p = experiment_model(dir, stem); !p.empty()) return p;
+    if (auto p = experiment_model(dir, v.name); !p.empty()) return p;
+    for (const auto& alias : v.aliases) {
+        if (auto p = experiment_model(dir, alias); !p.empty()) return p;
     }
     const fs::path run = fs::path(a.out) / "models" / v.name;
     if (fs::exists(run / "best.pt")) return run / "best.pt";
@@ -243,23 +241,38 @@ pipeline::EvaluateResult experiment_evaluate(const ExperimentArgs& a, const Expe
     return pipeline::evaluate_dataset(ds, eo);
 }
 
+// The first pair of `set` whose two fragments have images, with its FPFH correspondences (from
+// the experiment's keypoint cache); nullopt when there is none. The report's drawing and the
+// timing study both use it.
+struct ExperimentPair {
+    data::FragmentPair pair;
+    Correspondences correspondences;
+};
+std::optional<ExperimentPair> experiment_first_pair(const ExperimentArgs& a,
+                                                    const ExperimentSet& set) {
+    data::FragmentDatasetOptions fo;
+    fo.benchmark = set.benchmark;
+    fo.max_pairs = 1;
+    fo.with_images_only = true;
+    const data::FragmentDataset ds(set.root, fo);
+    if (ds.pairs().empty()) return std::nullopt;
+    const data::FragmentPair& p = ds.pairs().front();
+    pipeline::RegisterOptions ro;
+    return ExperimentPair{p, pipeline::match_keypoints(*a.keypoints->get(p.src_cloud, ro.fpfh),
+                                                       *a.keypoints->get(p.tgt_cloud, ro.fpfh), ro)};
+}
+
 // One pair drawn for a person: its putative correspondences over the two images (fragments are
 // expressed in their image's camera, so K alone projects them) and in 3-D after the ground-truth
 // transform, inliers green and outliers red by the ground truth. Written as PNGs and added to the
 // report; a pair without images or intrinsics gets the 3-D view only.
 void experiment_render_pair(const ExperimentArgs& a, const ExperimentSet& set,
                             evaluation::HtmlReport* html) {
-    data::FragmentDatasetOptions fo;
-    fo.benchmark = set.benchmark;
-    fo.max_pairs = 1;
-    fo.with_images_only = true;
-    const data::FragmentDataset ds(set.root, fo);
-    if (ds.pairs().empty()) return;
-    const data::FragmentPair& p = ds.pairs().front();
+    const auto first = experiment_first_pair(a, set);
+    if (!first) return;
+    const data::FragmentPair& p = first->pair;
+    const Correspondences& c = first->correspondences;
     const PointCloud src = io::read_point_cloud(p.src_cloud), tgt = io::read_point_cloud(p.tgt_cloud);
-    pipeline::RegisterOptions ro;
-    const Correspondences c = pipeline::match_keypoints(*a.keypoints->get(p.src_cloud, ro.fpfh),
-                                                        *a.keypoints->get(p.tgt_cloud, ro.fpfh), ro);
     const double tau = experiment_protocol(set.benchmark).inlier_threshold_m;
     const auto labels = correspondence::inlier_labels(c, p.T_gt, tau);
     const std::string what = p.scene + " (" + std::to_string(p.i) + ", " + std::to_string(p.j) +
@@ -574,18 +587,12 @@ void run_robustness(const ExperimentArgs& a, const std::vector<std::string>& spe
 // to each N with replacement when it has fewer, and its two views) through each GMF component.
 void run_timing(const ExperimentArgs& a) {
     const auto sets = experiment_sets(a);
-    data::FragmentDatasetOptions fo;
-    fo.benchmark = sets.front().benchmark;
-    fo.max_pairs = 1;
-    fo.with_images_only = true;
-    const data::FragmentDataset ds(sets.front().root, fo);
-    if (ds.pairs().empty()) {
+    const auto first = experiment_first_pair(a, sets.front());
+    if (!first) {
         throw IoError(sets.front().root.string() + ": no pair with two images to time GMF on");
     }
-    const data::FragmentPair& p = ds.pairs().front();
-    pipeline::RegisterOptions ro;
-    const Correspondences c = pipeline::match_keypoints(*a.keypoints->get(p.src_cloud, ro.fpfh),
-                                                        *a.keypoints->get(p.tgt_cloud, ro.fpfh), ro);
+    const data::FragmentPair& p = first->pair;
+    const Correspondences& c = first->correspondences;
     models::ImagePreprocessing ip;  // the reference's 160×120
     const torch::Tensor src_image = models::image_tensor(io::read_color_image(p.src_image), ip).unsqueeze(0);
     const torch::Tensor tgt_image = models::image_tensor(io::read_color_image(p.tgt_image), ip).unsqueeze(0);

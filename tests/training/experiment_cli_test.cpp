@@ -106,13 +106,8 @@ TEST(ExperimentCli, LossesAndAblationTrainTheirModels) {
     const fs::path data = dir / "data", out = dir / "out";
     fixtures::write_fragment_dataset(data, {"train", "val", "test"});
     fixtures::write_fragment_views(data, {"train", "val", "test"});
-    // The concatenation baselines project the end points: each scene gets 3DMatch's intrinsics.
-    for (const char* split : {"train", "val", "test"}) {
-        for (const auto& scene : fs::directory_iterator(data / split / "fragments")) {
-            io::write_file_atomic(scene.path() / "camera-intrinsics.txt",
-                                  "585 0 320\n0 585 240\n0 0 1\n");
-        }
-    }
+    // The concatenation baselines project the end points.
+    fixtures::write_fragment_intrinsics(data, {"train", "val", "test"});
     fs::create_directories(dir / "none");
     const std::string common = " --data " + data.string() + " --models " + (dir / "none").string() +
                                " --out " + out.string() +

@@ -71,7 +71,9 @@ TEST(ModelExport, Float16HalvesTheFileAndKeepsTheModel) {
     for (const auto& p : pairs) {
         const auto ra = ea(p.correspondences), rb = eb(p.correspondences);
         ASSERT_EQ(ra.valid, rb.valid);
-        if (ra.valid) EXPECT_LT((ra.T_tgt_src - rb.T_tgt_src).cwiseAbs().maxCoeff(), 1e-3);
+        if (ra.valid) {
+            EXPECT_LT((ra.T_tgt_src - rb.T_tgt_src).cwiseAbs().maxCoeff(), 1e-3);
+        }
     }
 }
 

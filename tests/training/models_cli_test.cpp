@@ -9,7 +9,6 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "gmf/io/atomic_file.hpp"
 #include "test_data.hpp"
 #include "training_fixtures.hpp"
 
@@ -80,12 +79,7 @@ TEST(ModelsCli, RegisterGivesPixelModelsTheirCameras) {
     const fs::path data = dir / "data";
     fixtures::write_fragment_dataset(data, {"train", "val"});
     fixtures::write_fragment_views(data, {"train", "val"});
-    const std::string K = "585 0 320\n0 585 240\n0 0 1\n";
-    for (const char* split : {"train", "val"}) {
-        for (const auto& scene : fs::directory_iterator(data / split / "fragments")) {
-            io::write_file_atomic(scene.path() / "camera-intrinsics.txt", K);
-        }
-    }
+    fixtures::write_fragment_intrinsics(data, {"train", "val"});
     const test::CliRun t = test::run_gmf(
         "train", "--model pointcn --texture-concat rgb --dataset " + data.string() + " --out " +
                      (dir / "run").string() +

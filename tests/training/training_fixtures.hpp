@@ -148,4 +148,16 @@ inline void write_fragment_views(const std::filesystem::path& root,
     }
 }
 
+// 3DMatch's intrinsics (640×480, f = 585) as camera-intrinsics.txt in every scene of
+// write_fragment_dataset's splits: what the models that read pixels need to project end points.
+inline void write_fragment_intrinsics(const std::filesystem::path& root,
+                                      const std::vector<std::string>& splits) {
+    namespace fs = std::filesystem;
+    for (const auto& split : splits) {
+        for (const auto& scene : fs::directory_iterator(root / split / "fragments")) {
+            std::ofstream(scene.path() / "camera-intrinsics.txt") << "585 0 320\n0 585 240\n0 0 1\n";
+        }
+    }
+}
+
 }  // namespace gmf::training::fixtures
