@@ -11,6 +11,8 @@
 
 #include <cstdlib>
 
+#include "gmf/io/point_cloud_io.hpp"
+
 namespace gmf::test {
 
 namespace {
@@ -26,6 +28,26 @@ std::filesystem::path real_data(const std::string& rel) {
 
 std::filesystem::path reference_data(const std::string& rel) {
     return shared_root() / "data" / "reference" / rel;
+}
+
+std::filesystem::path real_pair06_dir() {
+    return real_data("3dmatch_fragments_redkitchen/geotransformer_demo_pair_0_6");
+}
+
+std::filesystem::path real_pair06_frames() {
+    return real_data("3dmatch_rgbd_7scenes_redkitchen/rgbd-frames");
+}
+
+RealPair06 load_real_pair06() {
+    RealPair06 r;
+    const auto dir = real_pair06_dir();
+    r.frames = real_pair06_frames();
+    r.src = io::read_point_cloud(dir / "cloud_bin_6.ply");
+    r.tgt = io::read_point_cloud(dir / "cloud_bin_0.ply");
+    r.T_tgt_src = io::read_pose(dir / "gt_T_0_6.txt");
+    r.src_frame = io::read_rgbd_frame(r.frames, 300);
+    r.tgt_frame = io::read_rgbd_frame(r.frames, 0);
+    return r;
 }
 
 std::filesystem::path scratch_dir() {

@@ -3,14 +3,32 @@
 // a scratch directory per test.
 #pragma once
 
+#include <Eigen/Core>
 #include <filesystem>
 #include <string>
+
+#include "gmf/core/point_cloud.hpp"
+#include "gmf/io/rgbd.hpp"
 
 namespace gmf::test {
 
 // ../shared/data/real/<rel>; empty path when the shared folder is absent.
 std::filesystem::path real_data(const std::string& rel);
 std::filesystem::path reference_data(const std::string& rel);
+
+// The real 7-scenes-redkitchen pair 0/6 (evaluation only, never trained on): fragment 6 is the
+// source, fragment 0 the target, each expressed in its reference view's camera (RGB-D frames 300
+// and 0, SOURCES.md).
+struct RealPair06 {
+    PointCloud src, tgt;                     // cloud_bin_6, cloud_bin_0
+    Eigen::Matrix4d T_tgt_src;               // gt_T_0_6.txt: p_0 = T p_6
+    io::RgbdFrame src_frame, tgt_frame;      // frames 300 and 0
+    std::filesystem::path frames;            // the rgbd-frames folder (camera-intrinsics.txt)
+};
+std::filesystem::path real_pair06_dir();     // the fragments' folder
+std::filesystem::path real_pair06_frames();  // the frames' folder
+// Reads it; check both folders with GMF_REQUIRE_DATA first.
+RealPair06 load_real_pair06();
 
 // A fresh, empty directory under the system temp dir, unique to the running test.
 std::filesystem::path scratch_dir();

@@ -91,6 +91,11 @@ void add_train(CLI::App& app) {
     cmd->add_option("--correspondences", o.num_correspondences,
                     "correspondences sampled per pair")
         ->capture_default_str();
+    cmd->add_option("--min-inlier-ratio", o.min_inlier_ratio,
+                    "sample each training set with at least this share of true inliers where the "
+                    "pair has them (curriculum; validation keeps the natural ratio)")
+        ->check(CLI::Range(0.0, 0.99))
+        ->capture_default_str();
     cmd->add_option("--steps-per-epoch", o.steps_per_epoch,
                     "steps per epoch (0 = ceil(train pairs / batch size))")
         ->capture_default_str();

@@ -96,6 +96,7 @@ int64_t proc_status_kib(const std::string& field) {
 struct BenchSet {
     torch::Tensor src, tgt, corr;  // [B, N, 3], [B, N, 3], [B, N, 6]
     torch::Tensor labels;          // [B, N] float ground-truth inlier mask (the recipe's)
+    torch::Tensor T_gt;            // [B, 4, 4] the recipe's motion (DGR's Procrustes loss)
 };
 
 // The parity fixture's recipe (its README) at any N: a 3 m cube, a random rigid motion, 10 %
@@ -113,6 +114,10 @@ BenchSet recipe_set(int64_t batch, int64_t n, uint64_t seed) {
     s.tgt = torch::where(inlier.unsqueeze(-1), moved, outliers);
     s.corr = BackboneInput::from_points(s.src, s.tgt).corr;
     s.labels = inlier.to(torch::kFloat32);
+    torch::Tensor T = torch::eye(4);
+    T.index_put_({torch::indexing::Slice(0, 3), torch::indexing::Slice(0, 3)}, R);
+    T.index_put_({torch::indexing::Slice(0, 3), 3}, t);
+    s.T_gt = T.unsqueeze(0).repeat({batch, 1, 1});
     return s;
 }
 
@@ -234,7 +239,7 @@ void BM_Infer(benchmark::State& state, const std::string& config, int64_t n) {
 struct TrainFixture {
     std::shared_ptr<Backbone> model;
     BackboneInput input;
-    torch::Tensor labels;
+    torch::Tensor labels, T_gt;
     gmf::training::LossWeights losses;
     std::string model_name;
     std::unique_ptr<torch::optim::Optimizer> optimizer;
@@ -249,6 +254,7 @@ TrainFixture& train_fixture(const std::string& config, int64_t batch, int64_t n)
     const BenchSet set = recipe_set(batch, n, 77);
     f->input = bench_input(set);
     f->labels = set.labels;
+    f->T_gt = set.T_gt;
     f->model = bench_backbone(config);
     f->model->module().train();
     const bool reference_step = config == "pointdsc-bce";
@@ -282,7 +288,8 @@ double train_step(TrainFixture& f) {
                                 ? gmf::training::training_transform(*f.model, f.input, out)
                                 : torch::Tensor();
     const gmf::training::LossTerms terms =
-        gmf::training::compute_losses(out, T, f.input, f.labels, f.losses, f.model_name);
+        gmf::training::compute_losses(out, T, f.input, f.labels, f.losses, f.model_name, f.T_gt,
+                                      gmf::training::training_weight_sum(*f.model, out));
     terms.total.backward();
     f.optimizer->step();
     return terms.total.item<double>();

@@ -191,16 +191,14 @@ TEST(HtmlReport, RejectsExternalReferencesAndNonPng) {
 // A full report on the real redkitchen pair 0/6 (photos of frames 300 and 0): what `gmf experiment`
 // will write. The file stays in the scratch folder for a look in a browser.
 TEST(HtmlReport, RealPairReport) {
-    const auto dir = test::real_data("3dmatch_fragments_redkitchen/geotransformer_demo_pair_0_6");
-    const auto frames = test::real_data("3dmatch_rgbd_7scenes_redkitchen/rgbd-frames");
-    GMF_REQUIRE_DATA(dir);
-    GMF_REQUIRE_DATA(frames);
-    const PointCloud tgt = io::read_point_cloud(dir / "cloud_bin_0.ply");
-    const PointCloud src = io::read_point_cloud(dir / "cloud_bin_6.ply");
-    const Eigen::Matrix4d T = io::read_pose(dir / "gt_T_0_6.txt");
-    const io::RgbdFrame f0 = io::read_rgbd_frame(frames, 0),
-                        f300 = io::read_rgbd_frame(frames, 300);
-    const CameraView view{io::read_intrinsics(frames / "camera-intrinsics.txt")};
+    GMF_REQUIRE_DATA(test::real_pair06_dir());
+    GMF_REQUIRE_DATA(test::real_pair06_frames());
+    const test::RealPair06 pair = test::load_real_pair06();
+    const PointCloud& tgt = pair.tgt;
+    const PointCloud& src = pair.src;
+    const Eigen::Matrix4d& T = pair.T_tgt_src;
+    const io::RgbdFrame &f0 = pair.tgt_frame, &f300 = pair.src_frame;
+    const CameraView view{io::read_intrinsics(pair.frames / "camera-intrinsics.txt")};
     const geometry::KDTree3 tree(tgt.points);
     Correspondences c;
     for (std::size_t k = 0; k < src.size(); k += 25) {

@@ -4,7 +4,6 @@
 // photo) and the bilinear sampling that reads a pixel's colour back exactly at its centre.
 #include <gtest/gtest.h>
 
-#include <fstream>
 #include <vector>
 
 #include "gmf/core/error.hpp"
@@ -107,19 +106,15 @@ TEST(PixelProjection, BadCameraIsAnError) {
 // closer than random pairs of visible points do: this checks the projection convention (K alone,
 // pixel centres at integers) on the real layout.
 TEST(PixelProjection, RealFragmentsReadTheSameColourAtTheSamePoint) {
-    const auto dir = test::real_data("3dmatch_fragments_redkitchen/geotransformer_demo_pair_0_6");
-    const auto frames = test::real_data("3dmatch_rgbd_7scenes_redkitchen/rgbd-frames");
-    GMF_REQUIRE_DATA(dir);
-    GMF_REQUIRE_DATA(frames);
-    const PointCloud c6 = io::read_point_cloud(dir / "cloud_bin_6.ply");
-    Eigen::Matrix4d T;  // p_0 = T p_6
-    std::ifstream f(dir / "gt_T_0_6.txt");
-    for (int i = 0; i < 16; ++i) f >> T(i / 4, i % 4);
-    ASSERT_TRUE(f) << "gt_T_0_6.txt";
-    const ColorImage im0 = io::read_color_image(frames / "frame-000000.color.jpg");
-    const ColorImage im6 = io::read_color_image(frames / "frame-000300.color.jpg");
+    GMF_REQUIRE_DATA(test::real_pair06_dir());
+    GMF_REQUIRE_DATA(test::real_pair06_frames());
+    const test::RealPair06 pair = test::load_real_pair06();
+    const PointCloud& c6 = pair.src;
+    const Eigen::Matrix4d& T = pair.T_tgt_src;  // p_0 = T p_6
+    const ColorImage& im0 = pair.tgt_frame.color;
+    const ColorImage& im6 = pair.src_frame.color;
     ViewCamera cam;
-    cam.K = io::read_intrinsics(frames / "camera-intrinsics.txt", im0.width, im0.height);
+    cam.K = io::read_intrinsics(pair.frames / "camera-intrinsics.txt", im0.width, im0.height);
     std::vector<Eigen::Vector3d> p6, p0;
     for (size_t i = 0; i < c6.points.size(); i += 5) {
         p6.push_back(c6.points[i]);

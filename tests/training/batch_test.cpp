@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <set>
 
+#include "gmf/core/error.hpp"
 #include "gmf/models/nn/geometry.hpp"
 
 #include "training_fixtures.hpp"
@@ -47,6 +48,51 @@ TEST(Batch, ShapesLabelsAndCentring) {
     const TrainingBatch same = make_batch(ptrs, 50, AugmentOptions(), 0.10, again);
     EXPECT_TRUE(torch::equal(batch.input.corr, same.input.corr));
     EXPECT_TRUE(torch::equal(batch.labels, same.labels));
+}
+
+TEST(Batch, InlierFloorRaisesTheRatioOnlyWhereNeeded) {
+    // 5% inliers (≈ 100 of 2000): the floor of 30% lifts each set to 30% of 200 = 60 inliers.
+    const auto low = fixtures::synthetic_pairs(2, 2000, 0.05, 7);
+    const std::vector<const PairSample*> ptrs = {&low[0], &low[1]};
+    Rng rng(9);
+    const TrainingBatch plain = make_batch(ptrs, 200, AugmentOptions(), 0.10, rng);
+    EXPECT_LT(plain.labels.mean().item<double>(), 0.12);
+    Rng rng2(9);
+    const TrainingBatch lifted =
+        make_batch(ptrs, 200, AugmentOptions(), 0.10, rng2, nullptr, 0.30);
+    for (int64_t k = 0; k < 2; ++k) {
+        const double ratio = lifted.labels[k].mean().item<double>();
+        EXPECT_GE(ratio, 0.29) << "set " << k;  // ≥ 60 of 200 (augmentation noise ≤ 5 mm)
+        EXPECT_LE(ratio, 0.31) << "set " << k;
+    }
+    // Indices: ascending, distinct inliers, and all of a pair's inliers when it has fewer.
+    Rng rng3(2);
+    const auto idx = sample_with_inlier_floor(low[0], 200, 0.30, 0.10, rng3);
+    ASSERT_EQ(idx.size(), 200u);
+    EXPECT_TRUE(std::is_sorted(idx.begin(), idx.end()));
+    Rng rng4(2);
+    const auto few = sample_with_inlier_floor(low[0], 200, 0.90, 0.10, rng4);
+    const Eigen::Matrix3d R = low[0].T_gt.topLeftCorner<3, 3>();
+    const Eigen::Vector3d t = low[0].T_gt.topRightCorner<3, 1>();
+    std::size_t total = 0, taken = 0;
+    for (std::size_t i = 0; i < low[0].correspondences.size(); ++i) {
+        total += (R * low[0].correspondences.src[i] + t - low[0].correspondences.tgt[i]).norm() <
+                 0.10;
+    }
+    for (std::size_t i : few) {
+        taken += (R * low[0].correspondences.src[i] + t - low[0].correspondences.tgt[i]).norm() <
+                 0.10;
+    }
+    EXPECT_GT(total, 50u);
+    EXPECT_LT(total, 180u);
+    EXPECT_EQ(taken, total);  // fewer than the 180 wanted: every inlier once
+    // A pair already above the floor is sampled as without it (the same draws).
+    const auto high = fixtures::synthetic_pairs(1, 300, 0.5, 3);
+    Rng a(5), b(5);
+    EXPECT_EQ(sample_with_inlier_floor(high[0], 100, 0.30, 0.10, a),
+              sample_with_fill(high[0].correspondences.size(), 100, b));
+    Rng c(5);
+    EXPECT_THROW(sample_with_inlier_floor(high[0], 100, 1.0, 0.10, c), InvalidArgument);
 }
 
 }  // namespace

@@ -134,10 +134,19 @@ TEST(Losses, ProcrustesLossIsRotationAnglePlusTranslationOverSupportedSets) {
     LossWeights w = LossWeights::for_model("dgr");
     EXPECT_EQ(w.transformation, 1.0);
     w.classification = 0;
+    const torch::Tensor sums = torch::sigmoid(out.logits).sum(1);
     const LossTerms t = compute_losses(out, T.to(torch::kFloat32), in, labels, w, "dgr",
-                                       T_gt.to(torch::kFloat32));
+                                       T_gt.to(torch::kFloat32), sums);
     EXPECT_NEAR(t.transformation, (a + 0.5 + 7.0 + 2 * exact) / 3, 1e-5);
+    // Only the sets whose weight sum passes count (set 2 here).
+    const LossTerms one = compute_losses(out, T.to(torch::kFloat32), in, labels, w, "dgr",
+                                         T_gt.to(torch::kFloat32),
+                                         torch::tensor({0.0f, 0.0f, 40.0f}));
+    EXPECT_NEAR(one.transformation, 7.0 + exact, 1e-5);
     EXPECT_THROW(compute_losses(out, T.to(torch::kFloat32), in, labels, w, "dgr"),
+                 InvalidArgument);
+    EXPECT_THROW(compute_losses(out, T.to(torch::kFloat32), in, labels, w, "dgr",
+                                T_gt.to(torch::kFloat32)),
                  InvalidArgument);
 }
 

@@ -2,6 +2,7 @@
 #include "gmf/training/batch.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "gmf/core/error.hpp"
 #include "gmf/correspondence/sampling.hpp"
@@ -13,6 +14,35 @@ std::vector<std::size_t> sample_with_fill(std::size_t size, std::size_t n, Rng& 
     if (size == 0) throw InvalidArgument("sample_with_fill: an empty correspondence set");
     std::vector<std::size_t> idx = correspondence::sample_indices(size, n, rng);
     while (idx.size() < n) idx.push_back(static_cast<std::size_t>(rng.index(size)));
+    std::sort(idx.begin(), idx.end());
+    return idx;
+}
+
+std::vector<std::size_t> sample_with_inlier_floor(const PairSample& pair, std::size_t n,
+                                                  double min_inlier_ratio,
+                                                  double inlier_threshold, Rng& rng) {
+    if (!(min_inlier_ratio >= 0 && min_inlier_ratio < 1)) {
+        throw InvalidArgument("sample_with_inlier_floor: min_inlier_ratio = " +
+                              std::to_string(min_inlier_ratio) + ": must be in [0, 1)");
+    }
+    const Correspondences& c = pair.correspondences;
+    if (min_inlier_ratio == 0) return sample_with_fill(c.size(), n, rng);
+    const Eigen::Matrix3d R = pair.T_gt.topLeftCorner<3, 3>();
+    const Eigen::Vector3d t = pair.T_gt.topRightCorner<3, 1>();
+    std::vector<std::size_t> inliers, outliers;
+    for (std::size_t i = 0; i < c.size(); ++i) {
+        ((R * c.src[i] + t - c.tgt[i]).norm() < inlier_threshold ? inliers : outliers).push_back(i);
+    }
+    const auto want = static_cast<std::size_t>(std::ceil(min_inlier_ratio * static_cast<double>(n)));
+    const bool natural = static_cast<double>(inliers.size()) >= min_inlier_ratio * c.size();
+    if (inliers.empty() || outliers.empty() || natural) return sample_with_fill(c.size(), n, rng);
+    const std::size_t k = std::min(want, inliers.size());
+    std::vector<std::size_t> idx;
+    idx.reserve(n);
+    for (std::size_t i : correspondence::sample_indices(inliers.size(), k, rng)) {
+        idx.push_back(inliers[i]);
+    }
+    for (std::size_t i : sample_with_fill(outliers.size(), n - k, rng)) idx.push_back(outliers[i]);
     std::sort(idx.begin(), idx.end());
     return idx;
 }
@@ -34,7 +64,7 @@ torch::Tensor inlier_label_tensor(const Correspondences& c, const Eigen::Matrix4
 TrainingBatch make_batch(const std::vector<const PairSample*>& pairs,
                          std::size_t num_correspondences, const AugmentOptions& augment,
                          double inlier_threshold, Rng& rng,
-                         const std::vector<PairCameras>* cameras) {
+                         const std::vector<PairCameras>* cameras, double min_inlier_ratio) {
     if (pairs.empty()) throw InvalidArgument("make_batch: no pairs");
     if (cameras && cameras->size() != pairs.size()) {
         throw InvalidArgument("make_batch: " + std::to_string(cameras->size()) +
@@ -56,7 +86,8 @@ TrainingBatch make_batch(const std::vector<const PairSample*>& pairs,
     auto Ta = T.accessor<float, 3>();
     for (int64_t k = 0; k < b; ++k) {
         const PairSample& pair = *pairs[static_cast<size_t>(k)];
-        const auto idx = sample_with_fill(pair.correspondences.size(), num_correspondences, rng);
+        const auto idx = sample_with_inlier_floor(pair, num_correspondences, min_inlier_ratio,
+                                                  inlier_threshold, rng);
         Correspondences c;
         c.reserve(idx.size());
         for (std::size_t i : idx) {

@@ -28,13 +28,24 @@ struct TrainingBatch {
 // needs N rows in a batch; the reference samples keypoints with replacement too).
 std::vector<std::size_t> sample_with_fill(std::size_t size, std::size_t n, Rng& rng);
 
+// `n` indices into a pair's correspondences, ascending, with at least ceil(min_inlier_ratio · n)
+// ground-truth inliers (‖T_gt p − q‖ < τ) where the pair has that many, the rest outliers; a pair
+// whose own ratio already reaches the floor, or that has no inlier, is sampled as
+// sample_with_fill does. Why: at FPFH's 2–5% inliers the classifiers without PointDSC's pairwise
+// attention (pointcn, 3dregnet, dgr) first learn "everything is an outlier" and stay there within
+// a CPU budget; a raised floor is a curriculum (train at 30%, then `--init` at the natural ratio).
+std::vector<std::size_t> sample_with_inlier_floor(const PairSample& pair, std::size_t n,
+                                                  double min_inlier_ratio,
+                                                  double inlier_threshold, Rng& rng);
+
 // The cameras of a pair's two views (ImageCache::camera), for the end points' pixels.
 struct PairCameras {
     ViewCamera src;  // fragment j's view
     ViewCamera tgt;  // fragment i's view
 };
 
-// One batch from `pairs` (each sampled to num_correspondences, then augment_set): all random
+// One batch from `pairs` (each sampled to num_correspondences, with sample_with_inlier_floor when
+// min_inlier_ratio > 0, then augment_set): all random
 // draws come from `rng`, pair by pair, so a seed gives the same batch. τ in metres.
 // `cameras`, when given (one per pair), also fills input.src_pixels / tgt_pixels
 // (models/pixel_projection.hpp): each end point is projected in its fragment's frame *before* the
@@ -43,7 +54,8 @@ struct PairCameras {
 TrainingBatch make_batch(const std::vector<const PairSample*>& pairs,
                          std::size_t num_correspondences, const AugmentOptions& augment,
                          double inlier_threshold, Rng& rng,
-                         const std::vector<PairCameras>* cameras = nullptr);
+                         const std::vector<PairCameras>* cameras = nullptr,
+                         double min_inlier_ratio = 0.0);
 
 // GMF: fills batch->input.src_image / tgt_image [B, 3, H, W] with the pairs' views from `images`,
 // exchanged where the augmentation exchanged the clouds. IoError naming the pair when one has no

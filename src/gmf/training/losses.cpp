@@ -122,7 +122,7 @@ void LossWeights::validate() const {
 LossTerms compute_losses(const models::BackboneOutput& out, const torch::Tensor& T,
                          const models::BackboneInput& input, const torch::Tensor& labels,
                          const LossWeights& weights, const std::string& model,
-                         const torch::Tensor& T_gt) {
+                         const torch::Tensor& T_gt, const torch::Tensor& weight_sum) {
     weights.validate();
     LossTerms terms;
     terms.total = torch::zeros({}, out.logits.options());
@@ -149,12 +149,10 @@ LossTerms compute_losses(const models::BackboneOutput& out, const torch::Tensor&
                                   model + "'");
         }
         if (model == "dgr") {
-            if (!T_gt.defined()) {
-                throw InvalidArgument("DGR's Procrustes loss needs the batch's ground truth T_gt");
+            if (!T_gt.defined() || !weight_sum.defined()) {
+                throw InvalidArgument("DGR's Procrustes loss needs the batch's ground truth T_gt "
+                                      "and each set's weight sum (training_weight_sum)");
             }
-            // DGR's weights (models/backbones/dgr.hpp): sigmoid, 0 below its clip of 0.05.
-            const torch::Tensor w = torch::sigmoid(out.logits.detach());
-            const torch::Tensor weight_sum = torch::where(w < 0.05, torch::zeros_like(w), w).sum(1);
             add(weights.transformation, procrustes_loss(T, T_gt, weight_sum),
                 &terms.transformation);
         } else {

@@ -58,12 +58,13 @@ struct LossTerms {
 // The weighted sum for one batch. `T` is the transform the transformation loss differentiates
 // through (training/train_transform.hpp), needed only when weights.transformation > 0. The
 // transformation term is each backbone's reference form: the inlier residual above, except for
-// dgr, whose term is procrustes_loss against T_gt (the batch's ground truth, needed then) with
-// DGR's clipped sigmoid weights. Throws InvalidArgument when a weighted term's input is missing
-// (e.g. SM on a backbone without M).
+// dgr, whose term is procrustes_loss against T_gt (the batch's ground truth) over the sets whose
+// `weight_sum` (Σ of DGR's own clipped weights per set, training_weight_sum in
+// train_transform.hpp) passes; both are needed then. Throws InvalidArgument when a weighted
+// term's input is missing (e.g. SM on a backbone without M).
 LossTerms compute_losses(const models::BackboneOutput& out, const torch::Tensor& T,
                          const models::BackboneInput& input, const torch::Tensor& labels,
                          const LossWeights& weights, const std::string& model,
-                         const torch::Tensor& T_gt = {});
+                         const torch::Tensor& T_gt = {}, const torch::Tensor& weight_sum = {});
 
 }  // namespace gmf::training

@@ -87,4 +87,10 @@ torch::Tensor training_transform(models::Backbone& backbone, const models::Backb
     return models::weighted_svd_transform(input, out.logits);
 }
 
+torch::Tensor training_weight_sum(models::Backbone& backbone, const models::BackboneOutput& out) {
+    auto* dgr = dynamic_cast<models::DGRImpl*>(&backbone);
+    if (!dgr) return {};
+    return dgr->weights(out.logits.detach()).sum(1);
+}
+
 }  // namespace gmf::training

@@ -16,4 +16,8 @@ namespace gmf::training {
 torch::Tensor training_transform(models::Backbone& backbone, const models::BackboneInput& input,
                                  const models::BackboneOutput& out);
 
+// DGR: Σ of its clipped weights per set [B] (DGRImpl::weights, detached), which decides the sets
+// its Procrustes loss counts. Undefined for the other backbones.
+torch::Tensor training_weight_sum(models::Backbone& backbone, const models::BackboneOutput& out);
+
 }  // namespace gmf::training

@@ -53,7 +53,10 @@ models::BackboneConfig trainer_backbone_config(const TrainOptions& o) {
 // The variants' options and their defaults: absent from the JSON of a run that used the default.
 const std::vector<std::pair<std::string, nlohmann::json>>& trainer_variant_defaults() {
     static const std::vector<std::pair<std::string, nlohmann::json>> d = {
-        {"texture_concat", "none"}, {"gmf_lcpe_order", "index"}, {"gmf_pixel_pe", false}};
+        {"texture_concat", "none"},
+        {"gmf_lcpe_order", "index"},
+        {"gmf_pixel_pe", false},
+        {"min_inlier_ratio", 0.0}};
     return d;
 }
 
@@ -171,6 +174,9 @@ void TrainOptions::validate() const {
     if (num_correspondences < 8) {
         fail("num_correspondences", std::to_string(num_correspondences), "must be >= 8");
     }
+    if (!(min_inlier_ratio >= 0 && min_inlier_ratio < 1)) {
+        fail("min_inlier_ratio", std::to_string(min_inlier_ratio), "must be in [0, 1)");
+    }
     if (optimizer != "adam" && optimizer != "sgd") {
         fail("optimizer", "'" + optimizer + "'", "must be adam or sgd");
     }
@@ -257,7 +263,8 @@ nlohmann::json TrainOptions::to_json() const {
     };
     const nlohmann::json variants = {{"texture_concat", texture_concat},
                                      {"gmf_lcpe_order", gmf_lcpe_order},
-                                     {"gmf_pixel_pe", gmf_pixel_pe}};
+                                     {"gmf_pixel_pe", gmf_pixel_pe},
+                                     {"min_inlier_ratio", min_inlier_ratio}};
     for (const auto& [key, def] : trainer_variant_defaults()) {
         if (variants[key] != def) j[key] = variants[key];
     }
@@ -444,7 +451,8 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
             }
             TrainingBatch batch =
                 make_batch(pairs, options.num_correspondences, options.augment,
-                           options.inlier_threshold, rng, cameras.empty() ? nullptr : &cameras);
+                           options.inlier_threshold, rng, cameras.empty() ? nullptr : &cameras,
+                           options.min_inlier_ratio);
             if (config.needs_images()) {
                 attach_images(&batch, pairs, *images, options.image_augment, &rng);
             }
@@ -452,8 +460,9 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
             const torch::Tensor T = options.losses.transformation > 0
                                         ? training_transform(*backbone, batch.input, out)
                                         : torch::Tensor();
-            const LossTerms terms = compute_losses(out, T, batch.input, batch.labels,
-                                                   options.losses, options.model, batch.T_gt);
+            const LossTerms terms =
+                compute_losses(out, T, batch.input, batch.labels, options.losses, options.model,
+                               batch.T_gt, training_weight_sum(*backbone, out));
             optimizer->zero_grad();
             const double total = terms.total.item<double>();
             bool ok = std::isfinite(total);

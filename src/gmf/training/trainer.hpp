@@ -63,6 +63,10 @@ struct TrainOptions {
     std::size_t batch_size = 16;             // pairs per step (spec §5)
     std::size_t num_correspondences = 1000;  // per pair (spec §5)
     std::size_t steps_per_epoch = 0;         // 0: ceil(train pairs / batch_size)
+    // > 0: each sampled set holds at least this share of ground-truth inliers where its pair has
+    // them (training/batch.hpp: a curriculum for the classifiers that start at "all outliers");
+    // validation keeps every pair's own ratio. Logged only when not 0, as the variants above.
+    double min_inlier_ratio = 0.0;
     std::string optimizer = "adam";          // adam | sgd
     double learning_rate = 1e-4;             // Adam 1e-4, SGD 0.1 (spec §5)
     double weight_decay = 1e-6;              // Adam 1e-6, SGD 1e-4
