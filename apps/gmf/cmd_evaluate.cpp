@@ -76,7 +76,7 @@ void add_evaluate(CLI::App& app) {
     cmd->add_flag("--quiet", args->quiet, "no progress output");
     add_descriptor_flags(cmd, args->options);
     add_estimator_flags(cmd, args->options, args->learned);
-    cmd->callback([args] {
+    cmd->callback([args, cmd] {
         bind_learned_method(args->options, args->learned);
         const data::ImagePerturbation perturbation = data::ImagePerturbation::parse(args->perturb);
         if (perturbation.kind != data::PerturbationKind::none &&
@@ -106,9 +106,10 @@ void add_evaluate(CLI::App& app) {
                 continue;
             }
             pipeline::EvaluateOptions eopt;
-            eopt.registration = args->options;
-            eopt.protocol = evaluation::Protocol::for_dataset(
-                args->protocol.empty() ? (b == "KITTI" ? "KITTI" : "3DMatch") : args->protocol);
+            const std::string dataset =
+                args->protocol.empty() ? (b == "KITTI" ? "KITTI" : "3DMatch") : args->protocol;
+            eopt.registration = with_dataset_defaults(*cmd, args->options, dataset);
+            eopt.protocol = evaluation::Protocol::for_dataset(dataset);
             eopt.progress = !args->quiet;
             eopt.view_perturbation = perturbation;
             eopt.perturbed_view = args->perturb_view == "src" ? 0 : 1;

@@ -40,6 +40,7 @@
 #include "gmf/evaluation/plots.hpp"
 #include "gmf/evaluation/report.hpp"
 #include "gmf/geometry/fpfh.hpp"
+#include "gmf/geometry/fpfh_json.hpp"
 #include "gmf/io/atomic_file.hpp"
 #include "gmf/io/image.hpp"
 #include "gmf/io/point_cloud_io.hpp"
@@ -97,7 +98,15 @@ struct ModelVariant {
 struct ExperimentSet {
     fs::path root;
     std::string benchmark;
+    // The dataset's descriptor and RANSAC settings (RegisterOptions::for_dataset), with the FPFH
+    // a prepared cache was made with (prepared.json), so the rows match as `gmf prepare` did.
+    pipeline::RegisterOptions registration;
 };
+
+// KITTI's thresholds for the KITTI benchmark, 3DMatch's for every other (spec §6).
+std::string experiment_dataset(const std::string& benchmark) {
+    return benchmark == "KITTI" ? "KITTI" : "3DMatch";
+}
 
 // --data: a prepared cache (prepared.json), a `gmf synth` root (its --split) or a layout root.
 std::vector<ExperimentSet> experiment_sets(const ExperimentArgs& a) {
@@ -109,13 +118,23 @@ std::vector<ExperimentSet> experiment_sets(const ExperimentArgs& a) {
             const std::string label = s.at("label").get<std::string>();
             // A synth cache holds train/val/test: only the requested split is scored.
             if ((label == "train" || label == "val" || label == "test") && label != a.split) continue;
-            sets.push_back({s.at("root").get<std::string>(), s.at("benchmark").get<std::string>()});
+            const std::string bench = s.at("benchmark").get<std::string>();
+            ExperimentSet set{s.at("root").get<std::string>(), bench,
+                              pipeline::RegisterOptions::for_dataset(experiment_dataset(bench))};
+            if (m.contains("fpfh")) {
+                set.registration.fpfh = geometry::fpfh_options_from_json(
+                    m.at("fpfh"), (data / "prepared.json").string());
+            }
+            sets.push_back(set);
         }
     } else {
         const fs::path root = data::resolve_split(data, a.split);
         const auto benches = a.benchmark == "all" ? data::FragmentDataset::benchmarks(root)
                                                   : std::vector<std::string>{a.benchmark};
-        for (const auto& b : benches) sets.push_back({root, b});
+        for (const auto& b : benches) {
+            sets.push_back(
+                {root, b, pipeline::RegisterOptions::for_dataset(experiment_dataset(b))});
+        }
     }
     if (a.benchmark != "all") {
         std::vector<ExperimentSet> kept;
@@ -128,9 +147,8 @@ std::vector<ExperimentSet> experiment_sets(const ExperimentArgs& a) {
     return sets;
 }
 
-// KITTI's thresholds for the KITTI benchmark, 3DMatch's for every other (spec §6).
 evaluation::Protocol experiment_protocol(const std::string& benchmark) {
-    return evaluation::Protocol::for_dataset(benchmark == "KITTI" ? "KITTI" : "3DMatch");
+    return evaluation::Protocol::for_dataset(experiment_dataset(benchmark));
 }
 
 // DIR/<name>.pt or DIR/<name>/best.pt; empty when neither exists.
@@ -219,6 +237,7 @@ pipeline::EvaluateResult experiment_evaluate(const ExperimentArgs& a, const Expe
                                              const data::ImagePerturbation& perturbation = {},
                                              bool dgr_safeguard = true) {
     pipeline::EvaluateOptions eo;
+    eo.registration = set.registration;
     eo.registration.method = method;
     eo.registration.ransac.max_iterations = a.ransac_iterations;
     eo.keypoints = a.keypoints;
@@ -257,7 +276,7 @@ std::optional<ExperimentPair> experiment_first_pair(const ExperimentArgs& a,
     const data::FragmentDataset ds(set.root, fo);
     if (ds.pairs().empty()) return std::nullopt;
     const data::FragmentPair& p = ds.pairs().front();
-    pipeline::RegisterOptions ro;
+    const pipeline::RegisterOptions& ro = set.registration;
     return ExperimentPair{p, pipeline::match_keypoints(*a.keypoints->get(p.src_cloud, ro.fpfh),
                                                        *a.keypoints->get(p.tgt_cloud, ro.fpfh), ro)};
 }

@@ -23,6 +23,8 @@
 #include "gmf/data/datasets/kitti_odometry.hpp"
 #include "gmf/data/datasets/rgbd_fragments.hpp"
 #include "gmf/evaluation/protocol.hpp"
+#include "gmf/geometry/fpfh_json.hpp"
+#include "gmf/pipeline/register_pair.hpp"
 #include "gmf/io/atomic_file.hpp"
 #include "gmf/training/pair_cache.hpp"
 
@@ -145,14 +147,10 @@ void run_prepare(const PrepareArgs& a) {
     }
 
     training::PrepareOptions po;
-    // PointDSC's FPFH radii are 2 and 5 voxels; its KITTI voxel is 0.3 m (spec §6). Otherwise the
-    // 3DMatch defaults (0.05 m) stand unless --voxel changes them.
-    const double voxel = a.voxel > 0 ? a.voxel : (kitti ? 0.3 : 0.0);
-    if (voxel > 0) {
-        po.fpfh.voxel_size = voxel;
-        po.fpfh.normal_radius = 2 * voxel;
-        po.fpfh.feature_radius = 5 * voxel;
-    }
+    // The dataset's FPFH (spec §6: 0.05 m, KITTI 0.3 m), or PointDSC's radii for --voxel;
+    // prepared.json records it so evaluate/experiment on the cache match the same way.
+    po.fpfh = a.voxel > 0 ? geometry::FPFHOptions::for_voxel(a.voxel)
+                          : pipeline::RegisterOptions::for_dataset(kitti ? "KITTI" : "3DMatch").fpfh;
     if (a.descriptors != "fpfh") {
         const std::string kind = a.descriptors == "fcgf" ? "fcgf" : "fpfh";
         if (a.descriptor_root.empty()) {
@@ -216,6 +214,7 @@ void run_prepare(const PrepareArgs& a) {
                                      {"source", fs::absolute(root).string()},
                                      {"descriptors", a.descriptors},
                                      {"inlier_threshold", tau},
+                                     {"fpfh", geometry::fpfh_options_json(po.fpfh)},
                                      {"layout", layout},
                                      {"sets", sets}};
     io::write_file_atomic(out / "prepared.json", manifest.dump(2) + "\n");

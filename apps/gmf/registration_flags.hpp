@@ -15,7 +15,9 @@
 namespace gmf::app {
 
 inline void add_descriptor_flags(CLI::App* cmd, pipeline::RegisterOptions& o) {
-    cmd->add_option("--voxel", o.fpfh.voxel_size, "voxel size for down-sampling [m]")
+    cmd->add_option("--voxel", o.fpfh.voxel_size,
+                    "voxel size for down-sampling [m] (evaluate on a KITTI benchmark: 0.3, radii "
+                    "0.6 and 1.5, RANSAC τ 0.6, unless given)")
         ->capture_default_str();
     cmd->add_option("--normal-radius", o.fpfh.normal_radius, "normal estimation radius [m]")
         ->capture_default_str();
@@ -58,6 +60,20 @@ inline void add_estimator_flags(CLI::App* cmd, pipeline::RegisterOptions& o, Lea
                     "inlier distance of the estimators [m]")
         ->capture_default_str();
     cmd->add_flag("--icp", o.icp, "refine with point-to-plane ICP on the full clouds");
+}
+
+// `o` with the dataset's settings (RegisterOptions::for_dataset: KITTI's 0.3 m FPFH voxel, its
+// radii and RANSAC's τ = 0.6 m) in place of the ones among --voxel, --normal-radius,
+// --feature-radius and --inlier-threshold that the command line left at their defaults.
+inline pipeline::RegisterOptions with_dataset_defaults(const CLI::App& cmd,
+                                                       pipeline::RegisterOptions o,
+                                                       const std::string& dataset) {
+    const pipeline::RegisterOptions d = pipeline::RegisterOptions::for_dataset(dataset);
+    if (cmd.count("--voxel") == 0) o.fpfh.voxel_size = d.fpfh.voxel_size;
+    if (cmd.count("--normal-radius") == 0) o.fpfh.normal_radius = d.fpfh.normal_radius;
+    if (cmd.count("--feature-radius") == 0) o.fpfh.feature_radius = d.fpfh.feature_radius;
+    if (cmd.count("--inlier-threshold") == 0) o.ransac.inlier_threshold = d.ransac.inlier_threshold;
+    return o;
 }
 
 // Reads a cloud for registration: an empty one is bad input, reported with its file name.

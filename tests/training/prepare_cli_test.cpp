@@ -31,6 +31,9 @@ TEST(PrepareCli, SynthDatasetGivesASummaryAManifestAndResumes) {
 
     const auto m = nlohmann::json::parse(io::read_file(dir / "cache" / "prepared.json"));
     EXPECT_EQ(m["format"], "gmf-prepared");
+    // The FPFH it matched with (3DMatch's), for evaluate/experiment to match the same way.
+    EXPECT_EQ(m["fpfh"]["voxel_size"], 0.05);
+    EXPECT_EQ(m["fpfh"]["feature_radius"], 0.25);
     ASSERT_EQ(m["sets"].size(), 2u);
     const auto& train = m["sets"][0];
     EXPECT_EQ(train["label"], "train");
@@ -51,6 +54,16 @@ TEST(PrepareCli, SynthDatasetGivesASummaryAManifestAndResumes) {
     EXPECT_EQ(m2["sets"][0]["computed"], 0);
     EXPECT_EQ(m2["sets"][0]["loaded"], 1);
     EXPECT_EQ(m2["sets"][0]["per_pair"], m["sets"][0]["per_pair"]);
+
+    // --voxel: PointDSC's radii (2v, 5v), recorded.
+    const test::CliRun coarse =
+        prepare_cli_run("synth --root " + (dir / "data").string() + " --out " +
+                        (dir / "coarse").string() + " --quiet --voxel 0.08");
+    ASSERT_EQ(coarse.code, 0) << coarse.out;
+    const auto mc = nlohmann::json::parse(io::read_file(dir / "coarse" / "prepared.json"));
+    EXPECT_EQ(mc["fpfh"]["voxel_size"], 0.08);
+    EXPECT_DOUBLE_EQ(mc["fpfh"]["normal_radius"].get<double>(), 0.16);
+    EXPECT_DOUBLE_EQ(mc["fpfh"]["feature_radius"].get<double>(), 0.40);
 }
 
 TEST(PrepareCli, BadInputIsAClearError) {

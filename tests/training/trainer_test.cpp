@@ -260,6 +260,17 @@ TEST(Trainer, BadInputGivesClearErrors) {
     EXPECT_THROW(train_on(o, {}, {}), InvalidArgument);
     o.optimizer = "lbfgs";
     EXPECT_THROW(o.validate(), InvalidArgument);
+    o = fixtures::tiny_options("pointcn", dir / "run3");
+    EXPECT_FALSE(o.to_json().contains("min_inlier_ratio"));  // the default logs as before
+    o.min_inlier_ratio = 0.3;
+    EXPECT_EQ(o.to_json()["min_inlier_ratio"], 0.3);
+    o.min_inlier_ratio = 1.0;
+    try {
+        o.validate();
+        FAIL() << "no error";
+    } catch (const InvalidArgument& e) {
+        EXPECT_THAT(e.what(), HasSubstr("min_inlier_ratio"));
+    }
 }
 
 TEST(Trainer, ModelDefaultsFollowTheSpec) {

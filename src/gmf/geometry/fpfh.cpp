@@ -128,6 +128,14 @@ void store_row(const double* h, bool l2_normalize, Descriptors* out, Eigen::Inde
 
 }  // namespace
 
+FPFHOptions FPFHOptions::for_voxel(double voxel_size) {
+    FPFHOptions o;
+    o.voxel_size = voxel_size;
+    o.normal_radius = 2 * voxel_size;
+    o.feature_radius = 5 * voxel_size;
+    return o;
+}
+
 void FPFHOptions::validate() const {
     if (!(voxel_size >= 0.0) || !std::isfinite(voxel_size)) {
         throw InvalidArgument("FPFHOptions.voxel_size = " + std::to_string(voxel_size) +

@@ -19,6 +19,10 @@ struct FPFHOptions {
     int feature_max_nn = 100;
     bool l2_normalize = true;  // unit-length rows (an all-zero row, an isolated point, stays zero)
 
+    // PointDSC's radii for a voxel v: normals within 2v, features within 5v (spec §6: 0.05 m for
+    // 3DMatch, 0.3 m for KITTI).
+    static FPFHOptions for_voxel(double voxel_size);
+
     // Throws InvalidArgument naming the field: voxel_size finite >= 0, radii finite > 0,
     // max_nn >= 3.
     void validate() const;

@@ -8,6 +8,7 @@
 #include "gmf/correspondence/labels.hpp"
 #include "gmf/correspondence/sampling.hpp"
 #include "gmf/estimators/svd.hpp"
+#include "gmf/evaluation/protocol.hpp"
 
 namespace gmf::pipeline {
 
@@ -17,6 +18,16 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
         .count();
 }
 }  // namespace
+
+RegisterOptions RegisterOptions::for_dataset(const std::string& name) {
+    const evaluation::Protocol protocol = evaluation::Protocol::for_dataset(name);  // checks name
+    RegisterOptions o;
+    if (protocol.name == "KITTI") {
+        o.fpfh = geometry::FPFHOptions::for_voxel(0.3);
+        o.ransac.inlier_threshold = protocol.inlier_threshold_m;
+    }
+    return o;
+}
 
 void RegisterOptions::validate() const {
     const auto& names = method_names();

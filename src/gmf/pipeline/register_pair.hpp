@@ -34,6 +34,11 @@ struct RegisterOptions {
     // `method` is only its name (a learned backbone: training::make_learned_estimator).
     estimators::CorrespondenceEstimator estimator;
 
+    // The dataset's descriptor and estimator settings (spec §6), as Protocol::for_dataset gives
+    // its thresholds: 3DMatch, 3DLoMatch and synthetic keep the defaults above; KITTI has FPFH at
+    // a 0.3 m voxel (radii 0.6 / 1.5 m) and RANSAC's τ = 0.6 m. InvalidArgument for other names.
+    static RegisterOptions for_dataset(const std::string& name);
+
     void validate() const;
 };
 

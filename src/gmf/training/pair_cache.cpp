@@ -14,6 +14,7 @@
 #include "gmf/core/error.hpp"
 #include "gmf/core/progress.hpp"
 #include "gmf/data/datasets/descriptor_cache.hpp"
+#include "gmf/geometry/fpfh_json.hpp"
 #include "gmf/io/atomic_file.hpp"
 #include "gmf/io/point_cloud_io.hpp"
 #include "gmf/models/state_dict.hpp"
@@ -36,13 +37,13 @@ std::string pair_cache_hash(const std::string& text) {
 }
 
 nlohmann::json pair_cache_options_json(const PrepareOptions& o) {
-    return {{"voxel_size", o.fpfh.voxel_size},         {"normal_radius", o.fpfh.normal_radius},
-            {"normal_max_nn", o.fpfh.normal_max_nn},   {"feature_radius", o.fpfh.feature_radius},
-            {"feature_max_nn", o.fpfh.feature_max_nn}, {"l2_normalize", o.fpfh.l2_normalize},
-            {"mutual", o.match.mutual},
-            {"descriptors", o.descriptor_dir.empty() ? std::string("fpfh")
-                                                     : o.descriptor_kind + ":" +
-                                                           fs::absolute(o.descriptor_dir).string()}};
+    // One flat object (the cache key hashes its dump; objects keep their keys sorted).
+    nlohmann::json j = geometry::fpfh_options_json(o.fpfh);
+    j["mutual"] = o.match.mutual;
+    j["descriptors"] = o.descriptor_dir.empty()
+                           ? std::string("fpfh")
+                           : o.descriptor_kind + ":" + fs::absolute(o.descriptor_dir).string();
+    return j;
 }
 
 // What a cache file must have been made from: the two clouds as they are now.

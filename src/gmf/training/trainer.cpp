@@ -15,6 +15,7 @@
 #include "gmf/core/rng.hpp"
 #include "gmf/data/datasets/fragment_dataset.hpp"
 #include "gmf/evaluation/protocol.hpp"
+#include "gmf/geometry/fpfh_json.hpp"
 #include "gmf/models/backbone.hpp"
 #include "gmf/training/batch.hpp"
 #include "gmf/training/checkpoint.hpp"
@@ -217,13 +218,7 @@ nlohmann::json TrainOptions::to_json() const {
         {"max_train_pairs", max_train_pairs},
         {"max_val_pairs", max_val_pairs},
         {"cache_dir", cache_dir.string()},
-        {"fpfh",
-         {{"voxel_size", fpfh.voxel_size},
-          {"normal_radius", fpfh.normal_radius},
-          {"normal_max_nn", fpfh.normal_max_nn},
-          {"feature_radius", fpfh.feature_radius},
-          {"feature_max_nn", fpfh.feature_max_nn},
-          {"l2_normalize", fpfh.l2_normalize}}},
+        {"fpfh", geometry::fpfh_options_json(fpfh)},
         {"mutual", match.mutual},
         {"num_layers", num_layers},
         {"num_channels", num_channels},
