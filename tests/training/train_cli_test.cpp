@@ -116,7 +116,7 @@ TEST(TrainCli, EvaluateAndRegisterUseTheTrainedWeights) {
         EXPECT_EQ(r.code, 1) << r.out;
     }
 
-    // No --weights and no such model shipped with gmf (models/ has pointdsc only).
+    // No --weights and no such model shipped with gmf (models/ ships no 3dregnet).
     const TrainCliRun no_weights =
         gmf_cli_run("register", ply.string() + " " + ply.string() + " --method 3dregnet");
     EXPECT_EQ(no_weights.code, 2);
