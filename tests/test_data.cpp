@@ -11,6 +11,7 @@
 
 #include <cstdlib>
 
+#include "gmf/geometry/kdtree.hpp"
 #include "gmf/io/point_cloud_io.hpp"
 
 namespace gmf::test {
@@ -47,7 +48,22 @@ RealPair06 load_real_pair06() {
     r.T_tgt_src = io::read_pose(dir / "gt_T_0_6.txt");
     r.src_frame = io::read_rgbd_frame(r.frames, 300);
     r.tgt_frame = io::read_rgbd_frame(r.frames, 0);
+    r.K = io::read_intrinsics(r.frames / "camera-intrinsics.txt");
     return r;
+}
+
+Correspondences real_pair06_correspondences(const RealPair06& pair, std::size_t stride) {
+    const geometry::KDTree3 tree(pair.tgt.points);
+    const Eigen::Matrix3d R = pair.T_tgt_src.topLeftCorner<3, 3>();
+    const Eigen::Vector3d t = pair.T_tgt_src.topRightCorner<3, 1>();
+    Correspondences c;
+    for (std::size_t k = 0; k < pair.src.size(); k += stride) {
+        c.src.push_back(pair.src.points[k]);
+        c.tgt.push_back(pair.tgt.points[std::size_t(tree.nearest(R * pair.src.points[k] + t))]);
+        c.src.push_back(pair.src.points[k]);
+        c.tgt.push_back(pair.tgt.points[(k * 7919) % pair.tgt.size()]);
+    }
+    return c;
 }
 
 std::filesystem::path scratch_dir() {

@@ -7,7 +7,9 @@
 #include <filesystem>
 #include <string>
 
+#include "gmf/core/correspondences.hpp"
 #include "gmf/core/point_cloud.hpp"
+#include "gmf/geometry/camera.hpp"
 #include "gmf/io/rgbd.hpp"
 
 namespace gmf::test {
@@ -23,12 +25,17 @@ struct RealPair06 {
     PointCloud src, tgt;                     // cloud_bin_6, cloud_bin_0
     Eigen::Matrix4d T_tgt_src;               // gt_T_0_6.txt: p_0 = T p_6
     io::RgbdFrame src_frame, tgt_frame;      // frames 300 and 0
+    PinholeIntrinsics K;                     // the frames' camera-intrinsics.txt
     std::filesystem::path frames;            // the rgbd-frames folder (camera-intrinsics.txt)
 };
 std::filesystem::path real_pair06_dir();     // the fragments' folder
 std::filesystem::path real_pair06_frames();  // the frames' folder
 // Reads it; check both folders with GMF_REQUIRE_DATA first.
 RealPair06 load_real_pair06();
+// Putative correspondences on it: each stride-th source point twice, once with its ground-truth
+// nearest target point (an inlier where the fragments overlap), once with a scattered target
+// point (an outlier).
+Correspondences real_pair06_correspondences(const RealPair06& pair, std::size_t stride);
 
 // A fresh, empty directory under the system temp dir, unique to the running test.
 std::filesystem::path scratch_dir();

@@ -293,28 +293,14 @@ TEST(CorrespondenceRender, RealPairProjectsOntoItsOwnPhotos) {
     GMF_REQUIRE_DATA(test::real_pair06_dir());
     GMF_REQUIRE_DATA(test::real_pair06_frames());
     const test::RealPair06 pair = test::load_real_pair06();
-    const PointCloud& tgt = pair.tgt;
-    const PointCloud& src = pair.src;
-    const Eigen::Matrix4d& T = pair.T_tgt_src;
-    const io::RgbdFrame &f0 = pair.tgt_frame, &f300 = pair.src_frame;
-    const CameraView view{io::read_intrinsics(pair.frames / "camera-intrinsics.txt")};
+    const CameraView view{pair.K};
 
-    // Putative correspondences: each 20th source point with its ground-truth nearest target point
-    // (inliers where the overlap is), plus as many random pairings (outliers).
-    const geometry::KDTree3 tree(tgt.points);
-    Correspondences c;
-    for (std::size_t k = 0; k < src.size(); k += 20) {
-        const auto n =
-            tree.nearest(T.topLeftCorner<3, 3>() * src.points[k] + T.topRightCorner<3, 1>());
-        c.src.push_back(src.points[k]);
-        c.tgt.push_back(tgt.points[std::size_t(n)]);
-        c.src.push_back(src.points[k]);
-        c.tgt.push_back(tgt.points[(k * 7919) % tgt.size()]);
-    }
-    const auto labels = correspondence::inlier_labels(c, T, 0.10);
+    const Correspondences c = test::real_pair06_correspondences(pair, 20);
+    const auto labels = correspondence::inlier_labels(c, pair.T_tgt_src, 0.10);
     Render2DOptions o;
     o.lines.endpoint_radius = 1;
-    const auto r = render_correspondences_2d(f300.color, view, f0.color, view, c, labels, o);
+    const auto r = render_correspondences_2d(pair.src_frame.color, view, pair.tgt_frame.color, view,
+                                             c, labels, o);
     const std::size_t drawn = r.inliers_drawn + r.outliers_drawn;
     EXPECT_EQ(drawn + r.behind_camera + r.outside_image, c.size());
     EXPECT_EQ(r.behind_camera, 0u);  // fused in front of their reference camera
@@ -328,8 +314,9 @@ TEST(CorrespondenceRender, RealPairProjectsOntoItsOwnPhotos) {
         const int su = int(std::floor(l.from.x() + 0.5)), sv = int(std::floor(l.from.y() + 0.5));
         const int tu = int(std::floor(l.to.x() + 0.5)) - r.target_offset_x,
                   tv = int(std::floor(l.to.y() + 0.5));
-        for (const auto& [d, z] : {std::pair{f300.depth.at(su, sv), c.src[l.index].z()},
-                                   std::pair{f0.depth.at(tu, tv), c.tgt[l.index].z()}}) {
+        for (const auto& [d, z] :
+             {std::pair{pair.src_frame.depth.at(su, sv), c.src[l.index].z()},
+              std::pair{pair.tgt_frame.depth.at(tu, tv), c.tgt[l.index].z()}}) {
             if (d > 0) err.push_back(std::abs(d - z));
         }
     }
@@ -347,13 +334,14 @@ TEST(CorrespondenceRender, RealPairProjectsOntoItsOwnPhotos) {
         100 * within);
     // A wrong camera frame (the other fragment's pose) breaks it: the check can fail.
     CameraView moved = view;
-    moved.T_cam_cloud = T;
-    const auto m = render_correspondences_2d(f300.color, moved, f0.color, view, c, labels, o);
+    moved.T_cam_cloud = pair.T_tgt_src;
+    const auto m = render_correspondences_2d(pair.src_frame.color, moved, pair.tgt_frame.color,
+                                             view, c, labels, o);
     std::vector<double> merr;
     for (const auto& l : m.lines) {
         const int su = int(std::floor(l.from.x() + 0.5)), sv = int(std::floor(l.from.y() + 0.5));
-        const double d = f300.depth.at(su, sv);
-        if (d > 0) merr.push_back(std::abs(d - apply(T, c.src[l.index]).z()));
+        const double d = pair.src_frame.depth.at(su, sv);
+        if (d > 0) merr.push_back(std::abs(d - apply(pair.T_tgt_src, c.src[l.index]).z()));
     }
     ASSERT_FALSE(merr.empty());
     std::nth_element(merr.begin(), merr.begin() + long(merr.size() / 2), merr.end());
@@ -365,7 +353,7 @@ TEST(CorrespondenceRender, RealPairProjectsOntoItsOwnPhotos) {
     o3.height = 360;
     o3.separation = 0.6;
     o3.lines.max_lines = 150;
-    const auto r3 = render_correspondences_3d(src, tgt, T, c, labels, o3);
+    const auto r3 = render_correspondences_3d(pair.src, pair.tgt, pair.T_tgt_src, c, labels, o3);
     const auto path = test::scratch_dir() / "pair_0_6_3d.png";
     io::write_png(path, r3.image);
     const ColorImage back = io::read_color_image(path);

@@ -194,20 +194,9 @@ TEST(HtmlReport, RealPairReport) {
     GMF_REQUIRE_DATA(test::real_pair06_dir());
     GMF_REQUIRE_DATA(test::real_pair06_frames());
     const test::RealPair06 pair = test::load_real_pair06();
-    const PointCloud& tgt = pair.tgt;
-    const PointCloud& src = pair.src;
-    const Eigen::Matrix4d& T = pair.T_tgt_src;
-    const io::RgbdFrame &f0 = pair.tgt_frame, &f300 = pair.src_frame;
-    const CameraView view{io::read_intrinsics(pair.frames / "camera-intrinsics.txt")};
-    const geometry::KDTree3 tree(tgt.points);
-    Correspondences c;
-    for (std::size_t k = 0; k < src.size(); k += 25) {
-        c.src.push_back(src.points[k]);
-        c.tgt.push_back(tgt.points[std::size_t(tree.nearest(apply(T, src.points[k])))]);
-        c.src.push_back(src.points[k]);
-        c.tgt.push_back(tgt.points[(k * 7919) % tgt.size()]);
-    }
-    const auto labels = correspondence::inlier_labels(c, T, 0.10);
+    const CameraView view{pair.K};
+    const Correspondences c = test::real_pair06_correspondences(pair, 25);
+    const auto labels = correspondence::inlier_labels(c, pair.T_tgt_src, 0.10);
 
     // A hand-made result set for the curves: RE/TE spread like a real run's.
     const Protocol p;
@@ -261,13 +250,14 @@ TEST(HtmlReport, RealPairReport) {
 
     Render2DOptions o2;
     o2.lines.max_lines = 120;
-    const auto r2 = render_correspondences_2d(f300.color, view, f0.color, view, c, labels, o2);
+    const auto r2 = render_correspondences_2d(pair.src_frame.color, view, pair.tgt_frame.color,
+                                              view, c, labels, o2);
     Render3DOptions o3;
     o3.width = 720;
     o3.height = 480;
     o3.separation = 0.6;
     o3.lines.max_lines = 120;
-    const auto r3 = render_correspondences_3d(src, tgt, T, c, labels, o3);
+    const auto r3 = render_correspondences_3d(pair.src, pair.tgt, pair.T_tgt_src, c, labels, o3);
 
     HtmlReport rep("Experiment demo: PointDSC with and without images");
     rep.section("Summary");

@@ -19,8 +19,8 @@ std::vector<std::size_t> sample_with_fill(std::size_t size, std::size_t n, Rng& 
 }
 
 std::vector<std::size_t> sample_with_inlier_floor(const PairSample& pair, std::size_t n,
-                                                  double min_inlier_ratio,
-                                                  double inlier_threshold, Rng& rng) {
+                                                  double min_inlier_ratio, double inlier_threshold,
+                                                  Rng& rng) {
     if (!(min_inlier_ratio >= 0 && min_inlier_ratio < 1)) {
         throw InvalidArgument("sample_with_inlier_floor: min_inlier_ratio = " +
                               std::to_string(min_inlier_ratio) + ": must be in [0, 1)");
@@ -33,7 +33,8 @@ std::vector<std::size_t> sample_with_inlier_floor(const PairSample& pair, std::s
     for (std::size_t i = 0; i < c.size(); ++i) {
         ((R * c.src[i] + t - c.tgt[i]).norm() < inlier_threshold ? inliers : outliers).push_back(i);
     }
-    const auto want = static_cast<std::size_t>(std::ceil(min_inlier_ratio * static_cast<double>(n)));
+    const auto want =
+        static_cast<std::size_t>(std::ceil(min_inlier_ratio * static_cast<double>(n)));
     const bool natural = static_cast<double>(inliers.size()) >= min_inlier_ratio * c.size();
     if (inliers.empty() || outliers.empty() || natural) return sample_with_fill(c.size(), n, rng);
     const std::size_t k = std::min(want, inliers.size());
@@ -63,8 +64,8 @@ torch::Tensor inlier_label_tensor(const Correspondences& c, const Eigen::Matrix4
 
 TrainingBatch make_batch(const std::vector<const PairSample*>& pairs,
                          std::size_t num_correspondences, const AugmentOptions& augment,
-                         double inlier_threshold, Rng& rng,
-                         const std::vector<PairCameras>* cameras, double min_inlier_ratio) {
+                         double inlier_threshold, Rng& rng, const std::vector<PairCameras>* cameras,
+                         double min_inlier_ratio) {
     if (pairs.empty()) throw InvalidArgument("make_batch: no pairs");
     if (cameras && cameras->size() != pairs.size()) {
         throw InvalidArgument("make_batch: " + std::to_string(cameras->size()) +

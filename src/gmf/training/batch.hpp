@@ -35,8 +35,8 @@ std::vector<std::size_t> sample_with_fill(std::size_t size, std::size_t n, Rng& 
 // attention (pointcn, 3dregnet, dgr) first learn "everything is an outlier" and stay there within
 // a CPU budget; a raised floor is a curriculum (train at 30%, then `--init` at the natural ratio).
 std::vector<std::size_t> sample_with_inlier_floor(const PairSample& pair, std::size_t n,
-                                                  double min_inlier_ratio,
-                                                  double inlier_threshold, Rng& rng);
+                                                  double min_inlier_ratio, double inlier_threshold,
+                                                  Rng& rng);
 
 // The cameras of a pair's two views (ImageCache::camera), for the end points' pixels.
 struct PairCameras {
