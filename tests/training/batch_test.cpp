@@ -7,6 +7,7 @@
 #include <set>
 
 #include "gmf/core/error.hpp"
+#include "gmf/correspondence/labels.hpp"
 #include "gmf/models/nn/geometry.hpp"
 
 #include "training_fixtures.hpp"
@@ -72,17 +73,10 @@ TEST(Batch, InlierFloorRaisesTheRatioOnlyWhereNeeded) {
     EXPECT_TRUE(std::is_sorted(idx.begin(), idx.end()));
     Rng rng4(2);
     const auto few = sample_with_inlier_floor(low[0], 200, 0.90, 0.10, rng4);
-    const Eigen::Matrix3d R = low[0].T_gt.topLeftCorner<3, 3>();
-    const Eigen::Vector3d t = low[0].T_gt.topRightCorner<3, 1>();
+    const auto labels = correspondence::inlier_labels(low[0].correspondences, low[0].T_gt, 0.10);
     std::size_t total = 0, taken = 0;
-    for (std::size_t i = 0; i < low[0].correspondences.size(); ++i) {
-        total += (R * low[0].correspondences.src[i] + t - low[0].correspondences.tgt[i]).norm() <
-                 0.10;
-    }
-    for (std::size_t i : few) {
-        taken += (R * low[0].correspondences.src[i] + t - low[0].correspondences.tgt[i]).norm() <
-                 0.10;
-    }
+    for (std::uint8_t l : labels) total += l;
+    for (std::size_t i : few) taken += labels[i];
     EXPECT_GT(total, 50u);
     EXPECT_LT(total, 180u);
     EXPECT_EQ(taken, total);  // fewer than the 180 wanted: every inlier once

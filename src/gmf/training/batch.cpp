@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "gmf/core/error.hpp"
+#include "gmf/correspondence/labels.hpp"
 #include "gmf/correspondence/sampling.hpp"
 #include "gmf/models/pixel_projection.hpp"
 
@@ -27,12 +28,10 @@ std::vector<std::size_t> sample_with_inlier_floor(const PairSample& pair, std::s
     }
     const Correspondences& c = pair.correspondences;
     if (min_inlier_ratio == 0) return sample_with_fill(c.size(), n, rng);
-    const Eigen::Matrix3d R = pair.T_gt.topLeftCorner<3, 3>();
-    const Eigen::Vector3d t = pair.T_gt.topRightCorner<3, 1>();
+    const std::vector<std::uint8_t> labels =
+        correspondence::inlier_labels(c, pair.T_gt, inlier_threshold);
     std::vector<std::size_t> inliers, outliers;
-    for (std::size_t i = 0; i < c.size(); ++i) {
-        ((R * c.src[i] + t - c.tgt[i]).norm() < inlier_threshold ? inliers : outliers).push_back(i);
-    }
+    for (std::size_t i = 0; i < c.size(); ++i) (labels[i] ? inliers : outliers).push_back(i);
     const auto want =
         static_cast<std::size_t>(std::ceil(min_inlier_ratio * static_cast<double>(n)));
     const bool natural = static_cast<double>(inliers.size()) >= min_inlier_ratio * c.size();
