@@ -65,6 +65,7 @@ void add_train(CLI::App& app) {
         bool no_augment = false, no_swap = false, no_val = false, quiet = false;
         std::string dataset, out, cache, gmf = "off", image_augment = "none";
         CLI::Option *optimizer = nullptr, *lr = nullptr, *wd = nullptr, *momentum = nullptr;
+        CLI::Option *correspondences = nullptr, *val_correspondences = nullptr;
         CLI::Option *w_bce = nullptr, *w_sm = nullptr, *w_t = nullptr, *w_reg = nullptr,
                     *balanced = nullptr;
     };
@@ -88,9 +89,10 @@ void add_train(CLI::App& app) {
         ->check(CLI::ExistingFile);
     cmd->add_option("--epochs", o.epochs, "epochs to train in all")->capture_default_str();
     cmd->add_option("--batch-size", o.batch_size, "pairs per step")->capture_default_str();
-    cmd->add_option("--correspondences", o.num_correspondences,
-                    "correspondences sampled per pair")
-        ->capture_default_str();
+    a->correspondences =
+        cmd->add_option("--correspondences", o.num_correspondences,
+                        "correspondences sampled per pair (default 1000; dgr 10000, as its "
+                        "features depend on the density)");
     cmd->add_option("--min-inlier-ratio", o.min_inlier_ratio,
                     "sample each training set with at least this share of true inliers where the "
                     "pair has them (curriculum; validation keeps the natural ratio)")
@@ -139,11 +141,18 @@ void add_train(CLI::App& app) {
         ->capture_default_str();
     cmd->add_option("--max-val-pairs", o.max_val_pairs, "validate on at most this many (0 = all)")
         ->capture_default_str();
-    cmd->add_option("--val-correspondences", o.val_correspondences,
-                    "correspondences per val pair (0 = all)")
-        ->capture_default_str();
+    a->val_correspondences =
+        cmd->add_option("--val-correspondences", o.val_correspondences,
+                        "correspondences per val pair, 0 = all (default 1000; dgr all)");
     cmd->add_option("--cache", a->cache,
                     "correspondence cache folder, shareable between runs (default RUN_DIR/cache)");
+    cmd->add_option("--image-encoder-weights", o.image_encoder_weights,
+                    "start the ResNet34 image encoder (--gmf on, --texture-concat features) from "
+                    "a torchvision resnet34 file or another gmf model's encoder (a checkpoint or "
+                    "a shipped model)")
+        ->check(CLI::ExistingFile);
+    cmd->add_flag("--freeze-image-encoder", o.freeze_image_encoder,
+                  "do not train the image encoder (its BatchNorms keep their statistics)");
     cmd->add_option("--gmf", a->gmf,
                     "GMF image fusion (spec §3): on needs each fragment's cloud_bin_<k>.color.png")
         ->check(CLI::IsMember({"on", "off"}))
@@ -206,6 +215,8 @@ void add_train(CLI::App& app) {
         // The model's defaults where no flag was given.
         const training::TrainOptions d = training::TrainOptions::for_model(r.model);
         if (!a->optimizer->count()) r.optimizer = d.optimizer;
+        if (!a->correspondences->count()) r.num_correspondences = d.num_correspondences;
+        if (!a->val_correspondences->count()) r.val_correspondences = d.val_correspondences;
         training::TrainOptions od;
         od.set_optimizer(r.optimizer);
         if (!a->lr->count()) r.learning_rate = od.learning_rate;

@@ -23,6 +23,10 @@ void bind_learned_method(pipeline::RegisterOptions& options, const LearnedFlags&
         throw InvalidArgument("--no-safeguard: this gmf was built without LibTorch "
                               "(GMF_WITH_TORCH=OFF), so it has no dgr");
     }
+    if (flags.regnet_solver != "regression") {
+        throw InvalidArgument("--regnet-solver: this gmf was built without LibTorch "
+                              "(GMF_WITH_TORCH=OFF), so it has no 3dregnet");
+    }
     if (!flags.weights.empty()) {
         throw InvalidArgument("--weights " + flags.weights +
                               ": this gmf was built without LibTorch (GMF_WITH_TORCH=OFF), so "

@@ -17,6 +17,8 @@ struct LearnedFlags {
     int threads = 0;            // LibTorch intra-op threads; 0 = all cores
     std::string gmf = "auto";   // --gmf on|off|auto: auto = as the checkpoint was trained
     bool no_safeguard = false;  // DGR without its RANSAC safeguard (the paper's "DGR" row)
+    // 3dregnet's transform: "regression" (its head's pose) or "svd" (logit-weighted Procrustes).
+    std::string regnet_solver = "regression";
 };
 
 // The learned backbones this build can run (empty without LibTorch).

@@ -21,6 +21,12 @@ void bind_learned_method(pipeline::RegisterOptions& options, const LearnedFlags&
                                   "' is classical and fuses no images (GMF needs a learned "
                                   "--method and its --weights)");
         }
+        if (flags.no_safeguard || flags.regnet_solver != "regression") {
+            throw InvalidArgument(std::string(flags.no_safeguard ? "--no-safeguard"
+                                                                 : "--regnet-solver") +
+                                  ": method '" + options.method +
+                                  "' is classical; the flag is for dgr / 3dregnet");
+        }
         if (!flags.weights.empty()) {
             std::string names;
             for (const auto& n : learned) names += (names.empty() ? "" : ", ") + n;
@@ -48,10 +54,15 @@ void bind_learned_method(pipeline::RegisterOptions& options, const LearnedFlags&
         throw InvalidArgument("--no-safeguard: only dgr has a RANSAC safeguard, not " +
                               options.method);
     }
+    if (flags.regnet_solver != "regression" && options.method != "3dregnet") {
+        throw InvalidArgument("--regnet-solver " + flags.regnet_solver +
+                              ": only 3dregnet has a choice of solver, not " + options.method);
+    }
     training::LearnedEstimatorOptions lo;
     lo.model = options.method;
     lo.weights = weights;
     lo.dgr_safeguard = !flags.no_safeguard;
+    lo.regnet3d_solver = flags.regnet_solver;
     lo.device = flags.device;
     lo.threads = flags.threads;
     if (flags.gmf != "auto") lo.gmf = flags.gmf == "on";

@@ -52,6 +52,11 @@ inline void add_estimator_flags(CLI::App* cmd, pipeline::RegisterOptions& o, Lea
     cmd->add_flag("--no-safeguard", learned.no_safeguard,
                   "dgr: no RANSAC fallback when the weights are too few (the paper's 'DGR'; "
                   "default 'DGR (s.g)')");
+    cmd->add_option("--regnet-solver", learned.regnet_solver,
+                    "3dregnet's transform: regression (its regression head's pose, the "
+                    "original's) or svd (weighted Procrustes with its classifier's weights)")
+        ->check(CLI::IsMember({"regression", "svd"}))
+        ->capture_default_str();
     cmd->add_option("--iterations", o.ransac.max_iterations, "RANSAC iterations")
         ->capture_default_str();
     cmd->add_option("--confidence", o.ransac.confidence, "RANSAC stopping confidence")

@@ -3,6 +3,7 @@
 // through the augmentation's exchange, a GMF model trains and is saved as one, and the learned
 // estimator asks the pipeline for views and refuses to run without them.
 #include <gmock/gmock.h>
+#include <map>
 #include <gtest/gtest.h>
 
 #include "gmf/core/error.hpp"
@@ -203,6 +204,61 @@ TEST(GMFTraining, AGMFModelTrainsAndItsEstimatorNeedsTheViews) {
     }
     eo.gmf = true;
     EXPECT_TRUE(make_learned_estimator(eo).needs_images);
+}
+
+// --image-encoder-weights + --freeze-image-encoder: the encoder of another run, unchanged by
+// training (weights and BatchNorm statistics) while the rest of the model learns.
+TEST(GMFTraining, AFrozenEncoderFromAnotherRunStaysAsLoaded) {
+    const fs::path dir = test::scratch_dir();
+    const auto train = gmf_training_pairs(dir / "img", 4, 64, 41);
+    TrainOptions a = fixtures::tiny_options("pointdsc", dir / "a");
+    a.gmf = true;
+    a.augment.enabled = false;
+    a.epochs = 1;
+    a.steps_per_epoch = 2;
+    const TrainResult ra = train_on(a, train, {});
+    TrainOptions b = fixtures::tiny_options("pointcn", dir / "b");
+    b.gmf = true;
+    b.augment.enabled = false;
+    b.image_encoder_weights = ra.last;
+    b.freeze_image_encoder = true;
+    b.epochs = 2;
+    b.steps_per_epoch = 3;
+    const TrainResult rb = train_on(b, train, {});
+    const Checkpoint ca = read_checkpoint(ra.last), cb = read_checkpoint(rb.last);
+    std::map<std::string, torch::Tensor> encoder_a;
+    for (const auto& [key, t] : ca.weights) {
+        const auto at = key.find("image_encoder.backbone.");
+        if (at != std::string::npos) encoder_a[key.substr(at)] = t;
+    }
+    std::size_t compared = 0;
+    for (const auto& [key, t] : cb.weights) {
+        const auto at = key.find("image_encoder.backbone.");
+        if (at == std::string::npos) continue;
+        ASSERT_TRUE(encoder_a.count(key.substr(at))) << key;
+        EXPECT_TRUE(torch::equal(t, encoder_a.at(key.substr(at)))) << key;
+        ++compared;
+    }
+    EXPECT_EQ(compared, encoder_a.size());
+    // The stem (6 tensors), 7 BasicBlocks (12 each: 2 convs, 2 BNs × 5) and one downsample (6).
+    EXPECT_EQ(compared, 96u);
+    EXPECT_TRUE(cb.meta["options"]["freeze_image_encoder"].get<bool>());
+    EXPECT_EQ(cb.meta["options"]["image_encoder_weights"].get<std::string>(), ra.last.string());
+    EXPECT_FALSE(ca.meta["options"].contains("freeze_image_encoder"));  // logged only when set
+    EXPECT_NE(rb.epochs.back().loss, rb.epochs.front().loss);
+
+    TrainOptions off = fixtures::tiny_options("pointcn", dir / "c");
+    off.freeze_image_encoder = true;
+    try {
+        off.validate();
+        FAIL() << "no error";
+    } catch (const InvalidArgument& e) {
+        EXPECT_THAT(e.what(), HasSubstr("no image encoder"));
+    }
+    off.freeze_image_encoder = false;
+    off.gmf = true;
+    off.image_encoder_weights = dir / "absent.pt";
+    EXPECT_THROW(off.validate(), IoError);
 }
 
 TEST(GMFTraining, PairsWithoutViewsAreRefusedBeforeTraining) {

@@ -70,6 +70,15 @@ TEST(ModelsCli, ExportedModelIsTheDefaultOfItsMethod) {
     const test::CliRun sg = test::run_gmf("register", clouds + " --method pointdsc --no-safeguard");
     EXPECT_EQ(sg.code, 2);
     EXPECT_THAT(sg.out, HasSubstr("only dgr"));
+    // --regnet-solver is 3dregnet's only, and a classical method takes neither flag.
+    const test::CliRun rs =
+        test::run_gmf("register", clouds + " --method pointdsc --regnet-solver svd");
+    EXPECT_EQ(rs.code, 2);
+    EXPECT_THAT(rs.out, HasSubstr("only 3dregnet"));
+    const test::CliRun classical =
+        test::run_gmf("register", clouds + " --method ransac --no-safeguard");
+    EXPECT_EQ(classical.code, 2);
+    EXPECT_THAT(classical.out, HasSubstr("is classical"));
 }
 
 // A model that reads each correspondence's pixel ([xyz rgb] concatenation) trains and validates

@@ -286,6 +286,14 @@ TEST(Trainer, ModelDefaultsFollowTheSpec) {
     EXPECT_EQ(sgd.learning_rate, 0.1);
     EXPECT_EQ(sgd.momentum, 0.8);
     EXPECT_EQ(sgd.weight_decay, 1e-4);
+    // DGR: the reference's SGD, and a whole FPFH set per pair (its features depend on density).
+    const TrainOptions dgr = TrainOptions::for_model("dgr");
+    EXPECT_EQ(dgr.optimizer, "sgd");
+    EXPECT_EQ(dgr.learning_rate, 0.1);
+    EXPECT_EQ(dgr.num_correspondences, 10000u);
+    EXPECT_EQ(dgr.val_correspondences, 0u);
+    EXPECT_EQ(TrainOptions::for_model("pointcn").num_correspondences, 1000u);
+    EXPECT_EQ(TrainOptions::for_model("pointcn").val_correspondences, 1000u);
 }
 
 }  // namespace

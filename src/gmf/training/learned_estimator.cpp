@@ -12,6 +12,7 @@
 #include "gmf/core/pair_views.hpp"
 #include "gmf/models/backbone.hpp"
 #include "gmf/models/backbones/dgr.hpp"
+#include "gmf/models/backbones/regnet3d.hpp"
 #include "gmf/models/gmf/image_preprocessing.hpp"
 #include "gmf/training/checkpoint.hpp"
 #include "gmf/training/inference.hpp"
@@ -26,6 +27,10 @@ void LearnedEstimatorOptions::validate() const {
     if (threads < 0) {
         throw InvalidArgument("LearnedEstimatorOptions.threads = " + std::to_string(threads) +
                               ": must be >= 0");
+    }
+    if (regnet3d_solver != "regression" && regnet3d_solver != "svd") {
+        throw InvalidArgument("LearnedEstimatorOptions.regnet3d_solver = '" + regnet3d_solver +
+                              "': must be regression or svd");
     }
     models::BackboneConfig c;
     c.num_layers = num_layers;
@@ -70,6 +75,10 @@ CorrespondenceEstimator make_learned_estimator(const LearnedEstimatorOptions& op
     }
     if (auto* dgr = dynamic_cast<models::DGRImpl*>(backbone.get())) {
         dgr->options.safeguard(options.dgr_safeguard);
+    }
+    if (auto* regnet = dynamic_cast<models::RegNet3DImpl*>(backbone.get())) {
+        regnet->options.solver(options.regnet3d_solver == "svd" ? models::RegNet3DSolver::kWeightedSVD
+                                                                : models::RegNet3DSolver::kRegression);
     }
     backbone->module().to(device);
     models::ImagePreprocessing preprocessing;

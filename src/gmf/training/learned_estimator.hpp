@@ -34,6 +34,10 @@ struct LearnedEstimatorOptions {
     // DGR only: "DGR (s.g)" falls back to RANSAC when Σw < max(200, 0.05·N) (spec §4); false is
     // the plain "DGR" row of the paper's tables. Ignored by the other backbones.
     bool dgr_safeguard = true;
+    // 3dregnet only: the transform infer() returns, "regression" (its regression head's pose, the
+    // original's) or "svd" (weighted Procrustes with relu(tanh(logit)) weights, as pointcn).
+    // Ignored by the other backbones.
+    std::string regnet3d_solver = "regression";
     int threads = 0;             // LibTorch intra-op threads of each call; 0 = all cores
     std::string device = "cpu";  // a torch::Device string
     void validate() const;       // throws InvalidArgument naming the field

@@ -19,6 +19,7 @@
 #include "gmf/models/backbone.hpp"
 #include "gmf/training/batch.hpp"
 #include "gmf/training/checkpoint.hpp"
+#include "gmf/training/encoder_init.hpp"
 #include "gmf/training/inference.hpp"
 #include "gmf/training/losses.hpp"
 #include "gmf/training/train_transform.hpp"
@@ -57,7 +58,9 @@ const std::vector<std::pair<std::string, nlohmann::json>>& trainer_variant_defau
         {"texture_concat", "none"},
         {"gmf_lcpe_order", "index"},
         {"gmf_pixel_pe", false},
-        {"min_inlier_ratio", 0.0}};
+        {"min_inlier_ratio", 0.0},
+        {"image_encoder_weights", ""},
+        {"freeze_image_encoder", false}};
     return d;
 }
 
@@ -142,7 +145,16 @@ TrainOptions TrainOptions::for_model(const std::string& model) {
     TrainOptions o;
     o.model = model;
     o.losses = LossWeights::for_model(model);
-    if (model == "dgr") o.set_optimizer("sgd");
+    if (model == "dgr") {
+        o.set_optimizer("sgd");
+        // DGR's sparse convolutions sum over the occupied 6-d neighbours, so its features depend
+        // on how many correspondences a pair has: the reference trains and tests it on all of
+        // them, and a model trained on 1000 per pair calls most of a full FPFH set (~9400)
+        // inliers (docs/training.md, "DGR is density dependent"). 10000 covers a whole 3DMatch
+        // FPFH set; validation runs on every correspondence.
+        o.num_correspondences = 10000;
+        o.val_correspondences = 0;
+    }
     return o;
 }
 
@@ -174,6 +186,16 @@ void TrainOptions::validate() const {
     if (batch_size < 1) fail("batch_size", std::to_string(batch_size), "must be >= 1");
     if (num_correspondences < 8) {
         fail("num_correspondences", std::to_string(num_correspondences), "must be >= 8");
+    }
+    // Checked here, before the pairs are prepared (minutes), not when the model is built.
+    if ((freeze_image_encoder || !image_encoder_weights.empty()) && !gmf &&
+        texture_concat != "features") {
+        fail(freeze_image_encoder ? "freeze_image_encoder" : "image_encoder_weights",
+             freeze_image_encoder ? "true" : "'" + image_encoder_weights.string() + "'",
+             "the model has no image encoder (it needs gmf on or texture_concat features)");
+    }
+    if (!image_encoder_weights.empty() && !fs::exists(image_encoder_weights)) {
+        throw IoError(image_encoder_weights.string() + ": no such file (image encoder weights)");
     }
     if (!(min_inlier_ratio >= 0 && min_inlier_ratio < 1)) {
         fail("min_inlier_ratio", std::to_string(min_inlier_ratio), "must be in [0, 1)");
@@ -259,7 +281,9 @@ nlohmann::json TrainOptions::to_json() const {
     const nlohmann::json variants = {{"texture_concat", texture_concat},
                                      {"gmf_lcpe_order", gmf_lcpe_order},
                                      {"gmf_pixel_pe", gmf_pixel_pe},
-                                     {"min_inlier_ratio", min_inlier_ratio}};
+                                     {"min_inlier_ratio", min_inlier_ratio},
+                                     {"image_encoder_weights", image_encoder_weights.string()},
+                                     {"freeze_image_encoder", freeze_image_encoder}};
     for (const auto& [key, def] : trainer_variant_defaults()) {
         if (variants[key] != def) j[key] = variants[key];
     }
@@ -342,7 +366,6 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
     torch::manual_seed(options.seed);
     const auto backbone = models::make_backbone(options.model, config);
     torch::nn::Module& module = backbone->module();
-    const auto optimizer = trainer_optimizer(options, module);
     const nlohmann::json options_json = options.to_json();
 
     if (!options.init_weights.empty() && !options.resume) {
@@ -358,6 +381,13 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
         }
         models::load_state_dict(module, ck.weights, src);
     }
+    // After --init, so that the encoder given on its own wins; a resumed run has them in last.pt
+    // and only needs the freeze, before the optimizer, which takes the trainable parameters only.
+    EncoderInitOptions encoder;
+    if (!options.resume) encoder.weights = options.image_encoder_weights;
+    encoder.freeze = options.freeze_image_encoder;
+    init_image_encoders(module, encoder);
+    const auto optimizer = trainer_optimizer(options, module);
 
     double best_rr = -1, best_f1 = -1;
     if (options.resume) {

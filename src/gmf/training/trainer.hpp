@@ -56,6 +56,11 @@ struct TrainOptions {
     std::string texture_concat = "none";
     std::string gmf_lcpe_order = "index";
     bool gmf_pixel_pe = false;
+    // The image encoder (GMF, or texture_concat "features") started from these weights — a
+    // torchvision resnet34 file or another gmf model's encoder (encoder_init.hpp) — and/or
+    // frozen. Logged only when set.
+    std::filesystem::path image_encoder_weights;
+    bool freeze_image_encoder = false;
     // GMF image augmentation: one view of each training pair perturbed (data/image_perturbation).
     data::ImagePerturbation image_augment;
 
@@ -85,7 +90,8 @@ struct TrainOptions {
     bool progress = true;                    // a bar on stderr
 
     // The spec §5 defaults of `model`: Adam for all but DGR (SGD, lr 0.1, momentum 0.8, wd
-    // 1e-4), and LossWeights::for_model.
+    // 1e-4), and LossWeights::for_model. DGR also trains on 10000 correspondences per pair and
+    // validates on all of them (its features depend on the density; the reference uses all).
     static TrainOptions for_model(const std::string& model);
     // Optimizer defaults (lr, weight decay) for `optimizer`.
     void set_optimizer(const std::string& optimizer);
