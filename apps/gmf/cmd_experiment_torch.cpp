@@ -77,6 +77,10 @@ struct ExperimentArgs {
     std::size_t train_steps = 25, train_batch = 4, train_correspondences = 500;
     int64_t train_layers = 0, train_channels = 0;  // 0: the backbone's defaults (12, 128)
     int64_t dgr_channels = 32;  // DGR's ResUNet width: 32 keeps it trainable on a CPU
+    double train_min_inlier_ratio = 0.0;  // TrainOptions::min_inlier_ratio (the curriculum)
+    // The image encoder of the variants that have one (TrainOptions::image_encoder_weights).
+    std::string train_image_encoder;
+    bool train_freeze_image_encoder = false;
     std::uint64_t seed = 0;
     // timing
     std::vector<int64_t> timing_sizes = {1000, 5000};
@@ -190,7 +194,12 @@ fs::path experiment_resolve(const ExperimentArgs& a, const ModelVariant& v) {
     if (a.train_layers > 0) o.num_layers = a.train_layers;
     if (a.train_channels > 0) o.num_channels = a.train_channels;
     if (v.backbone == "dgr" && a.train_channels <= 0) o.num_channels = a.dgr_channels;
+    o.min_inlier_ratio = a.train_min_inlier_ratio;
     if (v.configure) v.configure(o);
+    if (o.gmf || o.texture_concat == "features") {
+        o.image_encoder_weights = a.train_image_encoder;
+        o.freeze_image_encoder = a.train_freeze_image_encoder;
+    }
     // An interrupted earlier --train continues where it stopped.
     o.resume = fs::exists(run / "last.pt");
     std::fprintf(stderr, "gmf experiment: training %s (%d epochs x %zu steps of %zu x %zu) into %s\n",
@@ -728,6 +737,16 @@ void add_experiment(CLI::App& app) {
         ->capture_default_str();
     cmd->add_option("--dgr-channels", a->dgr_channels, "--train: DGR's ResUNet width C")
         ->capture_default_str();
+    cmd->add_option("--train-min-inlier-ratio", a->train_min_inlier_ratio,
+                    "--train: at least this share of true inliers per training set (curriculum)")
+        ->check(CLI::Range(0.0, 0.99))
+        ->capture_default_str();
+    cmd->add_option("--train-image-encoder", a->train_image_encoder,
+                    "--train: start the image encoder of the GMF / feature-concatenation variants "
+                    "from this file (torchvision resnet34, or a gmf model with an encoder)")
+        ->check(CLI::ExistingFile);
+    cmd->add_flag("--train-freeze-image-encoder", a->train_freeze_image_encoder,
+                  "--train: do not train those variants' image encoder");
     cmd->add_option("--seed", a->seed, "seed of --train and of timing's sampling")->capture_default_str();
     cmd->add_option("--timing-sizes", a->timing_sizes, "timing: correspondence counts N")
         ->capture_default_str();

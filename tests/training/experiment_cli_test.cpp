@@ -140,7 +140,13 @@ TEST(ExperimentCli, LossesAndAblationTrainTheirModels) {
     EXPECT_EQ(weights("pointdsc+gmf-bce+t")["transformation"].get<double>(), 1.0);
     EXPECT_EQ(weights("pointdsc+gmf-bce+t")["spectral_matching"].get<double>(), 0.0);
 
-    const test::CliRun ablation = experiment_cli_run("experiment", "ablation" + common + " --study-backbone pointcn" + budget);
+    // The ablation's variants start from the encoder GMF-PointDSC learned above, frozen, with the
+    // inlier-ratio curriculum.
+    const fs::path encoder = out / "models" / "pointdsc+gmf-bce" / "best.pt";
+    const test::CliRun ablation = experiment_cli_run(
+        "experiment", "ablation" + common + " --study-backbone pointcn" + budget +
+                          " --train-image-encoder " + encoder.string() +
+                          " --train-freeze-image-encoder --train-min-inlier-ratio 0.2");
     ASSERT_EQ(ablation.code, 0) << ablation.out;
     EXPECT_THAT(ablation.out, HasSubstr("| pointcn none (plain pointcn) / 3DMatch | 1 |"));
     EXPECT_THAT(ablation.out, HasSubstr("| pointcn w/o Fusion-1 / 3DMatch | 1 |"));
@@ -155,6 +161,13 @@ TEST(ExperimentCli, LossesAndAblationTrainTheirModels) {
     {
         const auto ck = nlohmann::json::parse(io::read_file(out / "models" / "pointcn-concat-rgb" / "log.json"));
         EXPECT_EQ(ck["options"]["texture_concat"], "rgb");
+        EXPECT_FALSE(ck["options"].contains("freeze_image_encoder"));  // it has no encoder
+        EXPECT_EQ(ck["options"]["min_inlier_ratio"].get<double>(), 0.2);
+    }
+    for (const char* m : {"pointcn+gmf-no-lcpe", "pointcn-concat-features"}) {
+        const auto ck = nlohmann::json::parse(io::read_file(out / "models" / m / "log.json"));
+        EXPECT_TRUE(ck["options"]["freeze_image_encoder"].get<bool>()) << m;
+        EXPECT_EQ(ck["options"]["image_encoder_weights"].get<std::string>(), encoder.string()) << m;
     }
     EXPECT_THAT(io::read_file(out / "ablation.html"), HasSubstr("<svg"));
     // A second run finds the models it trained and trains nothing.
