@@ -107,7 +107,7 @@ void add_evaluate(CLI::App& app) {
             }
             pipeline::EvaluateOptions eopt;
             const std::string dataset =
-                args->protocol.empty() ? (b == "KITTI" ? "KITTI" : "3DMatch") : args->protocol;
+                args->protocol.empty() ? evaluation::dataset_for_benchmark(b) : args->protocol;
             eopt.registration = with_dataset_defaults(*cmd, args->options, dataset);
             eopt.protocol = evaluation::Protocol::for_dataset(dataset);
             eopt.progress = !args->quiet;

@@ -107,11 +107,6 @@ struct ExperimentSet {
     pipeline::RegisterOptions registration;
 };
 
-// KITTI's thresholds for the KITTI benchmark, 3DMatch's for every other (spec §6).
-std::string experiment_dataset(const std::string& benchmark) {
-    return benchmark == "KITTI" ? "KITTI" : "3DMatch";
-}
-
 // --data: a prepared cache (prepared.json), a `gmf synth` root (its --split) or a layout root.
 std::vector<ExperimentSet> experiment_sets(const ExperimentArgs& a) {
     std::vector<ExperimentSet> sets;
@@ -124,7 +119,7 @@ std::vector<ExperimentSet> experiment_sets(const ExperimentArgs& a) {
             if ((label == "train" || label == "val" || label == "test") && label != a.split) continue;
             const std::string bench = s.at("benchmark").get<std::string>();
             ExperimentSet set{s.at("root").get<std::string>(), bench,
-                              pipeline::RegisterOptions::for_dataset(experiment_dataset(bench))};
+                              pipeline::RegisterOptions::for_dataset(evaluation::dataset_for_benchmark(bench))};
             if (m.contains("fpfh")) {
                 set.registration.fpfh = geometry::fpfh_options_from_json(
                     m.at("fpfh"), (data / "prepared.json").string());
@@ -137,7 +132,7 @@ std::vector<ExperimentSet> experiment_sets(const ExperimentArgs& a) {
                                                   : std::vector<std::string>{a.benchmark};
         for (const auto& b : benches) {
             sets.push_back(
-                {root, b, pipeline::RegisterOptions::for_dataset(experiment_dataset(b))});
+                {root, b, pipeline::RegisterOptions::for_dataset(evaluation::dataset_for_benchmark(b))});
         }
     }
     if (a.benchmark != "all") {
@@ -152,7 +147,7 @@ std::vector<ExperimentSet> experiment_sets(const ExperimentArgs& a) {
 }
 
 evaluation::Protocol experiment_protocol(const std::string& benchmark) {
-    return evaluation::Protocol::for_dataset(experiment_dataset(benchmark));
+    return evaluation::Protocol::for_dataset(evaluation::dataset_for_benchmark(benchmark));
 }
 
 // DIR/<name>.pt or DIR/<name>/best.pt; empty when neither exists.

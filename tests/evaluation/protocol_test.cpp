@@ -30,6 +30,11 @@ TEST(Protocol, ThresholdsPerDataset) {
     EXPECT_EQ(k.max_rotation_deg, 5.0);
     EXPECT_EQ(k.max_translation_m, 0.60);
     EXPECT_THROW(Protocol::for_dataset("scannet"), gmf::InvalidArgument);
+    // A benchmark folder's dataset: KITTI's own, 3DMatch's for the rest.
+    EXPECT_EQ(dataset_for_benchmark("KITTI"), "KITTI");
+    for (const char* b : {"3DMatch", "3DLoMatch", "synthetic"}) {
+        EXPECT_EQ(dataset_for_benchmark(b), "3DMatch") << b;
+    }
 }
 
 TEST(Protocol, SuccessNeedsBothThresholdsAndAValidResult) {

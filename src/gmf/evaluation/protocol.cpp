@@ -9,6 +9,10 @@
 
 namespace gmf::evaluation {
 
+std::string dataset_for_benchmark(const std::string& benchmark) {
+    return benchmark == "KITTI" ? "KITTI" : "3DMatch";
+}
+
 Protocol Protocol::for_dataset(const std::string& name) {
     std::string n = name;
     std::transform(n.begin(), n.end(), n.begin(), [](unsigned char c) { return std::tolower(c); });

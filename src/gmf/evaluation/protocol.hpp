@@ -23,6 +23,11 @@ struct Protocol {
     void validate() const;
 };
 
+// The dataset whose protocol and registration settings a benchmark folder of the 3DMatch layout
+// takes: "KITTI" for the KITTI benchmark (as `gmf prepare kitti` names it), "3DMatch" for every
+// other one (3DMatch, 3DLoMatch, the synthetic benchmarks).
+std::string dataset_for_benchmark(const std::string& benchmark);
+
 // One registered pair. `valid` is false when the method returned no transform (it then counts as a
 // failure, never silently as identity).
 struct PairResult {
