@@ -191,7 +191,7 @@ fs::path experiment_resolve(const ExperimentArgs& a, const ModelVariant& v) {
     if (v.backbone == "dgr" && a.train_channels <= 0) o.num_channels = a.dgr_channels;
     o.min_inlier_ratio = a.train_min_inlier_ratio;
     if (v.configure) v.configure(o);
-    if (o.gmf || o.texture_concat == "features") {
+    if (o.has_image_encoder()) {
         o.image_encoder_weights = a.train_image_encoder;
         o.freeze_image_encoder = a.train_freeze_image_encoder;
     }

@@ -188,8 +188,7 @@ void TrainOptions::validate() const {
         fail("num_correspondences", std::to_string(num_correspondences), "must be >= 8");
     }
     // Checked here, before the pairs are prepared (minutes), not when the model is built.
-    if ((freeze_image_encoder || !image_encoder_weights.empty()) && !gmf &&
-        texture_concat != "features") {
+    if ((freeze_image_encoder || !image_encoder_weights.empty()) && !has_image_encoder()) {
         fail(freeze_image_encoder ? "freeze_image_encoder" : "image_encoder_weights",
              freeze_image_encoder ? "true" : "'" + image_encoder_weights.string() + "'",
              "the model has no image encoder (it needs gmf on or texture_concat features)");

@@ -61,6 +61,8 @@ struct TrainOptions {
     // frozen. Logged only when set.
     std::filesystem::path image_encoder_weights;
     bool freeze_image_encoder = false;
+    // Whether the model has that encoder: GMF's, or the sampled-features baseline's.
+    bool has_image_encoder() const { return gmf || texture_concat == "features"; }
     // GMF image augmentation: one view of each training pair perturbed (data/image_perturbation).
     data::ImagePerturbation image_augment;
 
