@@ -64,6 +64,9 @@ struct ExperimentArgs {
     std::vector<std::string> backbones = {"pointdsc", "pointcn", "3dregnet", "dgr"};
     std::string study_backbone = "pointdsc";  // losses, ablation
     std::size_t max_pairs = 0;
+    // Every row's putative correspondences sampled to this many (RegisterOptions), e.g. to a
+    // density-dependent model's training density (DGR); 0 = all.
+    std::size_t max_correspondences = 0;
     int ransac_iterations = 50000;
     int threads = 2;
     bool quiet = false;
@@ -82,6 +85,8 @@ struct ExperimentArgs {
     std::string train_image_encoder;
     bool train_freeze_image_encoder = false;
     std::uint64_t seed = 0;
+    // 3dregnet's solver at test (LearnedFlags::regnet_solver) and, with --train, in validation.
+    std::string regnet_solver = "regression";
     // timing
     std::vector<int64_t> timing_sizes = {1000, 5000};
     int timing_repetitions = 5;
@@ -190,6 +195,7 @@ fs::path experiment_resolve(const ExperimentArgs& a, const ModelVariant& v) {
     if (a.train_channels > 0) o.num_channels = a.train_channels;
     if (v.backbone == "dgr" && a.train_channels <= 0) o.num_channels = a.dgr_channels;
     o.min_inlier_ratio = a.train_min_inlier_ratio;
+    if (v.backbone == "3dregnet") o.regnet3d_solver = a.regnet_solver;
     if (v.configure) v.configure(o);
     if (o.has_image_encoder()) {
         o.image_encoder_weights = a.train_image_encoder;
@@ -244,12 +250,14 @@ pipeline::EvaluateResult experiment_evaluate(const ExperimentArgs& a, const Expe
     eo.registration = set.registration;
     eo.registration.method = method;
     eo.registration.ransac.max_iterations = a.ransac_iterations;
+    eo.registration.max_correspondences = a.max_correspondences;
     eo.keypoints = a.keypoints;
     if (!weights.empty()) {
         LearnedFlags lf;
         lf.weights = weights.string();
         lf.threads = a.threads;
         lf.no_safeguard = method == "dgr" && !dgr_safeguard;
+        if (method == "3dregnet") lf.regnet_solver = a.regnet_solver;
         bind_learned_method(eo.registration, lf);
     }
     eo.protocol = experiment_protocol(set.benchmark);
@@ -334,7 +342,15 @@ void experiment_write(const ExperimentArgs& a, const std::vector<ExperimentSet>&
     fs::create_directories(out);
     std::vector<evaluation::ReportRow> report;
     for (const auto& r : rows) report.push_back({r.label, r.result.summary});
-    std::string md = "# " + a.name + "\n\n" + intro + "\n\n" + evaluation::markdown_table(report);
+    // What changes every row's numbers and is not the default is said above the table.
+    std::string settings;
+    if (a.max_correspondences > 0) {
+        settings += " Every pair's putative correspondences are sampled to " +
+                    std::to_string(a.max_correspondences) + ".";
+    }
+    if (a.regnet_solver != "regression") settings += " 3dregnet uses its " + a.regnet_solver + " solver.";
+    std::string md = "# " + a.name + "\n\n" + intro + settings + "\n\n" +
+                     evaluation::markdown_table(report);
     std::vector<evaluation::SummaryDelta> deltas;
     if (!comparisons.empty()) {
         deltas = evaluation::summary_deltas(comparisons, {"RR", "RE", "TE", "IP", "IR", "F1"});
@@ -352,7 +368,13 @@ void experiment_write(const ExperimentArgs& a, const std::vector<ExperimentSet>&
     std::printf("%s", md.c_str());
     io::write_file_atomic(out / (a.name + ".md"), md);
 
-    nlohmann::json j = {{"experiment", a.name}, {"data", a.data}, {"rows", nlohmann::json::array()}};
+    nlohmann::json j = {{"experiment", a.name},
+                        {"data", a.data},
+                        {"settings",
+                         {{"ransac_iterations", a.ransac_iterations},
+                          {"max_correspondences", a.max_correspondences},
+                          {"regnet_solver", a.regnet_solver}}},
+                        {"rows", nlohmann::json::array()}};
     for (const auto& r : rows) {
         nlohmann::json row = evaluation::summary_json(r.result.summary);
         row["label"] = r.label;
@@ -368,7 +390,7 @@ void experiment_write(const ExperimentArgs& a, const std::vector<ExperimentSet>&
 
     evaluation::HtmlReport html("gmf experiment " + a.name);
     html.section("Summary");
-    html.paragraph(intro);
+    html.paragraph(intro + settings);
     html.table(evaluation::summary_table(report));
     if (!deltas.empty()) {
         html.section("W − Wo");
@@ -713,6 +735,10 @@ void add_experiment(CLI::App& app) {
         ->capture_default_str();
     cmd->add_option("--max-pairs", a->max_pairs, "at most this many pairs per benchmark (0 = all)")
         ->capture_default_str();
+    cmd->add_option("--max-correspondences", a->max_correspondences,
+                    "sample every pair's putative correspondences to this many, in every row "
+                    "(seeded; 0 = all)")
+        ->capture_default_str();
     cmd->add_option("--ransac-iterations", a->ransac_iterations, "the RANSAC baseline's iterations")
         ->capture_default_str();
     cmd->add_option("--threads", a->threads, "LibTorch threads")->capture_default_str();
@@ -743,6 +769,11 @@ void add_experiment(CLI::App& app) {
     cmd->add_flag("--train-freeze-image-encoder", a->train_freeze_image_encoder,
                   "--train: do not train those variants' image encoder");
     cmd->add_option("--seed", a->seed, "seed of --train and of timing's sampling")->capture_default_str();
+    cmd->add_option("--regnet-solver", a->regnet_solver,
+                    "3dregnet's solver: regression (its pose head) or svd (weighted Procrustes of "
+                    "its weights); --train also validates with it")
+        ->check(CLI::IsMember({"regression", "svd"}))
+        ->capture_default_str();
     cmd->add_option("--timing-sizes", a->timing_sizes, "timing: correspondence counts N")
         ->capture_default_str();
     cmd->add_option("--timing-repetitions", a->timing_repetitions, "timing: runs per component (median)")

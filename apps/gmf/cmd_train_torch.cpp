@@ -144,13 +144,17 @@ void add_train(CLI::App& app) {
     a->val_correspondences =
         cmd->add_option("--val-correspondences", o.val_correspondences,
                         "correspondences per val pair, 0 = all (default 1000; dgr all)");
+    cmd->add_option("--regnet-solver", o.regnet3d_solver,
+                    "3dregnet: the solver validation scores with, so best.pt is the best for it: "
+                    "regression (its pose head) or svd (as `--regnet-solver svd` at test)")
+        ->check(CLI::IsMember({"regression", "svd"}))
+        ->capture_default_str();
     cmd->add_option("--cache", a->cache,
                     "correspondence cache folder, shareable between runs (default RUN_DIR/cache)");
     cmd->add_option("--image-encoder-weights", o.image_encoder_weights,
                     "start the ResNet34 image encoder (--gmf on, --texture-concat features) from "
                     "a torchvision resnet34 file or another gmf model's encoder (a checkpoint or "
-                    "a shipped model)")
-        ->check(CLI::ExistingFile);
+                    "a shipped model)");  // existence: TrainOptions::validate (not on --resume)
     cmd->add_flag("--freeze-image-encoder", o.freeze_image_encoder,
                   "do not train the image encoder (its BatchNorms keep their statistics)");
     cmd->add_option("--gmf", a->gmf,

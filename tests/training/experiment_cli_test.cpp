@@ -80,6 +80,26 @@ TEST(ExperimentCli, GeneralizationLightingAndNoiseWriteTheirTablesAndReports) {
     EXPECT_THAT(html, HasSubstr("data:image/png;base64,"));
     EXPECT_THAT(html, HasSubstr("inliers (ground truth)"));
 
+    // --max-correspondences samples every row's set (RANSAC's too) and is said above the table.
+    {
+        const auto all = nlohmann::json::parse(io::read_file(dir / "out" / "generalization.json"));
+        const std::size_t n = all["rows"][0]["per_pair"][0]["num_correspondences"].get<std::size_t>();
+        ASSERT_GT(n, 40u);
+        EXPECT_EQ(all["settings"]["max_correspondences"], 0);
+        const test::CliRun s = experiment_cli_run(
+            "experiment", "generalization --data " + data.string() + " --models " + models.string() +
+                              " --out " + (dir / "sampled").string() +
+                              " --max-correspondences 40 --regnet-solver svd"
+                              " --ransac-iterations 1000 --threads 1 --quiet");
+        ASSERT_EQ(s.code, 0) << s.out;
+        EXPECT_THAT(s.out, HasSubstr("sampled to 40."));
+        EXPECT_THAT(s.out, HasSubstr("3dregnet uses its svd solver."));
+        const auto j = nlohmann::json::parse(io::read_file(dir / "sampled" / "generalization.json"));
+        EXPECT_EQ(j["settings"]["max_correspondences"], 40);
+        EXPECT_EQ(j["settings"]["regnet_solver"], "svd");
+        for (const auto& r : j["rows"]) EXPECT_EQ(r["per_pair"][0]["num_correspondences"], 40) << r["label"];
+    }
+
     const test::CliRun l = experiment_cli_run("experiment", "lighting" + common);
     ASSERT_EQ(l.code, 0) << l.out;
     EXPECT_THAT(l.out, HasSubstr("| pointcn+gmf [even:0.3-1.8] / 3DMatch | 1 |"));

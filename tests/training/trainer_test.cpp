@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 
@@ -49,6 +50,43 @@ TEST(Trainer, AFewStepsReduceTheLossOfEveryBackbone) {
         // The learning rate decays by lr_decay per epoch.
         EXPECT_DOUBLE_EQ(r.epochs[2].learning_rate, o.learning_rate * 0.99 * 0.99);
     }
+}
+
+// 3dregnet's solver is an inference option: the same seed trains the same steps with either, but
+// validation (hence best.pt) scores the one asked for. The weighted Procrustes of the classifier's
+// weights finds these clean 35%-inlier pairs long before the pose head has learned to regress.
+TEST(Trainer, RegNetSolverIsWhatValidationScores) {
+    const auto train = fixtures::synthetic_pairs(4, 64, 0.35, 1);
+    const auto val = fixtures::synthetic_pairs(4, 64, 0.35, 2);
+    std::vector<TrainResult> runs;
+    for (const char* solver : {"regression", "svd"}) {
+        TrainOptions o = fixtures::tiny_options("3dregnet", test::scratch_dir() / solver);
+        o.augment.enabled = false;
+        o.learning_rate = 3e-3;
+        o.epochs = 2;
+        o.steps_per_epoch = 10;
+        o.regnet3d_solver = solver;
+        EXPECT_EQ(o.to_json().contains("regnet3d_solver"), std::string(solver) == "svd");
+        runs.push_back(train_on(o, train, val));
+    }
+    const EpochRecord &regression = runs[0].epochs.back(), &svd = runs[1].epochs.back();
+    EXPECT_EQ(regression.step_losses, svd.step_losses);
+    std::printf("val RR / RE: regression %.3f / %.2f deg, svd %.3f / %.2f deg\n", regression.val_rr,
+                regression.val_re_deg, svd.val_rr, svd.val_re_deg);
+    EXPECT_GT(svd.val_rr, regression.val_rr);
+
+    TrainOptions bad = fixtures::tiny_options("pointcn", test::scratch_dir() / "bad");
+    bad.regnet3d_solver = "svd";
+    try {
+        bad.validate();
+        FAIL() << "no error";
+    } catch (const InvalidArgument& e) {
+        EXPECT_THAT(e.what(), HasSubstr("regnet3d_solver"));
+        EXPECT_THAT(e.what(), HasSubstr("only 3dregnet"));
+    }
+    bad.model = "3dregnet";
+    bad.regnet3d_solver = "ransac";
+    EXPECT_THROW(bad.validate(), InvalidArgument);
 }
 
 // DGR trains with its own recipe (SGD, BCE + its Procrustes loss through the weighted Procrustes)

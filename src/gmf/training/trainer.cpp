@@ -17,6 +17,7 @@
 #include "gmf/evaluation/protocol.hpp"
 #include "gmf/geometry/fpfh_json.hpp"
 #include "gmf/models/backbone.hpp"
+#include "gmf/models/backbones/regnet3d.hpp"
 #include "gmf/training/batch.hpp"
 #include "gmf/training/checkpoint.hpp"
 #include "gmf/training/encoder_init.hpp"
@@ -60,7 +61,8 @@ const std::vector<std::pair<std::string, nlohmann::json>>& trainer_variant_defau
         {"gmf_pixel_pe", false},
         {"min_inlier_ratio", 0.0},
         {"image_encoder_weights", ""},
-        {"freeze_image_encoder", false}};
+        {"freeze_image_encoder", false},
+        {"regnet3d_solver", "regression"}};
     return d;
 }
 
@@ -193,8 +195,15 @@ void TrainOptions::validate() const {
              freeze_image_encoder ? "true" : "'" + image_encoder_weights.string() + "'",
              "the model has no image encoder (it needs gmf on or texture_concat features)");
     }
-    if (!image_encoder_weights.empty() && !fs::exists(image_encoder_weights)) {
+    // A resumed run has the encoder in last.pt and does not read the file again.
+    if (!image_encoder_weights.empty() && !resume && !fs::exists(image_encoder_weights)) {
         throw IoError(image_encoder_weights.string() + ": no such file (image encoder weights)");
+    }
+    if (regnet3d_solver != "regression" && regnet3d_solver != "svd") {
+        fail("regnet3d_solver", "'" + regnet3d_solver + "'", "must be regression or svd");
+    }
+    if (regnet3d_solver != "regression" && model != "3dregnet") {
+        fail("regnet3d_solver", "'" + regnet3d_solver + "'", "only 3dregnet has a choice of solver");
     }
     if (!(min_inlier_ratio >= 0 && min_inlier_ratio < 1)) {
         fail("min_inlier_ratio", std::to_string(min_inlier_ratio), "must be in [0, 1)");
@@ -282,7 +291,8 @@ nlohmann::json TrainOptions::to_json() const {
                                      {"gmf_pixel_pe", gmf_pixel_pe},
                                      {"min_inlier_ratio", min_inlier_ratio},
                                      {"image_encoder_weights", image_encoder_weights.string()},
-                                     {"freeze_image_encoder", freeze_image_encoder}};
+                                     {"freeze_image_encoder", freeze_image_encoder},
+                                     {"regnet3d_solver", regnet3d_solver}};
     for (const auto& [key, def] : trainer_variant_defaults()) {
         if (variants[key] != def) j[key] = variants[key];
     }
@@ -445,6 +455,12 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
         vo.pixels = true;  // validation reads each val pair's own cameras
     }
     models::Backbone& val_model = *backbone;
+    // The solver is an inference option (not saved): it changes what validation scores, not the
+    // training step, whose losses read the logits and the regressed pose either way.
+    if (auto* regnet = dynamic_cast<models::RegNet3DImpl*>(backbone.get())) {
+        regnet->options.solver(options.regnet3d_solver == "svd" ? models::RegNet3DSolver::kWeightedSVD
+                                                                : models::RegNet3DSolver::kRegression);
+    }
 
     for (int epoch = result.start_epoch + 1; epoch <= options.epochs; ++epoch) {
         EpochRecord rec;

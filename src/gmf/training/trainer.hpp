@@ -82,6 +82,10 @@ struct TrainOptions {
     LossWeights losses;
     AugmentOptions augment;
     std::size_t val_correspondences = 1000;  // per val pair; 0 = all
+    // 3dregnet: the solver validation scores with, hence the one best.pt is picked by: regression
+    // (its pose head) or svd (weighted Procrustes of its weights, `--regnet-solver svd` at test).
+    // Logged only when not the default.
+    std::string regnet3d_solver = "regression";
     std::uint64_t seed = 0;                  // initial weights, batches, augmentation
     int threads = 2;                         // LibTorch threads while training; 0 = as is
     bool resume = false;                     // continue from <out>/last.pt
