@@ -81,6 +81,7 @@ struct ExperimentArgs {
     int64_t train_layers = 0, train_channels = 0;  // 0: the backbone's defaults (12, 128)
     int64_t dgr_channels = 32;  // DGR's ResUNet width: 32 keeps it trainable on a CPU
     double train_min_inlier_ratio = 0.0;  // TrainOptions::min_inlier_ratio (the curriculum)
+    double train_lr = 0.0;                // 0: the backbone's default (TrainOptions::for_model)
     // The image encoder of the variants that have one (TrainOptions::image_encoder_weights).
     std::string train_image_encoder;
     bool train_freeze_image_encoder = false;
@@ -195,6 +196,7 @@ fs::path experiment_resolve(const ExperimentArgs& a, const ModelVariant& v) {
     if (a.train_channels > 0) o.num_channels = a.train_channels;
     if (v.backbone == "dgr" && a.train_channels <= 0) o.num_channels = a.dgr_channels;
     o.min_inlier_ratio = a.train_min_inlier_ratio;
+    if (a.train_lr > 0) o.learning_rate = a.train_lr;
     if (v.backbone == "3dregnet") o.regnet3d_solver = a.regnet_solver;
     if (v.configure) v.configure(o);
     if (o.has_image_encoder()) {
@@ -761,6 +763,10 @@ void add_experiment(CLI::App& app) {
     cmd->add_option("--train-min-inlier-ratio", a->train_min_inlier_ratio,
                     "--train: at least this share of true inliers per training set (curriculum)")
         ->check(CLI::Range(0.0, 0.99))
+        ->capture_default_str();
+    cmd->add_option("--train-lr", a->train_lr,
+                    "--train: learning rate (0 = the backbone's default: Adam 1e-4, DGR SGD 0.1)")
+        ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
     cmd->add_option("--train-image-encoder", a->train_image_encoder,
                     "--train: start the image encoder of the GMF / feature-concatenation variants "

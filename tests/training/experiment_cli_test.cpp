@@ -166,7 +166,7 @@ TEST(ExperimentCli, LossesAndAblationTrainTheirModels) {
     const test::CliRun ablation = experiment_cli_run(
         "experiment", "ablation" + common + " --study-backbone pointcn" + budget +
                           " --train-image-encoder " + encoder.string() +
-                          " --train-freeze-image-encoder --train-min-inlier-ratio 0.2");
+                          " --train-freeze-image-encoder --train-min-inlier-ratio 0.2 --train-lr 3e-4");
     ASSERT_EQ(ablation.code, 0) << ablation.out;
     EXPECT_THAT(ablation.out, HasSubstr("| pointcn none (plain pointcn) / 3DMatch | 1 |"));
     EXPECT_THAT(ablation.out, HasSubstr("| pointcn w/o Fusion-1 / 3DMatch | 1 |"));
@@ -183,6 +183,7 @@ TEST(ExperimentCli, LossesAndAblationTrainTheirModels) {
         EXPECT_EQ(ck["options"]["texture_concat"], "rgb");
         EXPECT_FALSE(ck["options"].contains("freeze_image_encoder"));  // it has no encoder
         EXPECT_EQ(ck["options"]["min_inlier_ratio"].get<double>(), 0.2);
+        EXPECT_EQ(ck["options"]["learning_rate"].get<double>(), 3e-4);
     }
     for (const char* m : {"pointcn+gmf-no-lcpe", "pointcn-concat-features"}) {
         const auto ck = nlohmann::json::parse(io::read_file(out / "models" / m / "log.json"));
