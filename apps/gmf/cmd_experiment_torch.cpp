@@ -164,6 +164,31 @@ fs::path experiment_model(const fs::path& dir, const std::string& name) {
     return {};
 }
 
+// The epochs a run folder's log.json records and the epochs it was asked for; {-1, -1} when the
+// log is missing or unreadable.
+std::pair<int, int> experiment_run_epochs(const fs::path& run) {
+    try {
+        const auto j = nlohmann::json::parse(io::read_file(run / "log.json"));
+        return {static_cast<int>(j.at("epochs").size()), j.at("options").at("epochs").get<int>()};
+    } catch (const std::exception&) {
+        return {-1, -1};
+    }
+}
+
+// A model that is a run folder's best.pt whose run stopped early is used, with a line saying so.
+fs::path experiment_checked(const fs::path& model) {
+    if (model.filename() == "best.pt") {
+        const auto [done, asked] = experiment_run_epochs(model.parent_path());
+        if (done >= 0 && done < asked) {
+            std::fprintf(stderr,
+                         "gmf experiment: %s: its run stopped after epoch %d of %d; give --train "
+                         "(with the run's --train-* budget) to finish it\n",
+                         model.string().c_str(), done, asked);
+        }
+    }
+    return model;
+}
+
 // --models, or the shipped models when it is not given.
 fs::path experiment_models_dir(const ExperimentArgs& a) {
     return a.models.empty() ? shipped_models_dir() : fs::path(a.models);
@@ -173,12 +198,18 @@ fs::path experiment_models_dir(const ExperimentArgs& a) {
 // this OUT, or trained now with --train; empty when none and --train is off.
 fs::path experiment_resolve(const ExperimentArgs& a, const ModelVariant& v) {
     const fs::path dir = experiment_models_dir(a);
-    if (auto p = experiment_model(dir, v.name); !p.empty()) return p;
-    for (const auto& alias : v.aliases) {
-        if (auto p = experiment_model(dir, alias); !p.empty()) return p;
-    }
     const fs::path run = fs::path(a.out) / "models" / v.name;
-    if (fs::exists(run / "best.pt")) return run / "best.pt";
+    // An interrupted --train leaves best.pt of its first epochs beside last.pt: with --train that
+    // run is continued to --train-epochs rather than scored as if it had finished.
+    const bool unfinished = a.train && fs::exists(run / "last.pt") &&
+                            experiment_run_epochs(run).first < a.train_epochs;
+    if (!unfinished) {
+        if (auto p = experiment_model(dir, v.name); !p.empty()) return experiment_checked(p);
+        for (const auto& alias : v.aliases) {
+            if (auto p = experiment_model(dir, alias); !p.empty()) return experiment_checked(p);
+        }
+        if (fs::exists(run / "best.pt")) return experiment_checked(run / "best.pt");
+    }
     if (!a.train) return {};
     training::TrainOptions o = training::TrainOptions::for_model(v.backbone);
     o.dataset = a.train_data.empty() ? a.data : a.train_data;

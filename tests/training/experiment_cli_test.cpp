@@ -196,6 +196,31 @@ TEST(ExperimentCli, LossesAndAblationTrainTheirModels) {
     const test::CliRun again = experiment_cli_run("experiment", "ablation" + common + " --study-backbone pointcn");
     ASSERT_EQ(again.code, 0) << again.out;
     EXPECT_EQ(fs::last_write_time(out / "models" / "pointcn+gmf-no-lcpe" / "best.pt"), mtime);
+
+    // A run with fewer epochs than --train-epochs (an interrupted one has its best.pt already) is
+    // continued from last.pt, not scored as it stands.
+    const auto epochs_of = [&](const char* m) {
+        return nlohmann::json::parse(io::read_file(out / "models" / m / "log.json"))["epochs"].size();
+    };
+    std::string longer = budget;
+    longer.replace(longer.find("--train-epochs 1"), 16, "--train-epochs 2");
+    const test::CliRun more = experiment_cli_run(
+        "experiment", "ablation" + common + " --study-backbone pointcn" + longer +
+                          " --train-image-encoder " + encoder.string() +
+                          " --train-freeze-image-encoder --train-min-inlier-ratio 0.2 --train-lr 3e-4");
+    ASSERT_EQ(more.code, 0) << more.out;
+    EXPECT_EQ(epochs_of("pointcn+gmf-no-lcpe"), 2u);
+    EXPECT_EQ(epochs_of("pointcn-concat-rgb"), 2u);
+    // Without --train, a run that stopped early is still used, with a line that says so.
+    {
+        const fs::path log = out / "models" / "pointcn+gmf-no-lcpe" / "log.json";
+        auto j = nlohmann::json::parse(io::read_file(log));
+        j["options"]["epochs"] = 5;
+        io::write_file_atomic(log, j.dump());
+    }
+    const test::CliRun stopped = experiment_cli_run("experiment", "ablation" + common + " --study-backbone pointcn");
+    ASSERT_EQ(stopped.code, 0) << stopped.out;
+    EXPECT_THAT(stopped.out, HasSubstr("pointcn+gmf-no-lcpe/best.pt: its run stopped after epoch 2 of 5"));
 }
 
 TEST(ExperimentCli, TimingWritesTheComponentTable) {

@@ -28,7 +28,7 @@ void LearnedEstimatorOptions::validate() const {
         throw InvalidArgument("LearnedEstimatorOptions.threads = " + std::to_string(threads) +
                               ": must be >= 0");
     }
-    if (regnet3d_solver != "regression" && regnet3d_solver != "svd") {
+    if (!models::regnet3d_solver_from_name(regnet3d_solver)) {
         throw InvalidArgument("LearnedEstimatorOptions.regnet3d_solver = '" + regnet3d_solver +
                               "': must be regression or svd");
     }
@@ -77,8 +77,7 @@ CorrespondenceEstimator make_learned_estimator(const LearnedEstimatorOptions& op
         dgr->options.safeguard(options.dgr_safeguard);
     }
     if (auto* regnet = dynamic_cast<models::RegNet3DImpl*>(backbone.get())) {
-        regnet->options.solver(options.regnet3d_solver == "svd" ? models::RegNet3DSolver::kWeightedSVD
-                                                                : models::RegNet3DSolver::kRegression);
+        regnet->options.solver(*models::regnet3d_solver_from_name(options.regnet3d_solver));
     }
     backbone->module().to(device);
     models::ImagePreprocessing preprocessing;

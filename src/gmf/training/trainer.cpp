@@ -199,7 +199,7 @@ void TrainOptions::validate() const {
     if (!image_encoder_weights.empty() && !resume && !fs::exists(image_encoder_weights)) {
         throw IoError(image_encoder_weights.string() + ": no such file (image encoder weights)");
     }
-    if (regnet3d_solver != "regression" && regnet3d_solver != "svd") {
+    if (!models::regnet3d_solver_from_name(regnet3d_solver)) {
         fail("regnet3d_solver", "'" + regnet3d_solver + "'", "must be regression or svd");
     }
     if (regnet3d_solver != "regression" && model != "3dregnet") {
@@ -458,8 +458,7 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
     // The solver is an inference option (not saved): it changes what validation scores, not the
     // training step, whose losses read the logits and the regressed pose either way.
     if (auto* regnet = dynamic_cast<models::RegNet3DImpl*>(backbone.get())) {
-        regnet->options.solver(options.regnet3d_solver == "svd" ? models::RegNet3DSolver::kWeightedSVD
-                                                                : models::RegNet3DSolver::kRegression);
+        regnet->options.solver(*models::regnet3d_solver_from_name(options.regnet3d_solver));
     }
 
     for (int epoch = result.start_epoch + 1; epoch <= options.epochs; ++epoch) {

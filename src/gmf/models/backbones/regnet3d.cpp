@@ -26,6 +26,12 @@ torch::Tensor regnet3d_skew(const torch::Tensor& w) {
 
 }  // namespace
 
+std::optional<RegNet3DSolver> regnet3d_solver_from_name(const std::string& name) {
+    if (name == "regression") return RegNet3DSolver::kRegression;
+    if (name == "svd") return RegNet3DSolver::kWeightedSVD;
+    return std::nullopt;
+}
+
 RegNet3DOptions RegNet3DOptions::from_config(const BackboneConfig& config) {
     config.validate();
     RegNet3DOptions o;

@@ -16,6 +16,8 @@
 #include <torch/torch.h>
 
 #include <memory>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "gmf/models/backbone.hpp"
@@ -28,6 +30,9 @@ enum class RegNet3DSolver {
     kRegression,   // the regression head's pose (3DRegNet's own estimate)
     kWeightedSVD,  // weighted Procrustes with the classifier's weights (backbone.hpp)
 };
+
+// The solver a command line or an options struct names: "regression" or "svd"; nullopt otherwise.
+std::optional<RegNet3DSolver> regnet3d_solver_from_name(const std::string& name);
 
 struct RegNet3DOptions {
     RegNet3DOptions() = default;
