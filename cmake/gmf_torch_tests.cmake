@@ -22,6 +22,7 @@ gmf_link_torch(gmf_torch_tests)
 set_target_properties(gmf_torch_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
 target_compile_definitions(gmf_torch_tests PRIVATE
   GMF_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+  GMF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   GMF_BINARY="$<TARGET_FILE:gmf>")
 gmf_warnings(gmf_torch_tests)
 gtest_discover_tests(gmf_torch_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 600)

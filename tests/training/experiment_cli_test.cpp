@@ -6,6 +6,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -221,6 +222,61 @@ TEST(ExperimentCli, LossesAndAblationTrainTheirModels) {
     const test::CliRun stopped = experiment_cli_run("experiment", "ablation" + common + " --study-backbone pointcn");
     ASSERT_EQ(stopped.code, 0) << stopped.out;
     EXPECT_THAT(stopped.out, HasSubstr("pointcn+gmf-no-lcpe/best.pt: its run stopped after epoch 2 of 5"));
+}
+
+// The real redkitchen pairs end to end (issue 5 item 6): scripts/real-benchmark lays them out,
+// `gmf prepare 3dmatch|3dlomatch` caches their correspondences, and `gmf experiment
+// generalization` scores the shipped PointDSC W and Wo on them with a report. 0–6 and 0–7 have
+// their reference frames as images; the other pairs (21–34 among them) go through the
+// texture-missing mode's rendered views. Evaluation only: 7-scenes-redkitchen is a test scene.
+TEST(ExperimentCli, RealRedkitchenPrepareEvaluateReport) {
+    const fs::path real = test::real_data("");
+    GMF_REQUIRE_DATA(real / "3dmatch_fragments_redkitchen" / "benchmarks");
+    const fs::path dir = test::scratch_dir();
+    const std::string script = std::string(GMF_SOURCE_DIR) + "/scripts/real-benchmark";
+    ASSERT_EQ(std::system((script + " " + (dir / "real").string() + " " + real.string() +
+                           " 2>/dev/null").c_str()),
+              0);
+    struct Bench {
+        const char* dataset;
+        const char* benchmark;
+        int pairs, with_images;
+    };
+    for (const Bench b : {Bench{"3dmatch", "3DMatch", 6, 2}, Bench{"3dlomatch", "3DLoMatch", 8, 1}}) {
+        const fs::path cache = dir / (std::string("cache-") + b.dataset);
+        const test::CliRun prep = test::run_gmf(
+            "prepare", std::string(b.dataset) + " --root " + (dir / "real").string() + " --out " +
+                           cache.string());
+        ASSERT_EQ(prep.code, 0) << prep.out;
+        EXPECT_THAT(prep.out, HasSubstr("| test | " + std::string(b.benchmark) + " | " +
+                                        std::to_string(b.pairs) + " | 0 |"));
+        EXPECT_THAT(prep.out, HasSubstr(" | " + std::to_string(b.with_images) + " |\n"));
+        const fs::path out = dir / (std::string("out-") + b.dataset);
+        const test::CliRun gen = experiment_cli_run(
+            "experiment", "generalization --data " + cache.string() + " --out " + out.string() +
+                              " --backbones pointdsc --texture-missing render "
+                              "--ransac-iterations 1000 --threads 1 --quiet");
+        ASSERT_EQ(gen.code, 0) << gen.out;
+        const auto j = nlohmann::json::parse(io::read_file(out / "generalization.json"));
+        ASSERT_EQ(j["rows"].size(), 3u) << b.dataset;  // RANSAC, Wo, W
+        for (const auto& r : j["rows"]) {
+            EXPECT_EQ(r["pairs"], b.pairs) << r["label"];
+            EXPECT_EQ(r["per_pair"].size(), static_cast<std::size_t>(b.pairs)) << r["label"];
+            for (const char* k : {"RR", "IP", "IR", "F1"}) {
+                EXPECT_GE(r[k].get<double>(), 0.0) << r["label"] << " " << k;
+                EXPECT_LE(r[k].get<double>(), 100.0) << r["label"] << " " << k;
+            }
+        }
+        // The six 3DMatch pairs overlap well: RANSAC-1k registers at least 4 of them (5 measured),
+        // the shipped GMF-PointDSC at least as many (6).
+        if (std::string(b.benchmark) == "3DMatch") {
+            EXPECT_GE(j["rows"][0]["RR"].get<double>(), 66.0);
+            EXPECT_GE(j["rows"][2]["RR"].get<double>(), 66.0);
+        }
+        const std::string html = io::read_file(out / "generalization.html");
+        EXPECT_THAT(html, HasSubstr("<svg"));
+        EXPECT_THAT(html, HasSubstr("data:image/png;base64,"));
+    }
 }
 
 TEST(ExperimentCli, TimingWritesTheComponentTable) {
