@@ -200,16 +200,19 @@ fs::path experiment_resolve(const ExperimentArgs& a, const ModelVariant& v) {
     const fs::path dir = experiment_models_dir(a);
     const fs::path run = fs::path(a.out) / "models" / v.name;
     // An interrupted --train leaves best.pt of its first epochs beside last.pt: with --train that
-    // run is continued to --train-epochs rather than scored as if it had finished.
+    // run is continued to --train-epochs rather than scored as if it had finished (a model of
+    // that name elsewhere in --models still wins).
     const bool unfinished = a.train && fs::exists(run / "last.pt") &&
                             experiment_run_epochs(run).first < a.train_epochs;
-    if (!unfinished) {
-        if (auto p = experiment_model(dir, v.name); !p.empty()) return experiment_checked(p);
-        for (const auto& alias : v.aliases) {
-            if (auto p = experiment_model(dir, alias); !p.empty()) return experiment_checked(p);
-        }
-        if (fs::exists(run / "best.pt")) return experiment_checked(run / "best.pt");
+    const auto usable = [&](const fs::path& p) {
+        return !p.empty() && !(unfinished && fs::weakly_canonical(p.parent_path()) ==
+                                                 fs::weakly_canonical(run));
+    };
+    if (auto p = experiment_model(dir, v.name); usable(p)) return experiment_checked(p);
+    for (const auto& alias : v.aliases) {
+        if (auto p = experiment_model(dir, alias); usable(p)) return experiment_checked(p);
     }
+    if (!unfinished && fs::exists(run / "best.pt")) return experiment_checked(run / "best.pt");
     if (!a.train) return {};
     training::TrainOptions o = training::TrainOptions::for_model(v.backbone);
     o.dataset = a.train_data.empty() ? a.data : a.train_data;
