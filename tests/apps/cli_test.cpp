@@ -174,6 +174,8 @@ TEST(Cli, EvaluateTheRealRedkitchenPairs) {
     ASSERT_EQ(std::system((script + " " + q(dir / "real") + " " + q(real) + " 2>/dev/null").c_str()),
               0);
     EXPECT_TRUE(std::filesystem::exists(dir / "real/fragments/7-scenes-redkitchen/cloud_bin_7.pcd"));
+    // The frames' intrinsics, for the models that look up each correspondence's pixel.
+    EXPECT_TRUE(std::filesystem::exists(dir / "real/fragments/7-scenes-redkitchen/camera-intrinsics.txt"));
     const auto r = run("evaluate --dataset " + q(dir / "real") +
                        " --benchmark all --method ransac --quiet --json " + q(dir / "e.json"));
     ASSERT_EQ(r.code, 0) << r.output;
