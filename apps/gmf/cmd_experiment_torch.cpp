@@ -49,6 +49,7 @@
 #include "gmf/pipeline/evaluate_dataset.hpp"
 #include "gmf/pipeline/keypoint_cache.hpp"
 #include "gmf/training/gmf_timing.hpp"
+#include "gmf/training/run_log.hpp"
 #include "gmf/training/trainer.hpp"
 #include "learned_methods.hpp"
 #include "shipped_models.hpp"
@@ -164,21 +165,10 @@ fs::path experiment_model(const fs::path& dir, const std::string& name) {
     return {};
 }
 
-// The epochs a run folder's log.json records and the epochs it was asked for; {-1, -1} when the
-// log is missing or unreadable.
-std::pair<int, int> experiment_run_epochs(const fs::path& run) {
-    try {
-        const auto j = nlohmann::json::parse(io::read_file(run / "log.json"));
-        return {static_cast<int>(j.at("epochs").size()), j.at("options").at("epochs").get<int>()};
-    } catch (const std::exception&) {
-        return {-1, -1};
-    }
-}
-
 // A model that is a run folder's best.pt whose run stopped early is used, with a line saying so.
 fs::path experiment_checked(const fs::path& model) {
     if (model.filename() == "best.pt") {
-        const auto [done, asked] = experiment_run_epochs(model.parent_path());
+        const auto [done, asked] = training::read_run_progress(model.parent_path());
         if (done >= 0 && done < asked) {
             std::fprintf(stderr,
                          "gmf experiment: %s: its run stopped after epoch %d of %d; give --train "
@@ -203,7 +193,7 @@ fs::path experiment_resolve(const ExperimentArgs& a, const ModelVariant& v) {
     // run is continued to --train-epochs rather than scored as if it had finished (a model of
     // that name elsewhere in --models still wins).
     const bool unfinished = a.train && fs::exists(run / "last.pt") &&
-                            experiment_run_epochs(run).first < a.train_epochs;
+                            training::read_run_progress(run).epochs_done < a.train_epochs;
     const auto usable = [&](const fs::path& p) {
         return !p.empty() && !(unfinished && fs::weakly_canonical(p.parent_path()) ==
                                                  fs::weakly_canonical(run));

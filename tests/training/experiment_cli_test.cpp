@@ -26,16 +26,17 @@ test::CliRun experiment_cli_run(const std::string& verb, const std::string& args
     return test::run_gmf(verb, args);
 }
 
-void experiment_expect_rows(const fs::path& json, std::size_t rows) {
+// Every row of the experiment's JSON scores `pairs` pairs, with metrics in [0, 100].
+void experiment_expect_rows(const fs::path& json, std::size_t rows, std::size_t pairs = 1) {
     const auto j = nlohmann::json::parse(io::read_file(json));
-    ASSERT_EQ(j["rows"].size(), rows);
+    ASSERT_EQ(j["rows"].size(), rows) << json;
     for (const auto& r : j["rows"]) {
-        EXPECT_EQ(r["pairs"], 1) << r["label"];
+        EXPECT_EQ(r["pairs"], pairs) << r["label"];
         for (const char* k : {"RR", "IP", "IR", "F1"}) {
             EXPECT_GE(r[k].get<double>(), 0.0) << r["label"] << " " << k;
             EXPECT_LE(r[k].get<double>(), 100.0) << r["label"] << " " << k;
         }
-        EXPECT_EQ(r["per_pair"].size(), 1u);
+        EXPECT_EQ(r["per_pair"].size(), pairs) << r["label"];
     }
 }
 
@@ -240,7 +241,7 @@ TEST(ExperimentCli, RealRedkitchenPrepareEvaluateReport) {
     struct Bench {
         const char* dataset;
         const char* benchmark;
-        int pairs, with_images;
+        std::size_t pairs, with_images;
     };
     for (const Bench b : {Bench{"3dmatch", "3DMatch", 6, 2}, Bench{"3dlomatch", "3DLoMatch", 8, 1}}) {
         const fs::path cache = dir / (std::string("cache-") + b.dataset);
@@ -257,16 +258,8 @@ TEST(ExperimentCli, RealRedkitchenPrepareEvaluateReport) {
                               " --backbones pointdsc --texture-missing render "
                               "--ransac-iterations 1000 --threads 1 --quiet");
         ASSERT_EQ(gen.code, 0) << gen.out;
+        ASSERT_NO_FATAL_FAILURE(experiment_expect_rows(out / "generalization.json", 3, b.pairs));  // RANSAC, Wo, W
         const auto j = nlohmann::json::parse(io::read_file(out / "generalization.json"));
-        ASSERT_EQ(j["rows"].size(), 3u) << b.dataset;  // RANSAC, Wo, W
-        for (const auto& r : j["rows"]) {
-            EXPECT_EQ(r["pairs"], b.pairs) << r["label"];
-            EXPECT_EQ(r["per_pair"].size(), static_cast<std::size_t>(b.pairs)) << r["label"];
-            for (const char* k : {"RR", "IP", "IR", "F1"}) {
-                EXPECT_GE(r[k].get<double>(), 0.0) << r["label"] << " " << k;
-                EXPECT_LE(r[k].get<double>(), 100.0) << r["label"] << " " << k;
-            }
-        }
         // The six 3DMatch pairs overlap well: RANSAC-1k registers at least 4 of them (5 measured),
         // the shipped GMF-PointDSC at least as many (6).
         if (std::string(b.benchmark) == "3DMatch") {

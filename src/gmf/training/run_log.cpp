@@ -122,4 +122,13 @@ void write_run_logs(const std::filesystem::path& dir, const nlohmann::json& opti
                           nlohmann::json{{"options", options}, {"epochs", list}}.dump(2) + "\n");
 }
 
+RunProgress read_run_progress(const std::filesystem::path& dir) {
+    try {
+        const auto j = nlohmann::json::parse(io::read_file(dir / "log.json"));
+        return {static_cast<int>(j.at("epochs").size()), j.at("options").at("epochs").get<int>()};
+    } catch (const std::exception&) {
+        return {};
+    }
+}
+
 }  // namespace gmf::training

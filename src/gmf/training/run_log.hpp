@@ -47,4 +47,12 @@ std::string epochs_csv(const std::vector<EpochRecord>& epochs);
 void write_run_logs(const std::filesystem::path& dir, const nlohmann::json& options,
                     const std::vector<EpochRecord>& epochs);
 
+// How far the run in dir got, from its log.json: the epochs it logged and the epochs its options
+// asked for; {-1, -1} when the log is missing or unreadable.
+struct RunProgress {
+    int epochs_done = -1;
+    int epochs_asked = -1;
+};
+RunProgress read_run_progress(const std::filesystem::path& dir);
+
 }  // namespace gmf::training
