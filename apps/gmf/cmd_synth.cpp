@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "commands.hpp"
 #include "gmf/data/synth/generator.hpp"
@@ -12,6 +13,7 @@ namespace gmf::app {
 void add_synth(CLI::App& app) {
     struct Args {
         std::string out;
+        std::vector<std::string> photo_textures;
         bool quiet = false;
         data::SynthOptions options;
     };
@@ -76,11 +78,29 @@ void add_synth(CLI::App& app) {
         ->capture_default_str();
     cmd->add_option("--max-depth", o.sensor.max_depth, "farthest valid depth, metres")
         ->capture_default_str();
+    cmd->add_option("--photo-textures", args->photo_textures,
+                    "photographs as surface textures of posters, furniture, some walls and "
+                    "floors: image files or folders of .png/.jpg (e.g. " +
+                        std::string(data::synth::kDebianPhotoDir) +
+                        ", installed by scripts/install-deps); none = procedural textures only")
+        ->expected(1, -1);
+    cmd->add_option("--photo-max-side", o.photo.max_side,
+                    "photos are box-downscaled to at most this many pixels a side")
+        ->capture_default_str();
+    cmd->add_flag("--randomize", o.randomize,
+                  "each scene draws its clutter, depth noise, holes, fragment step (overlap), "
+                  "repeated rows, light and camera height from ranges around the defaults; "
+                  "implies --lighting-change (drawn values in dataset.json and synth_scene.json)");
+    cmd->add_flag("--lighting-change", o.lighting_change.enabled,
+                  "each fragment gets its own light colour temperature, intensity, position and "
+                  "exposure, so that the two views of a pair are lit differently");
     cmd->add_option("--threads", o.threads, "worker threads over scenes (0 = OpenMP default)")
         ->capture_default_str();
     cmd->add_flag("--quiet", args->quiet, "no progress output");
     cmd->callback([args] {
         const bool progress = !args->quiet;
+        args->options.photo_textures.assign(args->photo_textures.begin(),
+                                            args->photo_textures.end());
         const data::SynthSummary s =
             data::generate_synthetic_dataset(args->out, args->options, progress);
         std::printf(

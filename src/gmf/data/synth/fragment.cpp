@@ -42,12 +42,14 @@ Fragment make_fragment(const Scene& scene, const CameraPath& path, double s0,
     std::vector<Eigen::Matrix4d> T_ref_frame;
     fragment.pose = path.pose(s0);
     const Eigen::Matrix4d T_ref_world = inverse_rigid(fragment.pose);
+    const Lighting lighting =
+        options.lighting ? *options.lighting : scene_lighting(scene, options.sensor.ambient);
     for (int f = 0; f < options.frames; ++f) {
         const Eigen::Matrix4d T_world_cam = path.pose(s0 + f * options.frame_step);
         const RenderBuffers buffers = rasterize(scene.mesh, options.intrinsics, T_world_cam);
         const double exposure = 1.0 + 0.04 * rng.normal();
         colours.push_back(shade_colour(scene, buffers, options.intrinsics, T_world_cam,
-                                       options.sensor, exposure, rng));
+                                       options.sensor, lighting, exposure, rng));
         depths.push_back(
             simulate_depth(scene, buffers, options.intrinsics, T_world_cam, options.sensor, rng));
         Eigen::Matrix4d T = T_ref_world * T_world_cam;

@@ -4,11 +4,13 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <optional>
 
 #include "gmf/core/image.hpp"
 #include "gmf/core/point_cloud.hpp"
 #include "gmf/core/rng.hpp"
 #include "gmf/data/synth/fusion.hpp"
+#include "gmf/data/synth/lighting.hpp"
 #include "gmf/data/synth/scene.hpp"
 #include "gmf/data/synth/sensor.hpp"
 #include "gmf/data/synth/trajectory.hpp"
@@ -23,6 +25,9 @@ struct FragmentOptions {
     FusionOptions fusion;
     double jitter_m = 0.002;     // sigma of each non-reference frame's fusion pose error, metres
     double jitter_rad = 0.0017;  // and radians
+    // The light of every frame of this fragment; unset = the scene's light with sensor.ambient
+    // (scene_lighting), the same for every fragment.
+    std::optional<Lighting> lighting;
 };
 
 struct Fragment {

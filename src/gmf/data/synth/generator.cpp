@@ -43,6 +43,8 @@ constexpr double kShellMargin = 0.05;     // m: closer to a wall, floor or ceili
 struct SceneStats {
     std::string name, split;
     int fragments = 0, pairs_3dmatch = 0, pairs_3dlomatch = 0, repeated_pairs = 0;
+    int photo_materials = -1;     // -1: no photo library
+    nlohmann::json variation;     // null unless randomised
 };
 
 std::string scene_name(int k) {
@@ -111,15 +113,80 @@ void write_benchmark(const fs::path& dir, const std::vector<PairRecord>& pairs, 
     io::write_file_atomic(dir / "pairs.csv", csv.str());
 }
 
-SceneStats make_scene(const fs::path& out, const SynthOptions& o, int index,
-                      const std::string& split, const std::function<void()>& tick) {
+nlohmann::json vec_json(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+nlohmann::json variation_json(const synth::SceneVariation& v) {
+    return {{"clutter", v.clutter},
+            {"noise_scale", v.noise_scale},
+            {"hole_rate", v.hole_rate},
+            {"fragment_step_deg", v.fragment_step_deg},
+            {"repeated_groups", v.repeated_groups},
+            {"repeated_min", v.repeated_min},
+            {"repeated_max", v.repeated_max},
+            {"light_offset", {v.light_offset.x(), v.light_offset.y()}},
+            {"light_drop", v.light_drop},
+            {"light_intensity", v.light_intensity},
+            {"ambient", v.ambient},
+            {"camera_height", v.camera_height}};
+}
+
+nlohmann::json lighting_json(const synth::Lighting& l) {
+    return {{"position", vec_json(l.position)},
+            {"colour", {l.colour.x(), l.colour.y(), l.colour.z()}},
+            {"kelvin", l.kelvin},
+            {"intensity", l.intensity},
+            {"ambient", l.ambient},
+            {"exposure", l.exposure}};
+}
+
+// The scene's light moved as `v` says: its offset is a share of the room's bounding box, kept
+// 30 cm inside it, and it hangs light_drop below the ceiling.
+Eigen::Vector3d placed_light(const synth::Scene& scene, const synth::SceneVariation& v) {
+    Eigen::Vector2d lo = scene.outline.front(), hi = lo;
+    for (const Eigen::Vector2d& p : scene.outline) {
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+    }
+    const Eigen::Vector2d ext = hi - lo, margin = Eigen::Vector2d::Constant(0.3);
+    const Eigen::Vector2d xy = (scene.centre + v.light_offset.cwiseProduct(ext))
+                                   .cwiseMax(lo + margin)
+                                   .cwiseMin(hi - margin);
+    return {xy.x(), xy.y(), scene.ceiling - v.light_drop};
+}
+
+SceneStats make_scene(const fs::path& out, const SynthOptions& options, int index,
+                      const std::string& split, const synth::PhotoLibrary* photos,
+                      const std::function<void()>& tick) {
     SceneStats stats;
     stats.name = scene_name(index);
     stats.split = split;
-    Rng root = Rng(o.seed).fork(std::uint64_t(index));
+    Rng root = Rng(options.seed).fork(std::uint64_t(index));
     Rng scene_rng = root.fork(0), path_rng = root.fork(1), sensor_rng = root.fork(2);
-    const synth::Scene scene = synth::generate_scene(o.scene, scene_rng);
-    const synth::CameraPath path(scene, path_rng);
+    // Forks 3 and 4 feed only the variety options, so forks 0-2 give today's scenes unchanged.
+    SynthOptions o = options;
+    synth::SceneVariation variation;
+    synth::CameraPathOptions path_options;
+    if (o.randomize) {
+        Rng vrng = root.fork(3);
+        variation = synth::draw_scene_variation(o.randomization, vrng);
+        o.scene.clutter = variation.clutter;
+        o.sensor.noise_scale = variation.noise_scale;
+        o.sensor.hole_rate = variation.hole_rate;
+        o.fragment_step_deg = variation.fragment_step_deg;
+        o.scene.repeated_groups_min = o.scene.repeated_groups = variation.repeated_groups;
+        o.scene.repeated_min = variation.repeated_min;
+        o.scene.repeated_max = variation.repeated_max;
+        o.sensor.ambient = variation.ambient;
+        path_options.height_min = path_options.height_max = variation.camera_height;
+    }
+    synth::Scene scene = synth::generate_scene(o.scene, scene_rng, photos);
+    if (o.randomize) scene.light = placed_light(scene, variation);
+    const synth::CameraPath path(scene, path_rng, path_options);
+    synth::Lighting scene_light = synth::scene_lighting(scene, o.sensor.ambient);
+    if (o.randomize) scene_light.intensity = variation.light_intensity;
+    const bool vary_light = o.randomize || o.lighting_change.enabled;
+    const bool record = vary_light || photos;
+    nlohmann::json fragment_lights = nlohmann::json::array();
 
     synth::FragmentOptions fo;
     fo.frames = o.frames_per_fragment;
@@ -140,6 +207,13 @@ SceneStats make_scene(const fs::path& out, const SynthOptions& o, int index,
     for (int k = 0; k < n; ++k) {
         Rng frng = sensor_rng.fork(std::uint64_t(k));
         const double s0 = k * o.fragment_step_deg * M_PI / 180.0;
+        if (vary_light) {
+            Rng lrng = root.fork(4).fork(std::uint64_t(k));
+            fo.lighting = synth::vary_lighting(scene_light, o.lighting_change, lrng);
+            nlohmann::json light = lighting_json(*fo.lighting);
+            light["fragment"] = k;
+            fragment_lights.push_back(std::move(light));
+        }
         fragments.push_back(synth::make_fragment(scene, path, s0, fo, frng));
         const Fragment& f = fragments.back();
         const std::string stem = "cloud_bin_" + std::to_string(k);
@@ -150,6 +224,25 @@ SceneStats make_scene(const fs::path& out, const SynthOptions& o, int index,
         tick();
     }
     stats.fragments = n;
+    if (record) {
+        int photo_materials = 0;
+        for (const synth::Material& m : scene.materials)
+            photo_materials += m.pattern == synth::Pattern::kPhoto ? 1 : 0;
+        if (photos) stats.photo_materials = photo_materials;
+        nlohmann::json doc = {{"scene", stats.name},
+                              {"materials", scene.materials.size()},
+                              {"photo_materials", photo_materials},
+                              {"light", lighting_json(scene_light)},
+                              {"camera_height", path.height()},
+                              {"path_centre", {scene.centre.x(), scene.centre.y()}},
+                              {"ceiling", scene.ceiling}};
+        if (o.randomize) {
+            stats.variation = variation_json(variation);
+            doc["variation"] = stats.variation;
+        }
+        if (vary_light) doc["fragment_lighting"] = fragment_lights;
+        io::write_file_atomic(frag_dir / "synth_scene.json", doc.dump(2) + "\n");
+    }
 
     // Pairs: every i < j; the fragment clouds are converted to float32 by the PLY writer, so the
     // ground truth is computed on the values a reader will see.
@@ -243,6 +336,50 @@ nlohmann::json options_json(const SynthOptions& o) {
               {"ambient", d.ambient}}}};
 }
 
+nlohmann::json range_json(const synth::Range& r) { return {r.lo, r.hi}; }
+nlohmann::json range_json(const synth::IntRange& r) { return {r.lo, r.hi}; }
+
+// The variety options, added to dataset.json's options only when on, so that a default
+// dataset.json is unchanged.
+void add_variety_json(const SynthOptions& o, const synth::PhotoLibrary* photos, nlohmann::json& j) {
+    if (photos) {
+        nlohmann::json files = nlohmann::json::array();
+        for (std::size_t i = 0; i < photos->size(); ++i) {
+            const synth::Photo& p = *(*photos)[i];
+            files.push_back({{"file", p.source},
+                             {"width", p.source_width},
+                             {"height", p.source_height},
+                             {"used_width", p.image.width},
+                             {"used_height", p.image.height}});
+        }
+        nlohmann::json paths = nlohmann::json::array();
+        for (const fs::path& p : o.photo_textures) paths.push_back(p.string());
+        j["photo_textures"] = {{"paths", paths}, {"max_side", o.photo.max_side}, {"files", files}};
+    }
+    if (o.randomize) {
+        const synth::RandomizeOptions& r = o.randomization;
+        j["randomize"] = {{"clutter", range_json(r.clutter)},
+                          {"noise_scale", range_json(r.noise_scale)},
+                          {"hole_rate", range_json(r.hole_rate)},
+                          {"fragment_step_deg", range_json(r.fragment_step_deg)},
+                          {"repeated_groups", range_json(r.repeated_groups)},
+                          {"repeated_min", range_json(r.repeated_min)},
+                          {"repeated_extra", range_json(r.repeated_extra)},
+                          {"light_offset", range_json(r.light_offset)},
+                          {"light_drop", range_json(r.light_drop)},
+                          {"light_intensity", range_json(r.light_intensity)},
+                          {"ambient", range_json(r.ambient)},
+                          {"camera_height", range_json(r.camera_height)}};
+    }
+    if (o.randomize || o.lighting_change.enabled) {
+        const synth::LightingChangeOptions& l = o.lighting_change;
+        j["lighting_change"] = {{"kelvin", {l.kelvin_min, l.kelvin_max}},
+                                {"intensity_sigma", l.intensity_sigma},
+                                {"shift_m", l.shift_m},
+                                {"exposure_sigma", l.exposure_sigma}};
+    }
+}
+
 }  // namespace
 
 void SynthOptions::validate() const {
@@ -287,12 +424,20 @@ void SynthOptions::validate() const {
         fail("threads", std::to_string(threads), "must be in [0, 1024]");
     scene.validate();
     sensor.validate();
+    photo.validate();
+    randomization.validate();
+    lighting_change.validate();
 }
 
 SynthSummary generate_synthetic_dataset(const fs::path& out, const SynthOptions& options,
                                         bool progress) {
     options.validate();
     const auto start = std::chrono::steady_clock::now();
+    // Decoded once, before any scene (and before anything is written, so that a bad photo path
+    // leaves no output), and shared read-only by all scenes.
+    std::shared_ptr<const synth::PhotoLibrary> photos;
+    if (!options.photo_textures.empty())
+        photos = synth::PhotoLibrary::load(options.photo_textures, options.photo);
     try {
         fs::create_directories(out);
     } catch (const fs::filesystem_error& e) {
@@ -310,7 +455,7 @@ SynthSummary generate_synthetic_dataset(const fs::path& out, const SynthOptions&
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
     for (int k = 0; k < options.scenes; ++k) {
         try {
-            stats[k] = make_scene(out, options, k, splits[k], tick);
+            stats[k] = make_scene(out, options, k, splits[k], photos.get(), tick);
         } catch (...) {
 #pragma omp critical(gmf_synth_error)
             if (!error) error = std::current_exception();
@@ -326,12 +471,15 @@ SynthSummary generate_synthetic_dataset(const fs::path& out, const SynthOptions&
     nlohmann::json scenes = nlohmann::json::array();
     for (const SceneStats& s : stats) {
         split_lists[s.split].push_back(s.name);
-        scenes.push_back({{"name", s.name},
-                          {"split", s.split},
-                          {"fragments", s.fragments},
-                          {"pairs_3dmatch", s.pairs_3dmatch},
-                          {"pairs_3dlomatch", s.pairs_3dlomatch},
-                          {"repeated_pairs", s.repeated_pairs}});
+        nlohmann::json entry = {{"name", s.name},
+                                {"split", s.split},
+                                {"fragments", s.fragments},
+                                {"pairs_3dmatch", s.pairs_3dmatch},
+                                {"pairs_3dlomatch", s.pairs_3dlomatch},
+                                {"repeated_pairs", s.repeated_pairs}};
+        if (s.photo_materials >= 0) entry["photo_materials"] = s.photo_materials;
+        if (!s.variation.is_null()) entry["variation"] = s.variation;
+        scenes.push_back(std::move(entry));
         summary.scenes += 1;
         summary.fragments += s.fragments;
         summary.pairs_3dmatch += s.pairs_3dmatch;
@@ -339,11 +487,13 @@ SynthSummary generate_synthetic_dataset(const fs::path& out, const SynthOptions&
         summary.repeated_pairs += s.repeated_pairs;
     }
     const PinholeIntrinsics k = synth::scaled_kinect_intrinsics(options.width, options.height);
+    nlohmann::json options_doc = options_json(options);
+    add_variety_json(options, photos.get(), options_doc);
     const nlohmann::json doc = {
         {"format", "gmf-synth"},
         {"version", kFormatVersion},
         {"seed", options.seed},
-        {"options", options_json(options)},
+        {"options", options_doc},
         {"intrinsics",
          {{"width", k.width},
           {"height", k.height},

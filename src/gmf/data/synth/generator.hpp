@@ -11,11 +11,17 @@
 // OUT/<split>/benchmarks/{3DMatch,3DLoMatch}/<scene>/{gt.log,gt.info,gt_overlap.log,pairs.csv}
 //   pairs.csv: i,j,overlap,repeated,alias (synth::alias_overlap)
 //   alias.log: gt.log-style, the alias transform of every pair with alias > 0
+// OUT/<split>/fragments/<scene>/synth_scene.json (only with photos, randomisation or lighting
+//   changes): what the scene drew (SceneVariation), its light, and each fragment's lighting
 #pragma once
 
 #include <cstdint>
 #include <filesystem>
+#include <vector>
 
+#include "gmf/data/synth/lighting.hpp"
+#include "gmf/data/synth/photo_library.hpp"
+#include "gmf/data/synth/randomize.hpp"
 #include "gmf/data/synth/scene.hpp"
 #include "gmf/data/synth/sensor.hpp"
 
@@ -51,6 +57,20 @@ struct SynthOptions {
     double repeated_alias_min = 1.5;
     synth::SceneOptions scene;        // room contents: clutter, repeated rows
     synth::SensorOptions sensor;      // depth noise, dropout, range, colour noise
+
+    // Variety (docs/synth.md "A more varied corpus"). Each is off by default, and off leaves the
+    // output bit for bit as it was before it existed (tests/data/synth/pinned_output_test.cpp).
+    // Photographs for surface textures: image files, or folders whose .png/.jpg/.jpeg files are
+    // all used; decoded once per run and shared by every scene (synth::PhotoLibrary).
+    std::vector<std::filesystem::path> photo_textures;
+    synth::PhotoLibraryOptions photo;
+    // Each scene draws clutter, depth noise, holes, fragment step, repeated rows, light and
+    // camera height from `randomization` (its own Rng fork); implies lighting_change.
+    bool randomize = false;
+    synth::RandomizeOptions randomization;
+    // Each fragment gets its own light colour, intensity, position and exposure, so that the two
+    // views of a pair are lit differently.
+    synth::LightingChangeOptions lighting_change;
 
     int threads = 0;  // OpenMP threads over scenes; 0 = OpenMP's default
 

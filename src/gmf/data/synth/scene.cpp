@@ -30,7 +30,10 @@ struct Wall {
 
 class Builder {
    public:
-    Builder(const SceneOptions& o, Scene& s, Rng& r) : opt_(o), scene_(s), rng_(r) {}
+    // Photos draw from a fork of their own (fork does not advance `r`), so the same seed gives
+    // the same geometry and procedural paint with photos or without.
+    Builder(const SceneOptions& o, Scene& s, Rng& r, const PhotoLibrary* photos)
+        : opt_(o), scene_(s), rng_(r), photos_(photos), photo_rng_(r.fork(0x70686F746FULL)) {}
 
     void build() {
         shell();
@@ -50,7 +53,9 @@ class Builder {
 
    private:
     int add_material(SurfaceRole role) {
-        scene_.materials.push_back(random_material(role, rng_));
+        Material m = random_material(role, rng_);
+        if (photos_) apply_photo(role, *photos_, photo_rng_, m);
+        scene_.materials.push_back(std::move(m));
         return int(scene_.materials.size()) - 1;
     }
 
@@ -348,6 +353,8 @@ class Builder {
     const SceneOptions& opt_;
     Scene& scene_;
     Rng& rng_;
+    const PhotoLibrary* photos_;
+    Rng photo_rng_;
     std::vector<Wall> walls_;
     std::vector<bool> row_wall_;  // walls holding a repeated row
     std::vector<Rect> occupied_;
@@ -378,10 +385,10 @@ bool RepeatedInstance::contains(const Eigen::Vector3d& p_world, double margin) c
     return (local.cwiseAbs() - half).maxCoeff() <= margin;
 }
 
-Scene generate_scene(const SceneOptions& options, Rng& rng) {
+Scene generate_scene(const SceneOptions& options, Rng& rng, const PhotoLibrary* photos) {
     options.validate();
     Scene scene;
-    Builder(options, scene, rng).build();
+    Builder(options, scene, rng, photos).build();
     return scene;
 }
 

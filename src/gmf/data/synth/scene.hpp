@@ -50,6 +50,8 @@ struct Scene {
 };
 
 // A random scene; every draw comes from `rng`, so a forked Rng per scene makes scenes independent.
-Scene generate_scene(const SceneOptions& options, Rng& rng);
+// With `photos`, some surfaces wear photographs (apply_photo, from a stream of their own): the
+// geometry and every other surface's paint are those of the same seed without photos.
+Scene generate_scene(const SceneOptions& options, Rng& rng, const PhotoLibrary* photos = nullptr);
 
 }  // namespace gmf::data::synth

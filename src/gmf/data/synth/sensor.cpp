@@ -46,6 +46,18 @@ void SensorOptions::validate() const {
 ColorImage shade_colour(const Scene& scene, const RenderBuffers& buffers,
                         const PinholeIntrinsics& k, const Eigen::Matrix4d& T_world_cam,
                         const SensorOptions& options, double exposure, Rng& rng) {
+    return shade_colour(scene, buffers, k, T_world_cam, options,
+                        scene_lighting(scene, options.ambient), exposure, rng);
+}
+
+ColorImage shade_colour(const Scene& scene, const RenderBuffers& buffers,
+                        const PinholeIntrinsics& k, const Eigen::Matrix4d& T_world_cam,
+                        const SensorOptions& options, const Lighting& lighting, double exposure,
+                        Rng& rng) {
+    // Multiplying by 1.0 is exact, so the default light (white, intensity and exposure 1) gives
+    // the very bytes this function gave before lighting could change.
+    const double direct = (1.0 - lighting.ambient) * 1.6 * lighting.intensity;
+    const double gain = lighting.exposure * exposure;
     ColorImage image;
     image.width = buffers.width;
     image.height = buffers.height;
@@ -61,12 +73,11 @@ ColorImage shade_colour(const Scene& scene, const RenderBuffers& buffers,
                 const Eigen::Vector3d p = R * back_project(k, x, y, buffers.depth[i]) + t;
                 const Eigen::Vector3d d = p - s.origin;
                 colour = albedo(scene.materials[s.material], d.dot(s.u_axis), d.dot(s.v_axis));
-                const Eigen::Vector3d l = scene.light - p;
+                const Eigen::Vector3d l = lighting.position - p;
                 const double dist2 = l.squaredNorm();
                 const double lambert = std::abs(s.normal.dot(l)) / std::sqrt(dist2);
-                const double shade = options.ambient +
-                                     (1.0 - options.ambient) * 1.6 * lambert / (1.0 + 0.15 * dist2);
-                colour *= float(shade * exposure);
+                const double shade = lighting.ambient + direct * lambert / (1.0 + 0.15 * dist2);
+                colour = colour.cwiseProduct(lighting.colour) * float(shade * gain);
             }
             std::uint8_t* px = image.at(x, y);
             for (int c = 0; c < 3; ++c) {

@@ -9,6 +9,7 @@
 
 #include "gmf/core/image.hpp"
 #include "gmf/core/rng.hpp"
+#include "gmf/data/synth/lighting.hpp"
 #include "gmf/data/synth/raster.hpp"
 #include "gmf/data/synth/scene.hpp"
 
@@ -36,6 +37,14 @@ struct SensorOptions {
 ColorImage shade_colour(const Scene& scene, const RenderBuffers& buffers,
                         const PinholeIntrinsics& intrinsics, const Eigen::Matrix4d& T_world_cam,
                         const SensorOptions& options, double exposure, Rng& rng);
+
+// The same under `lighting` (its position, tint, intensity and ambient share replace the scene's
+// light and options.ambient; `exposure` multiplies lighting.exposure). With
+// scene_lighting(scene, options.ambient) it gives exactly the image of the overload above.
+ColorImage shade_colour(const Scene& scene, const RenderBuffers& buffers,
+                        const PinholeIntrinsics& intrinsics, const Eigen::Matrix4d& T_world_cam,
+                        const SensorOptions& options, const Lighting& lighting, double exposure,
+                        Rng& rng);
 
 // The sensor's depth image of `buffers` (metres, 0 = invalid, multiples of 1 mm so that it is
 // exactly what a 16-bit millimetre PNG stores).

@@ -79,6 +79,58 @@ Eigen::Vector3f patches(const Material& m, double s, double t) {
 
 }  // namespace
 
+void apply_photo(SurfaceRole role, const PhotoLibrary& photos, Rng& rng, Material& m) {
+    // Every material draws the same number of values whatever it gets, so one surface's choice
+    // does not shift the next one's.
+    const double pick = rng.uniform();
+    const std::uint64_t which = rng.index(std::max<std::size_t>(photos.size(), 1));
+    const double angle_pick = rng.uniform(), angle_any = rng.uniform(0, 6.2831853);
+    const std::uint64_t quarter = rng.index(4);
+    const double width_pick = rng.uniform(), offset_u = rng.uniform(), offset_v = rng.uniform();
+    const double tint = rng.uniform(0.7, 1.0), variation = rng.uniform(0.0, 0.05);
+    if (photos.empty() || !(pick < photo_share(role))) return;
+    m.pattern = Pattern::kPhoto;
+    m.photo = photos[which];
+    double lo = 0.3, hi = 1.2;  // metres the photo's width covers
+    switch (role) {
+        case SurfaceRole::kPoster:  // upright prints, now and then turned a quarter
+            m.angle = angle_pick < 0.85 ? 0.0 : 1.5707963 * double(1 + quarter % 3);
+            break;
+        case SurfaceRole::kFurniture:  // veneers run either way
+            lo = 0.3, hi = 2.0;
+            m.angle = angle_pick < 0.5 ? 1.5707963 * double(quarter) : angle_any;
+            break;
+        case SurfaceRole::kWall:  // murals, photo wallpaper
+            lo = 1.0, hi = 4.0;
+            m.angle = 0.0;
+            break;
+        default:  // floors: rugs, stone
+            lo = 0.5, hi = 3.0;
+            m.angle = angle_any;
+            break;
+    }
+    m.photo_width = lo + (hi - lo) * width_pick;
+    m.offset_u = offset_u * m.photo_width;
+    m.offset_v = offset_v * m.photo_width;
+    m.a = Eigen::Vector3f::Constant(float(tint));
+    m.variation = float(variation);
+}
+
+double photo_share(SurfaceRole role) {
+    switch (role) {
+        case SurfaceRole::kPoster:
+            return 0.75;
+        case SurfaceRole::kFurniture:
+            return 0.3;
+        case SurfaceRole::kWall:
+            return 0.2;
+        case SurfaceRole::kFloor:
+            return 0.25;
+        default:
+            return 0.0;  // ceilings stay plain, knobs and handles too small to show a photo
+    }
+}
+
 double value_noise(double x, double y, std::uint64_t seed, int octaves) {
     double sum = 0.0, norm = 0.0, amp = 1.0;
     for (int o = 0; o < octaves; ++o) {
@@ -138,6 +190,14 @@ Eigen::Vector3f albedo(const Material& m, double u, double v) {
         }
         case Pattern::kPatches:
             colour = patches(m, s, t);
+            break;
+        case Pattern::kPhoto:
+            if (m.photo) {
+                // Image rows run down the plane's v axis, so a photo on a wall stands upright.
+                const double px_per_m = m.photo->image.width / m.photo_width;
+                colour = m.a.cwiseProduct(
+                    m.photo->sample((s - m.offset_u) * px_per_m, (m.offset_v - t) * px_per_m));
+            }
             break;
     }
     const double lf = value_noise(u / 0.7, v / 0.7, m.seed ^ 0xABCDEFULL, 2);

@@ -5,10 +5,10 @@
 
 namespace gmf::data::synth {
 
-CameraPath::CameraPath(const Scene& scene, Rng& rng)
+CameraPath::CameraPath(const Scene& scene, Rng& rng, const CameraPathOptions& options)
     : centre_(scene.centre),
       radius_(scene.camera_radius),
-      height_(rng.uniform(1.2, 1.7)),
+      height_(rng.uniform(options.height_min, options.height_max)),
       pitch_(-rng.uniform(10.0, 25.0) * M_PI / 180.0),
       direction_(rng.uniform() < 0.5 ? 1.0 : -1.0) {
     for (double& p : phase_) p = rng.uniform(0.0, 2.0 * M_PI);

@@ -12,11 +12,20 @@
 
 namespace gmf::data::synth {
 
+struct CameraPathOptions {
+    // The path's mean height is drawn uniformly in [height_min, height_max] metres (a person
+    // holding the sensor; equal bounds fix it, as per-scene randomisation does).
+    double height_min = 1.2;
+    double height_max = 1.7;
+};
+
 class CameraPath {
    public:
     // Draws the path's phases and amplitudes from `rng`; the path stays within the scene's free
     // disc (Scene::centre, Scene::camera_radius).
-    CameraPath(const Scene& scene, Rng& rng);
+    CameraPath(const Scene& scene, Rng& rng, const CameraPathOptions& options = {});
+
+    double height() const { return height_; }
 
     // Camera-to-world pose at path parameter s (OpenCV camera axes: x right, y down, z forward).
     Eigen::Matrix4d pose(double s) const;
