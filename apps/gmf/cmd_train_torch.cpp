@@ -203,6 +203,29 @@ void add_train(CLI::App& app) {
     cmd->add_option("--threads", o.threads, "LibTorch threads (0 = leave as is)")
         ->capture_default_str();
     cmd->add_flag("--quiet", a->quiet, "no progress bar or epoch lines");
+    // Scenes made while training (src/gmf/training/synth_stream.hpp); --dataset then gives only
+    // the val split.
+    training::SynthStreamOptions& so = o.stream_options;
+    cmd->add_flag("--stream", o.stream,
+                  "train on synthetic scenes generated while training (no fixed train split; "
+                  "needs --steps-per-epoch)");
+    cmd->add_option("--stream-seed", so.seed, "stream: seed of the scenes")->capture_default_str();
+    cmd->add_option("--stream-pool", so.pool_scenes, "stream: scenes a step samples from")
+        ->capture_default_str();
+    cmd->add_option("--stream-steps-per-scene", so.steps_per_scene,
+                    "stream: steps between one scene entering the pool and the next")
+        ->capture_default_str();
+    cmd->add_option("--stream-benchmark", so.benchmark,
+                    "stream: pairs taken from each scene (overlap class)")
+        ->check(CLI::IsMember({"3DMatch", "3DLoMatch", "all"}))
+        ->capture_default_str();
+    cmd->add_option("--stream-fragments", so.synth.fragments_per_scene,
+                    "stream: fragments per scene")
+        ->capture_default_str();
+    cmd->add_option("--stream-threads", so.threads, "stream: threads making scenes")
+        ->capture_default_str();
+    cmd->add_option("--stream-dir", so.work_dir,
+                    "stream: scratch folder of the scenes in the pool (default: a temp folder)");
 
     cmd->callback([a] {
         training::TrainOptions r = a->o;

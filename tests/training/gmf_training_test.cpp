@@ -11,6 +11,8 @@
 #include "gmf/pipeline/register_pair.hpp"
 #include "gmf/training/batch.hpp"
 #include "gmf/training/checkpoint.hpp"
+#include "gmf/training/encoder_init.hpp"
+#include "gmf/training/image_token_cache.hpp"
 #include "gmf/training/learned_estimator.hpp"
 #include "gmf/training/trainer.hpp"
 #include "test_data.hpp"
@@ -224,8 +226,32 @@ TEST(GMFTraining, AFrozenEncoderFromAnotherRunStaysAsLoaded) {
     b.freeze_image_encoder = true;
     b.epochs = 2;
     b.steps_per_epoch = 3;
-    const TrainResult rb = train_on(b, train, {});
-    const Checkpoint ca = read_checkpoint(ra.last), cb = read_checkpoint(rb.last);
+    b.val_correspondences = 64;
+    const TrainResult rb = train_on(b, train, train);  // validated: best.pt has every weight
+    ASSERT_GT(rb.best_epoch, 0);
+    const Checkpoint ca = read_checkpoint(ra.last), cb = read_checkpoint(rb.best);
+    // last.pt leaves the frozen encoder out (it is the file's), and a resume puts it back.
+    for (const auto& [key, t] : read_checkpoint(rb.last).weights) {
+        EXPECT_EQ(key.find("image_encoder"), std::string::npos) << key;
+    }
+    TrainOptions more = b;
+    more.resume = true;
+    more.epochs = 3;
+    const TrainResult rm = train_on(more, train, train);
+    EXPECT_EQ(rm.epochs.size(), 3u);
+    TrainOptions straight = b;
+    straight.out = dir / "b3";
+    straight.epochs = 3;
+    const TrainResult r3 = train_on(straight, train, train);
+    EXPECT_EQ(rm.epochs[2].step_losses, r3.epochs[2].step_losses);  // as if it had not stopped
+    std::size_t restored = 0;
+    std::map<std::string, torch::Tensor> best_b(cb.weights.begin(), cb.weights.end());
+    for (const auto& [key, t] : read_checkpoint(rm.best).weights) {
+        if (key.find("image_encoder.backbone.") == std::string::npos) continue;
+        EXPECT_TRUE(torch::equal(t, best_b.at(key))) << key;
+        ++restored;
+    }
+    EXPECT_EQ(restored, 96u);
     std::map<std::string, torch::Tensor> encoder_a;
     for (const auto& [key, t] : ca.weights) {
         const auto at = key.find("image_encoder.backbone.");
@@ -259,6 +285,86 @@ TEST(GMFTraining, AFrozenEncoderFromAnotherRunStaysAsLoaded) {
     off.gmf = true;
     off.image_encoder_weights = dir / "absent.pt";
     EXPECT_THROW(off.validate(), IoError);
+}
+
+// A frozen encoder's tokens, cached once per view (issue 16 item 1), give the network the same
+// F_i, logits and gradients as the images run through the encoder, and a trainable encoder
+// refuses them.
+TEST(GMFTraining, CachedTokensOfAFrozenEncoderEqualTheImagesPath) {
+    const auto pairs = gmf_training_pairs(test::scratch_dir(), 4, 48, 77);
+    std::vector<const PairSample*> ptrs;
+    for (const auto& p : pairs) ptrs.push_back(&p);
+    torch::manual_seed(3);
+    models::BackboneConfig config;
+    config.num_layers = 2;
+    config.num_channels = 16;
+    config.gmf = true;
+    const auto model = models::make_backbone("pointdsc", config);
+    EncoderInitOptions freeze;
+    freeze.freeze = true;
+    init_image_encoders(model->module(), freeze);
+    model->module().train();
+    const auto encoders = find_image_encoders(model->module());
+    ASSERT_EQ(encoders.size(), 1u);
+
+    for (const bool perturb : {false, true}) {
+        const data::ImagePerturbation aug =
+            perturb ? data::ImagePerturbation::parse("even:0.5-0.5") : data::ImagePerturbation();
+        Rng ra(21), rb(21);
+        TrainingBatch with_images = make_batch(ptrs, 32, AugmentOptions(), 0.10, ra);
+        TrainingBatch with_tokens = make_batch(ptrs, 32, AugmentOptions(), 0.10, rb);
+        ImageCache images;
+        ImageTokenCache tokens(*encoders[0], images);
+        attach_images(&with_images, ptrs, images, aug, &ra);
+        attach_images(&with_tokens, ptrs, images, aug, &rb, &tokens);
+        EXPECT_EQ(ra.uniform(), rb.uniform());  // the same draws
+        EXPECT_FALSE(with_tokens.input.src_image.defined());
+        ASSERT_EQ(with_tokens.input.src_image_tokens.sizes(),
+                  (std::vector<int64_t>{4, 300, 128}));  // 160×120 at stride 8
+        EXPECT_EQ(tokens.size(), perturb ? 4u : 8u);  // a perturbed view is not kept
+
+        const auto run = [&](const TrainingBatch& b) {
+            model->module().zero_grad();
+            const models::BackboneOutput out = model->forward(b.input);
+            out.logits.sum().backward();
+            std::vector<torch::Tensor> grads;
+            for (const auto& p : model->module().parameters()) {
+                if (!p.requires_grad()) continue;  // the frozen encoder
+                // Parameters off the logits' path (e.g. PointDSC's σ) get no gradient.
+                grads.push_back(p.grad().defined() ? p.grad().clone() : torch::zeros_like(p));
+            }
+            return std::make_pair(out.logits.detach().clone(), grads);
+        };
+        const auto [logits_a, grads_a] = run(with_images);
+        const auto [logits_b, grads_b] = run(with_tokens);
+        EXPECT_LT((logits_a - logits_b).abs().max().item<double>(), 1e-4) << perturb;
+        ASSERT_EQ(grads_a.size(), grads_b.size());
+        double worst = 0;
+        for (size_t k = 0; k < grads_a.size(); ++k) {
+            const double scale = 1e-3 + grads_a[k].abs().max().item<double>();
+            worst = std::max(worst, (grads_a[k] - grads_b[k]).abs().max().item<double>() / scale);
+        }
+        EXPECT_LT(worst, 1e-3) << perturb;
+    }
+
+    // A trainable encoder: no cache, and tokens in a recorded forward are refused.
+    torch::manual_seed(3);
+    const auto trainable = models::make_backbone("pointdsc", config);
+    const auto enc = find_image_encoders(trainable->module());
+    ImageCache images;
+    EXPECT_THROW(ImageTokenCache(*enc[0], images), InvalidArgument);
+    Rng r(1);
+    TrainingBatch b = make_batch(ptrs, 32, AugmentOptions(), 0.10, r);
+    ImageTokenCache frozen_tokens(*encoders[0], images);
+    attach_images(&b, ptrs, images, {}, &r, &frozen_tokens);
+    try {
+        trainable->forward(b.input);
+        FAIL() << "no error";
+    } catch (const InvalidArgument& e) {
+        EXPECT_THAT(e.what(), HasSubstr("need a frozen encoder"));
+    }
+    torch::NoGradGuard no_grad;  // without autograd they stand in for the encoder's forward
+    EXPECT_NO_THROW(trainable->forward(b.input));
 }
 
 TEST(GMFTraining, PairsWithoutViewsAreRefusedBeforeTraining) {

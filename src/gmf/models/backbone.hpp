@@ -25,6 +25,12 @@ struct BackboneInput {
     // backbones with GMF on check them (validate_gmf_images in models/gmf/gmf.hpp).
     torch::Tensor src_image;
     torch::Tensor tgt_image;
+    // GMF with a frozen image encoder: the encoder's tokens of the two views, [B, h·w, C_i]
+    // float32, computed once per view by the caller (training/image_token_cache.hpp) instead of
+    // per step. When both are defined the backbone uses them and needs no images; a trainable
+    // encoder refuses them while autograd records (no gradient would reach it).
+    torch::Tensor src_image_tokens;
+    torch::Tensor tgt_image_tokens;
     // Each end point's pixel in its view (models/pixel_projection.hpp): [B, N, 2] float32
     // normalised coordinates (grid_sample, align_corners = false), kPixelOutside where the view
     // did not see it. Needed by the texture baselines and GMF's pixel encoding

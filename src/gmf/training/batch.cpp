@@ -132,7 +132,8 @@ TrainingBatch make_batch(const std::vector<const PairSample*>& pairs,
 }
 
 void attach_images(TrainingBatch* batch, const std::vector<const PairSample*>& pairs,
-                   ImageCache& images, const data::ImagePerturbation& augment, Rng* rng) {
+                   ImageCache& images, const data::ImagePerturbation& augment, Rng* rng,
+                   ImageTokenCache* tokens) {
     const bool perturb = augment.kind != data::PerturbationKind::none;
     if (perturb && !rng) throw InvalidArgument("attach_images: an image augmentation needs an rng");
     if (batch->swapped.size() != pairs.size()) {
@@ -148,18 +149,34 @@ void attach_images(TrainingBatch* batch, const std::vector<const PairSample*>& p
     }
     const torch::Device device = batch->input.src.device();
     if (!perturb) {
+        if (tokens) {
+            batch->input.src_image_tokens = tokens->batch(src).to(device);
+            batch->input.tgt_image_tokens = tokens->batch(tgt).to(device);
+            return;
+        }
         batch->input.src_image = images.batch(src).to(device);
         batch->input.tgt_image = images.batch(tgt).to(device);
         return;
     }
+    // One view of each pair from the file, the other perturbed; as tokens, the file's come from
+    // the cache and the perturbed one is encoded now.
+    const auto view = [&](const std::filesystem::path& path) {
+        return tokens ? tokens->get(path) : images.get(path);
+    };
+    const auto perturbed = [&](const std::filesystem::path& path) {
+        torch::Tensor im = images.perturbed(path, augment, *rng);
+        return tokens ? tokens->of_images(im.unsqueeze(0)).squeeze(0) : im;
+    };
     std::vector<torch::Tensor> s, t;
     for (std::size_t k = 0; k < pairs.size(); ++k) {
         const bool target = rng->uniform() < 0.5;
-        s.push_back(target ? images.get(src[k]) : images.perturbed(src[k], augment, *rng));
-        t.push_back(target ? images.perturbed(tgt[k], augment, *rng) : images.get(tgt[k]));
+        s.push_back(target ? view(src[k]) : perturbed(src[k]));
+        t.push_back(target ? perturbed(tgt[k]) : view(tgt[k]));
     }
-    batch->input.src_image = torch::stack(s, 0).to(device);
-    batch->input.tgt_image = torch::stack(t, 0).to(device);
+    torch::Tensor& s_out = tokens ? batch->input.src_image_tokens : batch->input.src_image;
+    torch::Tensor& t_out = tokens ? batch->input.tgt_image_tokens : batch->input.tgt_image;
+    s_out = torch::stack(s, 0).to(device);
+    t_out = torch::stack(t, 0).to(device);
 }
 
 }  // namespace gmf::training

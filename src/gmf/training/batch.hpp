@@ -12,6 +12,7 @@
 #include "gmf/models/backbone.hpp"
 #include "gmf/training/augment.hpp"
 #include "gmf/training/image_cache.hpp"
+#include "gmf/training/image_token_cache.hpp"
 #include "gmf/training/pair_cache.hpp"
 
 namespace gmf::training {
@@ -61,9 +62,12 @@ TrainingBatch make_batch(const std::vector<const PairSample*>& pairs,
 // exchanged where the augmentation exchanged the clouds. IoError naming the pair when one has no
 // view. With an image augmentation (not none), one view of each pair, chosen with equal odds, is
 // perturbed (the paper perturbs one image of a pair); draws from `rng` only then.
+// With `tokens` (a frozen encoder's cache) it fills batch->input.{src,tgt}_image_tokens instead
+// and leaves the images undefined: a view from the file comes from the cache, a perturbed one
+// is encoded on the spot. Same draws either way.
 void attach_images(TrainingBatch* batch, const std::vector<const PairSample*>& pairs,
                    ImageCache& images, const data::ImagePerturbation& augment = {},
-                   Rng* rng = nullptr);
+                   Rng* rng = nullptr, ImageTokenCache* tokens = nullptr);
 
 // Ground-truth labels of one set: ‖T p − q‖ < τ, as a [1, N] float32 tensor.
 torch::Tensor inlier_label_tensor(const Correspondences& c, const Eigen::Matrix4d& T_tgt_src,

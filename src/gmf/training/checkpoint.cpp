@@ -28,8 +28,12 @@ std::string checkpoint_tensor_bytes(const torch::Tensor& t, const std::string& s
 }  // namespace
 
 void write_checkpoint(const std::filesystem::path& path, const torch::nn::Module& model,
-                      const torch::optim::Optimizer* optimizer, const nlohmann::json& meta) {
-    models::TensorDict dict = models::state_dict(model);
+                      const torch::optim::Optimizer* optimizer, const nlohmann::json& meta,
+                      const std::function<bool(const std::string&)>& omit) {
+    models::TensorDict dict;
+    for (auto& [key, tensor] : models::state_dict(model)) {
+        if (!omit || !omit(key)) dict.emplace_back(key, tensor);
+    }
     dict.emplace_back(std::string(kCheckpointPrefix) + "meta", checkpoint_bytes_tensor(meta.dump()));
     if (optimizer) {
         torch::serialize::OutputArchive archive;

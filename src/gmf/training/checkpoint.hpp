@@ -10,6 +10,7 @@
 #include <torch/torch.h>
 
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -27,9 +28,11 @@ struct Checkpoint {
     std::string optimizer;             // torch::save bytes; empty when absent
 };
 
-// Atomic (temp + rename). `optimizer` may be null (weights and meta only).
+// Atomic (temp + rename). `optimizer` may be null (weights and meta only). Keys for which `omit`
+// returns true are left out (a frozen part that can be had again from elsewhere).
 void write_checkpoint(const std::filesystem::path& path, const torch::nn::Module& model,
-                      const torch::optim::Optimizer* optimizer, const nlohmann::json& meta);
+                      const torch::optim::Optimizer* optimizer, const nlohmann::json& meta,
+                      const std::function<bool(const std::string&)>& omit = {});
 
 // A checkpoint of given weights (any floating dtype, e.g. float16 for the models shipped with gmf:
 // load_state_dict converts them to the module's dtype) and meta, without optimizer. Atomic.

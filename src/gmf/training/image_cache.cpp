@@ -55,6 +55,12 @@ const ViewCamera& ImageCache::camera(const std::filesystem::path& image) {
     return cameras_.emplace(image, c).first->second;
 }
 
+void ImageCache::forget(const std::filesystem::path& path) {
+    images_.erase(path);
+    decoded_.erase(path);
+    cameras_.erase(path);
+}
+
 torch::Tensor ImageCache::batch(const std::vector<std::filesystem::path>& paths) {
     std::vector<torch::Tensor> images;
     images.reserve(paths.size());

@@ -39,6 +39,9 @@ class ImageCache {
     // intrinsics file when it is missing.
     const ViewCamera& camera(const std::filesystem::path& image);
 
+    // Drops what is kept of one file (a streamed scene that left the pool).
+    void forget(const std::filesystem::path& path);
+
     const models::ImagePreprocessing& options() const { return options_; }
     std::size_t size() const { return images_.size(); }
 

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <memory>
 #include <numeric>
 
@@ -235,6 +236,16 @@ void TrainOptions::validate() const {
     losses.validate();
     augment.validate();
     fpfh.validate();
+    if (stream) {
+        if (steps_per_epoch == 0) {
+            fail("steps_per_epoch", "0", "a stream has no epoch length of its own; give one");
+        }
+        if (trainer_backbone_config(*this).needs_pixels()) {
+            fail("stream", "true", "the pixel-reading variants (texture baselines, "
+                                   "gmf_pixel_pe) do not train from a stream");
+        }
+        stream_options.validate();
+    }
 }
 
 nlohmann::json TrainOptions::to_json() const {
@@ -296,17 +307,37 @@ nlohmann::json TrainOptions::to_json() const {
     for (const auto& [key, def] : trainer_variant_defaults()) {
         if (variants[key] != def) j[key] = variants[key];
     }
+    if (stream) j["stream"] = stream_options.to_json();
     return j;
 }
+
+namespace {
+
+// The image encoder's keys (GMF's `…image_encoder.backbone.…`, DGR's `…img_encoder.backbone.…`).
+bool trainer_is_encoder_key(const std::string& key) {
+    return key.find("image_encoder.backbone.") != std::string::npos ||
+           key.find("img_encoder.backbone.") != std::string::npos;
+}
+
+// Whether last.pt leaves the encoder out: frozen, and from a file a resume can read again.
+bool trainer_omits_encoder(const TrainOptions& o) {
+    return o.freeze_image_encoder && !o.image_encoder_weights.empty();
+}
+
+}  // namespace
 
 TrainResult train(const TrainOptions& options, const EpochCallback& on_epoch) {
     options.validate();
     if (options.dataset.empty() || !fs::is_directory(options.dataset)) {
         throw IoError(options.dataset.string() + ": no such dataset folder");
     }
-    const fs::path train_root = data::resolve_split(options.dataset, options.train_split);
+    // A stream makes the train pairs; the dataset need not have a train split then.
+    const fs::path train_root =
+        options.stream ? fs::path() : data::resolve_split(options.dataset, options.train_split);
     fs::path val_root;
-    if (!options.val_split.empty()) {
+    if (!options.val_split.empty() && options.stream) {
+        val_root = data::resolve_split(options.dataset, options.val_split);
+    } else if (!options.val_split.empty()) {
         val_root = data::resolve_split(options.dataset, options.val_split);
         if (fs::equivalent(train_root, val_root)) {
             throw InvalidArgument(options.dataset.string() + ": the train and val splits are the "
@@ -333,7 +364,9 @@ TrainResult train(const TrainOptions& options, const EpochCallback& on_epoch) {
         }
         return prepare_pairs(ds, prep).pairs;
     };
-    const std::vector<PairSample> train_pairs = load(train_root, options.max_train_pairs, "train");
+    const std::vector<PairSample> train_pairs =
+        options.stream ? std::vector<PairSample>()
+                       : load(train_root, options.max_train_pairs, "train");
     const std::vector<PairSample> val_pairs =
         val_root.empty() ? std::vector<PairSample>() : load(val_root, options.max_val_pairs, "val");
     return train_on(options, train_pairs, val_pairs, on_epoch);
@@ -343,7 +376,10 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
                      const std::vector<PairSample>& val_pairs, const EpochCallback& on_epoch) {
     options.validate();
     const auto t_start = std::chrono::steady_clock::now();
-    if (train_pairs.empty()) throw InvalidArgument("train: no training pairs");
+    if (train_pairs.empty() && !options.stream) throw InvalidArgument("train: no training pairs");
+    if (!train_pairs.empty() && options.stream) {
+        throw InvalidArgument("train: training pairs given to a run that trains from a stream");
+    }
     trainer_reject_test_scenes(train_pairs, "training");
     trainer_reject_test_scenes(val_pairs, "validation");
     const models::BackboneConfig wanted = trainer_backbone_config(options);
@@ -409,7 +445,26 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
             throw FormatError(src + ": not a `gmf train` checkpoint");
         }
         trainer_check_resume(ck.meta.at("options"), options_json, result.last);
-        models::load_state_dict(module, ck.weights, src);
+        const bool has_encoder =
+            std::any_of(ck.weights.begin(), ck.weights.end(),
+                        [](const auto& kv) { return trainer_is_encoder_key(kv.first); });
+        if (!has_encoder && trainer_omits_encoder(options) &&
+            !find_image_encoders(module).empty()) {
+            // last.pt left the frozen encoder out: it is the file's, as when the run began.
+            EncoderInitOptions from_file;
+            from_file.weights = options.image_encoder_weights;
+            from_file.freeze = true;
+            init_image_encoders(module, from_file);
+            models::TensorDict merged;
+            std::map<std::string, torch::Tensor> stored(ck.weights.begin(), ck.weights.end());
+            for (const auto& [key, t] : models::state_dict(module)) {
+                const auto it = stored.find(key);
+                merged.emplace_back(key, it == stored.end() ? t : it->second);
+            }
+            models::load_state_dict(module, merged, src);
+        } else {
+            models::load_state_dict(module, ck.weights, src);
+        }
         load_optimizer_state(*optimizer, ck.optimizer, src);
         try {
             result.start_epoch = ck.meta.at("epoch").get<int>();
@@ -454,6 +509,27 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
         for (const auto& p : val_pairs) pair_cameras(p);
         vo.pixels = true;  // validation reads each val pair's own cameras
     }
+    // A frozen GMF encoder sees each view once (issue 16 item 1): its tokens are cached for
+    // the run. The texture-features baseline samples the encoder's map, not tokens: not cached.
+    std::unique_ptr<ImageTokenCache> tokens;
+    if (options.gmf && options.freeze_image_encoder) {
+        const auto encoders = find_image_encoders(module);
+        if (encoders.size() == 1) tokens = std::make_unique<ImageTokenCache>(*encoders[0], *images);
+    }
+    // Scenes made on the fly: the pool of this run's first step, made ahead by a producer that
+    // uses the stream's own threads (scenes leave the caches when they leave the pool).
+    std::unique_ptr<SynthStream> stream;
+    if (options.stream) {
+        SynthStreamOptions so = options.stream_options;
+        so.prepare.fpfh = options.fpfh;
+        so.prepare.match = options.match;
+        stream = std::make_unique<SynthStream>(
+            so, static_cast<std::int64_t>(result.start_epoch) * static_cast<std::int64_t>(steps));
+        stream->on_drop = [&images, &tokens](const fs::path& view) {
+            if (tokens) tokens->forget(view);
+            if (images) images->forget(view);
+        };
+    }
     models::Backbone& val_model = *backbone;
     // The solver is an inference option (not saved): it changes what validation scores, not the
     // training step, whose losses read the logits and the regressed pose either way.
@@ -478,7 +554,16 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
         double sum[5] = {0, 0, 0, 0, 0};
         for (std::size_t step = 0; step < steps; ++step) {
             std::vector<const PairSample*> pairs;
-            for (std::size_t b = 0; b < options.batch_size; ++b) {
+            if (stream) {
+                const std::int64_t global = static_cast<std::int64_t>(epoch - 1) *
+                                                static_cast<std::int64_t>(steps) +
+                                            static_cast<std::int64_t>(step);
+                const std::vector<const PairSample*> pool = stream->pool(global);
+                for (std::size_t b = 0; b < options.batch_size; ++b) {
+                    pairs.push_back(pool[rng.index(pool.size())]);
+                }
+            }
+            for (std::size_t b = 0; b < options.batch_size && !stream; ++b) {
                 pairs.push_back(&train_pairs[order[(step * options.batch_size + b) % order.size()]]);
             }
             std::vector<PairCameras> cameras;
@@ -493,7 +578,7 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
                            options.inlier_threshold, rng, cameras.empty() ? nullptr : &cameras,
                            options.min_inlier_ratio);
             if (config.needs_images()) {
-                attach_images(&batch, pairs, *images, options.image_augment, &rng);
+                attach_images(&batch, pairs, *images, options.image_augment, &rng, tokens.get());
             }
             const models::BackboneOutput out = backbone->forward(batch.input);
             const torch::Tensor T = options.losses.transformation > 0
@@ -579,7 +664,11 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
         // best.pt before last.pt: a crash in between leaves a last.pt of the previous epoch,
         // whose resume redoes this epoch and writes best.pt again.
         if (rec.best) write_checkpoint(result.best, module, nullptr, meta);
-        write_checkpoint(result.last, module, optimizer.get(), meta);
+        // A frozen encoder that came from a file is left out of last.pt (issue 16 item 4: the
+        // resumable state of a long run is committed; the encoder is the file's, ~5 MB).
+        write_checkpoint(result.last, module, optimizer.get(), meta,
+                         trainer_omits_encoder(options) ? trainer_is_encoder_key
+                                                        : std::function<bool(const std::string&)>());
         write_run_logs(options.out, options_json, result.epochs);
         if (on_epoch) on_epoch(rec);
     }

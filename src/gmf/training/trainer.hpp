@@ -22,6 +22,7 @@
 #include "gmf/training/loss_weights.hpp"
 #include "gmf/training/pair_cache.hpp"
 #include "gmf/training/run_log.hpp"
+#include "gmf/training/synth_stream.hpp"
 
 namespace gmf::training {
 
@@ -94,6 +95,12 @@ struct TrainOptions {
     // For curricula that change the losses, e.g. DGR's classifier first, then its Procrustes term.
     std::filesystem::path init_weights;
     bool progress = true;                    // a bar on stderr
+    // Train pairs from synthetic scenes made while training (training/synth_stream.hpp) instead
+    // of the train split of `dataset`, which then gives only the val split. Needs
+    // steps_per_epoch; `stream_options.prepare` takes fpfh and match from above. Logged (and
+    // compared on resume) only when on.
+    bool stream = false;
+    SynthStreamOptions stream_options;
 
     // The spec §5 defaults of `model`: Adam for all but DGR (SGD, lr 0.1, momentum 0.8, wd
     // 1e-4), and LossWeights::for_model. DGR also trains on 10000 correspondences per pair and

@@ -104,7 +104,7 @@ DGRForward DGRImpl::forward_detailed(const BackboneInput& input,
         validate_gmf_images(input, "DGR (GMF)");
         // F_i once per pair, then Fusion-2 on the bottleneck, set b against F_i[b]; the
         // reference's place: after block4 (and its relu), before conv4_tr.
-        out.image_context = inlier_model->image_context(input.src_image, input.tgt_image);
+        out.image_context = inlier_model->image_context(input);
         bottleneck = [this, &out, &hook](const sparse::SparseTensor& s8) {
             sparse::SparseTensor fused = inlier_model->fuse_bottleneck(s8, out.image_context);
             return hook ? hook(fused) : fused;

@@ -108,6 +108,10 @@ torch::Tensor PointCNImpl::image_context(const torch::Tensor& src_image,
                              "PointCNOptions");
 }
 
+torch::Tensor PointCNImpl::image_context(const BackboneInput& input) {
+    return gmf_image_context(image_encoder, fusion_layer_1, input, "PointCN", "PointCNOptions");
+}
+
 BackboneOutput PointCNImpl::forward(const BackboneInput& input) {
     input.validate(options.in_dim());
     if (input.src.device() != layer0->weight.device()) {
@@ -118,7 +122,7 @@ BackboneOutput PointCNImpl::forward(const BackboneInput& input) {
     FusionQueryExtras extras;
     if (options.gmf().enabled()) {
         validate_gmf_images(input, "PointCN (GMF)");
-        image_feat = image_context(input.src_image, input.tgt_image);
+        image_feat = image_context(input);
         extras = fusion2_extras(options.gmf(), input, "PointCN (GMF)");
     }
     validate_texture_input(input, options.texture(),

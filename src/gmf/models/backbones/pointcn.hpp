@@ -70,6 +70,8 @@ class PointCNImpl : public torch::nn::Cloneable<PointCNImpl>, public Backbone {
     // GMF: F_i = Fusion1(source tokens, queries = target tokens), [B, M, C_i]; images
     // [B, 3, H, W]. InvalidArgument when GMF is off.
     torch::Tensor image_context(const torch::Tensor& src_image, const torch::Tensor& tgt_image);
+    // The same from a backbone input: its precomputed image tokens when it has them.
+    torch::Tensor image_context(const BackboneInput& input);
 
     PointCNOptions options;
     torch::nn::Conv1d layer0{nullptr};

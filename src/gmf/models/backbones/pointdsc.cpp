@@ -66,6 +66,11 @@ torch::Tensor NonLocalNetImpl::image_context(const torch::Tensor& src_image,
                              "NonLocalNetOptions");
 }
 
+torch::Tensor NonLocalNetImpl::image_context(const BackboneInput& input) {
+    return gmf_image_context(image_encoder, fusion_layer_1, input, "NonLocalNet",
+                             "NonLocalNetOptions");
+}
+
 torch::Tensor NonLocalNetImpl::first_features(const torch::Tensor& corr,
                                               const torch::Tensor& texture_features) {
     torch::Tensor feat = layer0->forward(corr);
@@ -215,7 +220,7 @@ PointDSCInference PointDSCImpl::run_network(const BackboneInput& input, torch::T
     FusionQueryExtras extras;
     if (options.gmf().enabled()) {
         validate_gmf_images(input, "PointDSC (GMF)");
-        out.image_context = encoder->image_context(input.src_image, input.tgt_image);
+        out.image_context = encoder->image_context(input);
         extras = fusion2_extras(options.gmf(), input, "PointDSC (GMF)");
     }
     if (uses_tiled(input)) {

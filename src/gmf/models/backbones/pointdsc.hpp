@@ -62,6 +62,8 @@ class NonLocalNetImpl : public torch::nn::Cloneable<NonLocalNetImpl> {
     // GMF: F_i = Fusion1(source tokens, queries = target tokens), [B, M, C_i]; images
     // [B, 3, H, W]. Computed once per pair and shared by the 12 Fusion-2s.
     torch::Tensor image_context(const torch::Tensor& src_image, const torch::Tensor& tgt_image);
+    // The same from a backbone input: its precomputed image tokens when it has them.
+    torch::Tensor image_context(const BackboneInput& input);
 
     NonLocalNetOptions options;
     torch::nn::ModuleDict blocks{nullptr};

@@ -163,6 +163,10 @@ torch::Tensor RegNet3DImpl::image_context(const torch::Tensor& src_image,
                              "RegNet3DOptions");
 }
 
+torch::Tensor RegNet3DImpl::image_context(const BackboneInput& input) {
+    return gmf_image_context(image_encoder, fusion_layer_1, input, "3DRegNet", "RegNet3DOptions");
+}
+
 BackboneOutput RegNet3DImpl::forward(const BackboneInput& input) {
     input.validate(options.in_dim());
     if (input.src.device() != layer0->weight.device()) {
@@ -172,7 +176,7 @@ BackboneOutput RegNet3DImpl::forward(const BackboneInput& input) {
     torch::Tensor image_feat;  // F_i, once per forward, shared by every block's Fusion-2
     if (options.gmf().enabled()) {
         validate_gmf_images(input, "3DRegNet (GMF)");
-        image_feat = image_context(input.src_image, input.tgt_image);
+        image_feat = image_context(input);
     }
     torch::Tensor feat = layer0->forward(input.corr.permute({0, 2, 1}));
     std::vector<torch::Tensor> pooled = {std::get<0>(feat.max(2))};

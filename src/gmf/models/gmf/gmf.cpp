@@ -49,6 +49,30 @@ void require_gmf_image(const BackboneInput& input, const torch::Tensor& image,
     if (!torch::isfinite(image).all().item<bool>()) fail("contains NaN or Inf");
 }
 
+void require_gmf_tokens(const BackboneInput& input, const torch::Tensor& tokens,
+                        const std::string& field, const std::string& who) {
+    const auto fail = [&](const std::string& why) {
+        throw InvalidArgument(who + ": BackboneInput." + field + " " + why);
+    };
+    if (tokens.dim() != 3 || tokens.size(0) != input.batch_size() ||
+        tokens.size(2) != ResNet34Layer2Impl::kOutChannels || tokens.size(1) == 0) {
+        fail("has shape " + gmf_shape_string(tokens) + ", expected [" +
+             std::to_string(input.batch_size()) + ", M, " +
+             std::to_string(ResNet34Layer2Impl::kOutChannels) + "] (the image encoder's tokens)");
+    }
+    if (tokens.scalar_type() != torch::kFloat32) {
+        fail(std::string("has dtype ") + c10::toString(tokens.scalar_type()) + ", expected float32");
+    }
+    if (tokens.device() != input.src.device()) {
+        fail("is on " + tokens.device().str() + ", src on " + input.src.device().str());
+    }
+    if (!torch::isfinite(tokens).all().item<bool>()) fail("contains NaN or Inf");
+}
+
+bool has_image_tokens(const BackboneInput& input) {
+    return input.src_image_tokens.defined() && input.tgt_image_tokens.defined();
+}
+
 }  // namespace
 
 void GMFOptions::validate() const {
@@ -109,6 +133,22 @@ torch::Tensor fuse_images(ImageEncoderImpl& encoder, FusionLayerImpl* fusion1,
     return fusion1->forward(/*context=*/src_tokens, /*queries=*/tgt_tokens);
 }
 
+torch::Tensor fuse_images(ImageEncoderImpl& encoder, FusionLayerImpl* fusion1,
+                          const BackboneInput& input, const std::string& who) {
+    if (!has_image_tokens(input)) {
+        return fuse_images(encoder, fusion1, input.src_image, input.tgt_image);
+    }
+    // Tokens stand in for the encoder's forward; that is exact only when the encoder would not
+    // learn from this forward (frozen, or no graph being recorded).
+    if (torch::GradMode::is_enabled() && !encoder.options.frozen()) {
+        throw InvalidArgument(who + ": BackboneInput.src_image_tokens given to a trainable image "
+                                    "encoder; precomputed tokens need a frozen encoder "
+                                    "(--freeze-image-encoder) or no autograd");
+    }
+    if (!fusion1) return input.tgt_image_tokens;
+    return fusion1->forward(/*context=*/input.src_image_tokens, /*queries=*/input.tgt_image_tokens);
+}
+
 void register_gmf_image_modules(torch::nn::Module& owner, const GMFOptions& gmf,
                                 ImageEncoder* encoder, FusionLayer* fusion1) {
     *encoder = nullptr;
@@ -131,7 +171,21 @@ torch::Tensor gmf_image_context(ImageEncoder& encoder, FusionLayer& fusion1,
     return fuse_images(*encoder, fusion1 ? fusion1.get() : nullptr, src_image, tgt_image);
 }
 
+torch::Tensor gmf_image_context(ImageEncoder& encoder, FusionLayer& fusion1,
+                                const BackboneInput& input, const std::string& who,
+                                const std::string& options) {
+    if (!encoder) {
+        throw InvalidArgument(who + "::image_context: GMF is off (" + options + ".gmf)");
+    }
+    return fuse_images(*encoder, fusion1 ? fusion1.get() : nullptr, input, who);
+}
+
 void validate_gmf_images(const BackboneInput& input, const std::string& who) {
+    if (has_image_tokens(input)) {
+        require_gmf_tokens(input, input.src_image_tokens, "src_image_tokens", who);
+        require_gmf_tokens(input, input.tgt_image_tokens, "tgt_image_tokens", who);
+        return;
+    }
     require_gmf_image(input, input.src_image, "src_image", who);
     require_gmf_image(input, input.tgt_image, "tgt_image", who);
 }

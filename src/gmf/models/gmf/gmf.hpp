@@ -59,6 +59,12 @@ FusionLayerOptions fusion2_options(const GMFOptions& gmf, int64_t point_channels
 torch::Tensor fuse_images(ImageEncoderImpl& encoder, FusionLayerImpl* fusion1,
                           const torch::Tensor& src_image, const torch::Tensor& tgt_image);
 
+// F_i of a backbone's input: from input.src_image_tokens / tgt_image_tokens when both are
+// defined (the encoder then does not run; InvalidArgument when it is trainable and autograd is
+// recording, since no gradient would reach it), else from the images as fuse_images.
+torch::Tensor fuse_images(ImageEncoderImpl& encoder, FusionLayerImpl* fusion1,
+                          const BackboneInput& input, const std::string& who);
+
 // A backbone's shared image modules, registered on `owner` under the reference GMF_PointDSC's
 // names `image_encoder` and `fusion_layer_1` (the latter not with the no-Fusion-1 ablation), or
 // left null when GMF is off. Validates `gmf` when it is on.
@@ -71,6 +77,13 @@ torch::Tensor gmf_image_context(ImageEncoder& encoder, FusionLayer& fusion1,
                                 const torch::Tensor& src_image, const torch::Tensor& tgt_image,
                                 const std::string& who, const std::string& options);
 
+// The BackboneInput overload of gmf_image_context: precomputed tokens when the input has them.
+torch::Tensor gmf_image_context(ImageEncoder& encoder, FusionLayer& fusion1,
+                                const BackboneInput& input, const std::string& who,
+                                const std::string& options);
+
+// With both image tokens defined: InvalidArgument naming the field unless each is
+// [B, M, channels] float32 on src's device and finite. Otherwise:
 // Throws InvalidArgument naming the field unless input.src_image and input.tgt_image are
 // [B, 3, H, W] float32 (B = the correspondence batch; the two sizes may differ, Fusion-1 takes
 // any token counts), on src's device and finite. `who` names the caller in the message.

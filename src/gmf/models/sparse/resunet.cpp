@@ -110,6 +110,11 @@ torch::Tensor ResUNetImpl::image_context(const torch::Tensor& src_image,
                        tgt_image);
 }
 
+torch::Tensor ResUNetImpl::image_context(const BackboneInput& input) {
+    if (!img_encoder) throw InvalidArgument("ResUNet::image_context: GMF is off");
+    return fuse_images(*img_encoder, image_fusion ? image_fusion.get() : nullptr, input, "ResUNet");
+}
+
 SparseTensor ResUNetImpl::fuse_bottleneck(const SparseTensor& bottleneck,
                                           const torch::Tensor& image_context) {
     if (!perceiver_io) throw InvalidArgument("ResUNet::fuse_bottleneck: GMF is off");

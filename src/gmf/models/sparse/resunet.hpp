@@ -95,6 +95,8 @@ class ResUNetImpl : public torch::nn::Cloneable<ResUNetImpl> {
     // queries = target-image tokens), [B, h·w, C_i], from images [B, 3, H, W]: the reference's
     // image_fusion(p_image, queries_encoder=q_image), p = the source (xyz0).
     torch::Tensor image_context(const torch::Tensor& src_image, const torch::Tensor& tgt_image);
+    // The same from a backbone input: its precomputed image tokens when it has them.
+    torch::Tensor image_context(const BackboneInput& input);
     // GMF only. Fusion-2 per set: the queries of set b are the features of its bottleneck sites
     // (rows whose batch coordinate is b), the context is F_i[b]; the outputs replace those rows.
     // image_context [B, M_i, C_i] with B > every batch index of `bottleneck`.
