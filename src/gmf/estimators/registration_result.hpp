@@ -21,6 +21,10 @@ struct RegistrationResult {
     int iterations = 0;  // hypotheses drawn (RANSAC), optimiser steps (FGR); 0 when not reported
     bool valid = false;
     std::string reason;  // why valid is false; empty otherwise
+    // Which hypothesis a final selection chose (estimators/safeguard.hpp): "learned" or "ransac",
+    // "none" when neither was valid. Empty where no selection ran (the classical estimators, a
+    // learned method in its pure form).
+    std::string selected;
 };
 
 }  // namespace gmf::estimators
