@@ -89,8 +89,10 @@ void add_synth(CLI::App& app) {
         ->capture_default_str();
     cmd->add_flag("--randomize", o.randomize,
                   "each scene draws its clutter, depth noise, holes, fragment step (overlap), "
-                  "repeated rows, light and camera height from ranges around the defaults; "
-                  "implies --lighting-change (drawn values in dataset.json and synth_scene.json)");
+                  "repeated rows, light and camera height from ranges around the defaults "
+                  "(replacing --clutter, --depth-noise, --hole-rate, --fragment-step, "
+                  "--repeated-groups[-min]); implies --lighting-change (drawn values in "
+                  "dataset.json and synth_scene.json)");
     cmd->add_flag("--lighting-change", o.lighting_change.enabled,
                   "each fragment gets its own light colour temperature, intensity, position and "
                   "exposure, so that the two views of a pair are lit differently");
