@@ -108,6 +108,18 @@ TEST(PhotoLibrary, LoadsTheDebianPhotographsOnceDownscaled) {
     EXPECT_EQ(fs::path((*lib)[0]->source).filename(), "Aqua.jpg");
 }
 
+TEST(PhotoLibrary, LoadCachedDecodesOncePerPathsAndSize) {
+    const auto a = synth::PhotoLibrary::load_cached({debian_photos()});
+    const auto b = synth::PhotoLibrary::load_cached({debian_photos()});
+    EXPECT_EQ(a.get(), b.get());  // the same library, not decoded again
+    synth::PhotoLibraryOptions small;
+    small.max_side = 64;
+    const auto c = synth::PhotoLibrary::load_cached({debian_photos()}, small);
+    EXPECT_NE(c.get(), a.get());
+    ASSERT_EQ(c->size(), 12u);
+    EXPECT_LE(std::max((*c)[0]->image.width, (*c)[0]->image.height), 64);
+}
+
 TEST(PhotoLibrary, BadPathsAndFilesNameTheFile) {
     const fs::path dir = gmf::test::scratch_dir();
     try {

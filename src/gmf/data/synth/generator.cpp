@@ -437,7 +437,7 @@ SynthSummary generate_synthetic_dataset(const fs::path& out, const SynthOptions&
     // leaves no output), and shared read-only by all scenes.
     std::shared_ptr<const synth::PhotoLibrary> photos;
     if (!options.photo_textures.empty())
-        photos = synth::PhotoLibrary::load(options.photo_textures, options.photo);
+        photos = synth::PhotoLibrary::load_cached(options.photo_textures, options.photo);
     try {
         fs::create_directories(out);
     } catch (const fs::filesystem_error& e) {

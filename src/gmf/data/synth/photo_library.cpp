@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <mutex>
 #include <string>
 #include <system_error>
 
@@ -119,6 +120,21 @@ std::shared_ptr<const PhotoLibrary> PhotoLibrary::load(const std::vector<fs::pat
         library->photos_.push_back(std::move(photo));
     }
     return library;
+}
+
+std::shared_ptr<const PhotoLibrary> PhotoLibrary::load_cached(const std::vector<fs::path>& paths,
+                                                              const PhotoLibraryOptions& options) {
+    static std::mutex mutex;
+    static std::vector<fs::path> cached_paths;
+    static int cached_side = 0;
+    static std::shared_ptr<const PhotoLibrary> cached;
+    const std::lock_guard<std::mutex> lock(mutex);
+    if (!cached || cached_paths != paths || cached_side != options.max_side) {
+        cached = load(paths, options);
+        cached_paths = paths;
+        cached_side = options.max_side;
+    }
+    return cached;
 }
 
 }  // namespace gmf::data::synth

@@ -48,6 +48,12 @@ class PhotoLibrary {
     static std::shared_ptr<const PhotoLibrary> load(const std::vector<std::filesystem::path>& paths,
                                                     const PhotoLibraryOptions& options = {});
 
+    // load(), remembered: a second call with the same paths and options returns the library of
+    // the first without decoding again (the most recent one is kept; thread-safe). For callers
+    // that generate a dataset per scene, such as a training stream.
+    static std::shared_ptr<const PhotoLibrary> load_cached(
+        const std::vector<std::filesystem::path>& paths, const PhotoLibraryOptions& options = {});
+
     std::size_t size() const { return photos_.size(); }
     bool empty() const { return photos_.empty(); }
     const std::shared_ptr<const Photo>& operator[](std::size_t i) const { return photos_.at(i); }
