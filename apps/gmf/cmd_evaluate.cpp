@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdio>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -78,6 +79,19 @@ void add_evaluate(CLI::App& app) {
     add_estimator_flags(cmd, args->options, args->learned);
     cmd->callback([args, cmd] {
         bind_learned_method(args->options, args->learned);
+        // The final selection's winner of each call, in call order (evaluate_dataset estimates the
+        // pairs one after another), for the JSON: which hypothesis each pair kept.
+        const bool safeguard = args->options.estimator && args->learned.safeguard();
+        auto selected = std::make_shared<std::vector<std::string>>();
+        if (safeguard) {
+            auto inner = args->options.estimator.function;
+            args->options.estimator.function = [inner, selected](const Correspondences& c,
+                                                                 const PairViews& views) {
+                estimators::RegistrationResult r = inner(c, views);
+                selected->push_back(r.selected);
+                return r;
+            };
+        }
         const data::ImagePerturbation perturbation = data::ImagePerturbation::parse(args->perturb);
         if (perturbation.kind != data::PerturbationKind::none &&
             !args->options.estimator.needs_images) {
@@ -93,6 +107,8 @@ void add_evaluate(CLI::App& app) {
         }
         std::vector<evaluation::ReportRow> rows;
         std::vector<evaluation::PairResult> all_pairs;
+        std::vector<std::string> all_selected;  // parallel to all_pairs when the counts agree
+        bool selected_per_pair = true;
         nlohmann::json per_bench = nlohmann::json::object();
         for (const auto& b : benches) {
             data::FragmentDatasetOptions dopt;
@@ -114,9 +130,11 @@ void add_evaluate(CLI::App& app) {
             eopt.view_perturbation = perturbation;
             eopt.perturbed_view = args->perturb_view == "src" ? 0 : 1;
             eopt.render_missing_views = args->texture_missing == "render";
+            selected->clear();
             const auto result = pipeline::evaluate_dataset(ds, eopt);
             std::string label = args->options.method;
             if (args->options.estimator.needs_images) label += "+gmf";
+            if (safeguard) label += " (safeguard)";
             if (perturbation.kind != data::PerturbationKind::none) {
                 label += " [" + args->perturb_view + " " + perturbation.to_string() + "]";
             }
@@ -129,8 +147,23 @@ void add_evaluate(CLI::App& app) {
             nlohmann::json bj = evaluation::summary_json(result.summary);
             bj["seconds"] = result.seconds;
             bj["rendered_views"] = result.rendered_views;
+            if (args->options.estimator) {
+                nlohmann::json sj;
+                sj["safeguard"] = safeguard;
+                if (safeguard) {
+                    for (const char* k : {"learned", "ransac", "none"}) {
+                        sj[k] = std::count(selected->begin(), selected->end(), k);
+                    }
+                }
+                bj["selection"] = sj;
+            }
             per_bench[b] = bj;
             all_pairs.insert(all_pairs.end(), result.pairs.begin(), result.pairs.end());
+            if (selected->size() == result.pairs.size()) {
+                all_selected.insert(all_selected.end(), selected->begin(), selected->end());
+            } else {
+                selected_per_pair = false;
+            }
         }
         const std::string table = evaluation::markdown_table(rows);
         std::printf("%s", table.c_str());
@@ -138,10 +171,15 @@ void add_evaluate(CLI::App& app) {
         if (!args->json.empty()) {
             nlohmann::json j = evaluation::summary_json(evaluation::summarize(all_pairs));
             j["method"] = args->options.method;
+            if (args->options.estimator) j["selection"] = safeguard ? "safeguard" : "pure";
             j["dataset"] = root.string();
             j["benchmarks"] = per_bench;
             nlohmann::json pj = nlohmann::json::array();
-            for (const auto& p : all_pairs) pj.push_back(evaluation::pair_json(p));
+            for (std::size_t k = 0; k < all_pairs.size(); ++k) {
+                nlohmann::json p = evaluation::pair_json(all_pairs[k]);
+                if (safeguard && selected_per_pair) p["selected"] = all_selected[k];
+                pj.push_back(p);
+            }
             j["per_pair"] = pj;
             io::write_file_atomic(args->json, j.dump(2) + "\n");
         }

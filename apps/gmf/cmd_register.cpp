@@ -26,6 +26,8 @@ void add_register(CLI::App& app) {
         LearnedFlags learned;
     };
     auto args = std::make_shared<Args>();
+    // A user registering one pair wants the best answer: the safeguarded form (--selection).
+    args->learned.safeguard_by_default = true;
     auto* cmd = app.add_subcommand(
         "register",
         "register SRC onto TGT; prints {\"transform\", \"inliers\", \"num_correspondences\", "
@@ -125,6 +127,11 @@ void add_register(CLI::App& app) {
         j["method"] = args->options.method;
         j["valid"] = r.valid;
         if (!r.valid) j["reason"] = r.reason;
+        if (args->options.estimator) {
+            // Whether the final selection ran, and which hypothesis it kept (learned, ransac).
+            j["safeguard"] = args->learned.safeguard();
+            if (!r.selected.empty()) j["selected"] = r.selected;
+        }
         if (!args->gt.empty()) {
             const Eigen::Matrix4d gt = io::read_pose(args->gt);
             const double re = evaluation::rotation_error_deg(r.T_tgt_src.topLeftCorner<3, 3>(),

@@ -23,6 +23,11 @@ void bind_learned_method(pipeline::RegisterOptions& options, const LearnedFlags&
         throw InvalidArgument("--no-safeguard: this gmf was built without LibTorch "
                               "(GMF_WITH_TORCH=OFF), so it has no dgr");
     }
+    if (flags.selection != "auto") {
+        throw InvalidArgument("--selection " + flags.selection +
+                              ": this gmf was built without LibTorch (GMF_WITH_TORCH=OFF), so "
+                              "it has no learned methods to select for");
+    }
     if (flags.regnet_solver != "regression") {
         throw InvalidArgument("--regnet-solver: this gmf was built without LibTorch "
                               "(GMF_WITH_TORCH=OFF), so it has no 3dregnet");

@@ -19,6 +19,18 @@ struct LearnedFlags {
     bool no_safeguard = false;  // DGR without its RANSAC safeguard (the paper's "DGR" row)
     // 3dregnet's transform: "regression" (its head's pose) or "svd" (logit-weighted Procrustes).
     std::string regnet_solver = "regression";
+    // --selection: a learned method's final transform, "safeguard" (its own or a RANSAC guided by
+    // its inlier probabilities, the one with more inliers; estimators/safeguard.hpp), "pure" (its
+    // solver's alone, the paper's form) or "auto" = safeguard_by_default, except that dgr's
+    // --no-safeguard (the paper's plain "DGR") means pure. safeguard_by_default is set per
+    // command before its flags are added: on for register, off for evaluate and experiment,
+    // whose learned rows are the paper's.
+    std::string selection = "auto";
+    bool safeguard_by_default = false;
+    bool safeguard() const {
+        if (selection != "auto") return selection == "safeguard";
+        return safeguard_by_default && !no_safeguard;
+    }
 };
 
 // The learned backbones this build can run (empty without LibTorch).

@@ -27,6 +27,12 @@ void bind_learned_method(pipeline::RegisterOptions& options, const LearnedFlags&
                                   ": method '" + options.method +
                                   "' is classical; the flag is for dgr / 3dregnet");
         }
+        if (flags.selection != "auto") {
+            throw InvalidArgument("--selection " + flags.selection + ": method '" +
+                                  options.method +
+                                  "' is classical; the flag chooses a learned method's final "
+                                  "transform");
+        }
         if (!flags.weights.empty()) {
             std::string names;
             for (const auto& n : learned) names += (names.empty() ? "" : ", ") + n;
@@ -51,8 +57,9 @@ void bind_learned_method(pipeline::RegisterOptions& options, const LearnedFlags&
         }
     }
     if (flags.no_safeguard && options.method != "dgr") {
-        throw InvalidArgument("--no-safeguard: only dgr has a RANSAC safeguard, not " +
-                              options.method);
+        throw InvalidArgument("--no-safeguard: only dgr has a RANSAC safeguard of its own, not " +
+                              options.method +
+                              " (every learned method's final selection: --selection pure)");
     }
     if (flags.regnet_solver != "regression" && options.method != "3dregnet") {
         throw InvalidArgument("--regnet-solver " + flags.regnet_solver +
@@ -63,6 +70,10 @@ void bind_learned_method(pipeline::RegisterOptions& options, const LearnedFlags&
     lo.weights = weights;
     lo.dgr_safeguard = !flags.no_safeguard;
     lo.regnet3d_solver = flags.regnet_solver;
+    lo.safeguard = flags.safeguard();
+    // The guided RANSAC takes the command's RANSAC settings and seed; τ comes from the model.
+    lo.safeguard_ransac = options.ransac;
+    lo.safeguard_ransac.seed = options.seed;
     lo.device = flags.device;
     lo.threads = flags.threads;
     if (flags.gmf != "auto") lo.gmf = flags.gmf == "on";

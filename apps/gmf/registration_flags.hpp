@@ -52,6 +52,16 @@ inline void add_estimator_flags(CLI::App* cmd, pipeline::RegisterOptions& o, Lea
     cmd->add_flag("--no-safeguard", learned.no_safeguard,
                   "dgr: no RANSAC fallback when the weights are too few (the paper's 'DGR'; "
                   "default 'DGR (s.g)')");
+    cmd->add_option("--selection", learned.selection,
+                    std::string("a learned method's final transform: safeguard = its own or "
+                                "RANSAC's (samples drawn by its inlier probabilities), whichever "
+                                "has more inliers after a refit; pure = its solver's alone (the "
+                                "paper's form); auto = ") +
+                        (learned.safeguard_by_default ? "safeguard here (pure for dgr with "
+                                                        "--no-safeguard)"
+                                                      : "pure here"))
+        ->check(CLI::IsMember({"auto", "pure", "safeguard"}))
+        ->capture_default_str();
     cmd->add_option("--regnet-solver", learned.regnet_solver,
                     "3dregnet's transform: regression (its regression head's pose, the "
                     "original's) or svd (weighted Procrustes with its classifier's weights)")

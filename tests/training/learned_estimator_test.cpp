@@ -5,8 +5,13 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/SVD>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "gmf/core/error.hpp"
+#include "gmf/correspondence/labels.hpp"
+#include "gmf/io/correspondence_file.hpp"
 #include "gmf/models/backbones/regnet3d.hpp"
 #include "gmf/training/checkpoint.hpp"
 #include "gmf/training/trainer.hpp"
@@ -65,6 +70,7 @@ TEST(LearnedEstimator, RegNet3DSolverChoosesRegressionOrWeightedSVD) {
     eo.model = "3dregnet";
     eo.weights = r.best;
     eo.threads = 1;
+    eo.safeguard = false;  // the solvers' own answers
     const auto regression = make_learned_estimator(eo);
     eo.regnet3d_solver = "svd";
     const auto svd = make_learned_estimator(eo);
@@ -141,6 +147,186 @@ TEST(LearnedEstimator, BadOptionsAreClearErrors) {
     }
     const auto names = learned_method_names();
     EXPECT_THAT(names, ::testing::IsSupersetOf({"pointdsc", "pointcn", "3dregnet"}));
+}
+
+// The real FPFH correspondences of redkitchen 24-59 (5,678, 3.7% inliers) and their ground truth.
+struct SgRealSet {
+    Correspondences c;
+    Eigen::Matrix4d T_gt;
+};
+SgRealSet sg_real_set(const std::filesystem::path& dir) {
+    SgRealSet s;
+    s.c = io::read_correspondences(dir / "corr_data.txt");
+    std::ifstream in(dir / "GTmat.txt");
+    for (int r = 0; r < 4; ++r) {
+        for (int k = 0; k < 4; ++k) in >> s.T_gt(r, k);
+    }
+    return s;
+}
+
+bool sg_registered(const estimators::RegistrationResult& r, const Eigen::Matrix4d& T_gt) {
+    const Eigen::Matrix3d dR = r.T_tgt_src.topLeftCorner<3, 3>().transpose() *
+                               T_gt.topLeftCorner<3, 3>();
+    const double re = std::acos(std::clamp((dR.trace() - 1.0) / 2.0, -1.0, 1.0)) * 180.0 / M_PI;
+    const double te = (r.T_tgt_src.topRightCorner<3, 1>() - T_gt.topRightCorner<3, 1>()).norm();
+    return r.valid && re < 15.0 && te < 0.30;
+}
+
+std::filesystem::path sg_shipped(const std::string& file) {
+    return std::filesystem::path(GMF_SOURCE_DIR) / "models" / file;
+}
+
+// A barely trained pointcn (2 epochs of 3 steps on toy sets) is a wrong model on real FPFH
+// correspondences at 3.7% inliers: its pure form does not register the pair; the safeguard (the
+// library's default) does, through RANSAC, and says so.
+TEST(LearnedEstimator, SafeguardReplacesAWrongLearnedAnswerByRansac) {
+    const auto real = test::real_data("3dmatch_fragments_redkitchen/mac_fpfh_correspondences_24_59");
+    GMF_REQUIRE_DATA(real);
+    const SgRealSet set = sg_real_set(real);
+    const auto dir = test::scratch_dir();
+    const TrainResult r = train_on(fixtures::tiny_options("pointcn", dir),
+                                   fixtures::synthetic_pairs(8, 96, 0.5, 41),
+                                   fixtures::synthetic_pairs(2, 96, 0.5, 42));
+    LearnedEstimatorOptions eo;
+    eo.model = "pointcn";
+    eo.weights = r.best;
+    eo.threads = 1;
+    EXPECT_TRUE(eo.safeguard_on());
+    const auto guarded_estimator = make_learned_estimator(eo);
+    eo.safeguard = false;
+    const estimators::RegistrationResult pure = make_learned_estimator(eo)(set.c);
+    EXPECT_FALSE(sg_registered(pure, set.T_gt));
+    EXPECT_EQ(pure.selected, "");
+    const estimators::RegistrationResult guarded = guarded_estimator(set.c);
+    ASSERT_TRUE(guarded.valid) << guarded.reason;
+    EXPECT_EQ(guarded.selected, "ransac");
+    EXPECT_TRUE(sg_registered(guarded, set.T_gt));
+    EXPECT_GT(guarded.num_inliers, 150u);
+    // Seeded: the same answer twice.
+    EXPECT_EQ(guarded_estimator(set.c).T_tgt_src, guarded.T_tgt_src);
+}
+
+// The shipped PointDSC on the real pair 0/6 (half ground-truth inliers): it registers the pair in
+// both forms; with the safeguard the answer is the better-supported hypothesis, and it is right.
+TEST(LearnedEstimator, SafeguardKeepsARightAnswerRight) {
+    GMF_REQUIRE_DATA(test::real_pair06_dir());
+    GMF_REQUIRE_DATA(test::real_pair06_frames());
+    const auto pair = test::load_real_pair06();
+    const Correspondences c = test::real_pair06_correspondences(pair, 40);
+    LearnedEstimatorOptions eo;
+    eo.model = "pointdsc";
+    eo.weights = sg_shipped("pointdsc.pt");
+    eo.threads = 1;
+    const estimators::RegistrationResult guarded = make_learned_estimator(eo)(c);
+    eo.safeguard = false;
+    const estimators::RegistrationResult pure = make_learned_estimator(eo)(c);
+    EXPECT_TRUE(sg_registered(pure, pair.T_tgt_src)) << pure.reason;
+    EXPECT_TRUE(sg_registered(guarded, pair.T_tgt_src)) << guarded.reason;
+    EXPECT_TRUE(guarded.selected == "learned" || guarded.selected == "ransac") << guarded.selected;
+    // Never less support than the pure answer at τ: the pure answer, refit (which never loses
+    // support), was a candidate. (PointDSC's own mask is its seed's labels, not this count.)
+    const auto pure_at_tau = correspondence::inlier_labels(c, pure.T_tgt_src, 0.10);
+    EXPECT_GE(guarded.num_inliers,
+              std::size_t(std::count(pure_at_tau.begin(), pure_at_tau.end(), 1)));
+}
+
+// The selection's default: on, except for the paper's plain DGR (dgr without its own safeguard).
+TEST(LearnedEstimator, SelectionDefaults) {
+    LearnedEstimatorOptions o;
+    o.model = "pointdsc";
+    EXPECT_TRUE(o.safeguard_on());
+    o.model = "dgr";
+    EXPECT_TRUE(o.safeguard_on());
+    o.dgr_safeguard = false;
+    EXPECT_FALSE(o.safeguard_on());
+    o.safeguard = true;
+    EXPECT_TRUE(o.safeguard_on());
+    o.model = "pointcn";
+    o.safeguard = false;
+    EXPECT_FALSE(o.safeguard_on());
+    o.safeguard_ransac.uniform_fraction = 2.0;
+    o.weights = "x.pt";
+    try {
+        o.validate();
+        FAIL() << "no error";
+    } catch (const InvalidArgument& e) {
+        EXPECT_THAT(e.what(), HasSubstr("safeguard_ransac: RANSACOptions.uniform_fraction"));
+    }
+}
+
+// Issue 21 item 3: 1000 copies of one row and collinear rows gave "valid" transforms from the
+// learned solvers; now both forms say the rotation is undetermined.
+TEST(LearnedEstimator, DegenerateSelectionsAreInvalidInBothForms) {
+    Correspondences copies;
+    copies.src.assign(1000, Eigen::Vector3d(0.4, -1.2, 2.5));
+    copies.tgt.assign(1000, Eigen::Vector3d(1.0, 0.3, 2.0));
+    Correspondences line;
+    for (int i = 0; i < 200; ++i) {
+        line.src.push_back({0.01 * i, 0.0, 1.0});
+        line.tgt.push_back({0.01 * i, 0.0, 1.01});
+    }
+    for (const std::string model : {"pointdsc", "pointcn"}) {
+        for (const bool safeguard : {false, true}) {
+            LearnedEstimatorOptions eo;
+            eo.model = model;
+            eo.weights = sg_shipped(model + ".pt");
+            eo.threads = 1;
+            eo.safeguard = safeguard;
+            const auto estimate = make_learned_estimator(eo);
+            for (const Correspondences* c : {&copies, &line}) {
+                const estimators::RegistrationResult r = estimate(*c);
+                EXPECT_FALSE(r.valid) << model << (safeguard ? " safeguard" : " pure");
+                EXPECT_THAT(r.reason, HasSubstr(c == &copies ? "coincide" : "collinear"))
+                    << model;
+                EXPECT_EQ(r.selected, safeguard ? "none" : "");
+            }
+        }
+    }
+}
+
+// `gmf register`: the safeguard by default for a learned method, stated in the JSON with the
+// winner; --selection pure is the paper's form; a classical method takes no --selection; DGR's
+// --no-safeguard is unchanged.
+TEST(LearnedEstimator, RegisterStatesTheSelection) {
+    GMF_REQUIRE_DATA(test::real_pair06_dir());
+    GMF_REQUIRE_DATA(test::real_pair06_frames());
+    const auto pair = test::load_real_pair06();
+    const Correspondences c = test::real_pair06_correspondences(pair, 80);
+    const auto dir = test::scratch_dir();
+    const auto corr = dir / "corr.txt";
+    {
+        std::ofstream out(corr);
+        out.precision(17);
+        for (std::size_t i = 0; i < c.size(); ++i) {
+            out << c.src[i].x() << " " << c.src[i].y() << " " << c.src[i].z() << " "
+                << c.tgt[i].x() << " " << c.tgt[i].y() << " " << c.tgt[i].z() << "\n";
+        }
+    }
+    const std::string clouds = (test::real_pair06_dir() / "cloud_bin_6.ply").string() + " " +
+                               (test::real_pair06_dir() / "cloud_bin_0.ply").string() +
+                               " --corr " + corr.string() + " --method pointdsc";
+    const auto json = [](const test::CliRun& run) {
+        return nlohmann::json::parse(run.out.substr(0, run.out.rfind('}') + 1));
+    };
+    const test::CliRun guarded = test::run_gmf("register", clouds);
+    ASSERT_EQ(guarded.code, 0) << guarded.out;
+    const auto g = json(guarded);
+    EXPECT_EQ(g["safeguard"], true);
+    EXPECT_TRUE(g["selected"] == "learned" || g["selected"] == "ransac") << g.dump();
+    const test::CliRun pure = test::run_gmf("register", clouds + " --selection pure");
+    ASSERT_EQ(pure.code, 0) << pure.out;
+    const auto p = json(pure);
+    EXPECT_EQ(p["safeguard"], false);
+    EXPECT_FALSE(p.contains("selected"));
+    const test::CliRun classical =
+        test::run_gmf("register", clouds.substr(0, clouds.rfind("--method")) +
+                                      "--method ransac --selection safeguard");
+    EXPECT_EQ(classical.code, 2);
+    EXPECT_THAT(classical.out, HasSubstr("is classical"));
+    const test::CliRun dgr_flag = test::run_gmf("register", clouds + " --no-safeguard");
+    EXPECT_EQ(dgr_flag.code, 2);
+    EXPECT_THAT(dgr_flag.out, HasSubstr("only dgr"));
+    EXPECT_THAT(dgr_flag.out, HasSubstr("--selection pure"));
 }
 
 }  // namespace

@@ -4,12 +4,14 @@
 #include <torch/torch.h>
 
 #include <algorithm>
+#include <cmath>
 #include <memory>
 #include <mutex>
 #include <thread>
 
 #include "gmf/core/error.hpp"
 #include "gmf/core/pair_views.hpp"
+#include "gmf/estimators/safeguard.hpp"
 #include "gmf/models/backbone.hpp"
 #include "gmf/models/backbones/dgr.hpp"
 #include "gmf/models/backbones/regnet3d.hpp"
@@ -18,6 +20,43 @@
 #include "gmf/training/inference.hpp"
 
 namespace gmf::training {
+
+namespace {
+
+// The backbone seen through infer_correspondences, keeping the logits of the last infer() call:
+// the selection needs the classifier's probabilities besides the solver's answer, and the
+// registration result carries only the latter.
+class LogitCapture final : public models::Backbone {
+   public:
+    explicit LogitCapture(models::Backbone& inner) : inner_(inner) {}
+    models::BackboneOutput forward(const models::BackboneInput& input) override {
+        return inner_.forward(input);
+    }
+    models::BackboneOutput infer(const models::BackboneInput& input) override {
+        models::BackboneOutput out = inner_.infer(input);
+        logits = out.logits;
+        return out;
+    }
+    torch::nn::Module& module() override { return inner_.module(); }
+
+    torch::Tensor logits;  // [1, N]; undefined when infer() did not run (< 3 correspondences)
+
+   private:
+    models::Backbone& inner_;
+};
+
+// sigmoid(logits) of set 0 as float64. A non-finite logit (a diverged model) becomes 0: the
+// selection then samples around it, and the solver's non-finite T is no candidate anyway.
+std::vector<double> inlier_probabilities(const torch::Tensor& logits) {
+    const torch::Tensor p =
+        torch::sigmoid(logits[0].detach().to(torch::kCPU, torch::kFloat64)).contiguous();
+    std::vector<double> out(static_cast<std::size_t>(p.numel()));
+    const double* data = p.data_ptr<double>();
+    for (std::size_t i = 0; i < out.size(); ++i) out[i] = std::isfinite(data[i]) ? data[i] : 0.0;
+    return out;
+}
+
+}  // namespace
 
 void LearnedEstimatorOptions::validate() const {
     if (weights.empty()) {
@@ -38,6 +77,12 @@ void LearnedEstimatorOptions::validate() const {
     c.sigma_d = sigma_d;
     c.inlier_threshold = inlier_threshold;
     c.validate();
+    try {
+        safeguard_ransac.validate();
+    } catch (const InvalidArgument& e) {
+        throw InvalidArgument(std::string("LearnedEstimatorOptions.safeguard_ransac: ") +
+                              e.what());
+    }
     models::ImagePreprocessing ip;
     ip.width = image_width;
     ip.height = image_height;
@@ -89,13 +134,34 @@ CorrespondenceEstimator make_learned_estimator(const LearnedEstimatorOptions& op
     // GMF and the texture baselines read the views; the baselines and the pixel encoding also
     // their cameras (PairViews::src_camera / tgt_camera).
     estimator.needs_images = config.needs_images();
-    estimator.function = [backbone, mutex, threads, preprocessing, gmf = config.needs_images(),
-                          pixels = config.needs_pixels(),
+    // The selection's τ is the model's, so that it counts inliers as the solver labels them.
+    estimators::SafeguardOptions selection;
+    selection.ransac = options.safeguard_ransac;
+    selection.ransac.inlier_threshold = config.inlier_threshold;
+    auto capture = std::make_shared<LogitCapture>(*backbone);
+    const auto finish = [model = options.model, safeguard = options.safeguard_on(), selection](
+                            const Correspondences& c, estimators::RegistrationResult r,
+                            const torch::Tensor& logits) {
+        if (!logits.defined()) return r;  // too few correspondences: the solver did not run
+        const std::vector<double> p = inlier_probabilities(logits);
+        if (safeguard) return estimators::safeguard(c, r, p, selection).registration;
+        if (r.valid) {
+            const std::string d = estimators::learned_selection_degeneracy(c, r.inlier_mask, p);
+            if (!d.empty()) {
+                r.valid = false;
+                r.reason = model + ": " + d;
+            }
+        }
+        return r;
+    };
+    estimator.function = [backbone, capture, finish, mutex, threads, preprocessing,
+                          gmf = config.needs_images(), pixels = config.needs_pixels(),
                           model = options.model](const Correspondences& c,
                                                  const PairViews& views) {
         std::lock_guard<std::mutex> lock(*mutex);
         const ScopedTorchThreads scoped(threads);
-        if (!gmf) return infer_correspondences(*backbone, c);
+        capture->logits = torch::Tensor();
+        if (!gmf) return finish(c, infer_correspondences(*capture, c), capture->logits);
         if (!views.has_images()) {
             throw InvalidArgument("the " + model + " model reads images, and the " +
                                   (views.src_image.empty() ? "source" : "target") +
@@ -114,10 +180,12 @@ CorrespondenceEstimator make_learned_estimator(const LearnedEstimatorOptions& op
                                   "and the " + (views.src_camera ? "target" : "source") +
                                   " view has no camera (camera-intrinsics.txt)");
         }
-        return infer_correspondences(*backbone, c, tensor(views.src_image, views.src_name),
-                                     tensor(views.tgt_image, views.tgt_name),
-                                     pixels ? &*views.src_camera : nullptr,
-                                     pixels ? &*views.tgt_camera : nullptr);
+        return finish(c,
+                      infer_correspondences(*capture, c, tensor(views.src_image, views.src_name),
+                                            tensor(views.tgt_image, views.tgt_name),
+                                            pixels ? &*views.src_camera : nullptr,
+                                            pixels ? &*views.tgt_camera : nullptr),
+                      capture->logits);
     };
     return estimator;
 }

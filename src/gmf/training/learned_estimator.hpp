@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "gmf/core/correspondences.hpp"
+#include "gmf/estimators/ransac.hpp"
 #include "gmf/estimators/registration_result.hpp"
 
 namespace gmf::training {
@@ -38,13 +39,29 @@ struct LearnedEstimatorOptions {
     // original's) or "svd" (weighted Procrustes with relu(tanh(logit)) weights, as pointcn).
     // Ignored by the other backbones.
     std::string regnet3d_solver = "regression";
+    // The final selection (estimators/safeguard.hpp, issue 16 item 5): the backbone's transform
+    // competes with a RANSAC whose samples follow its inlier probabilities (sigmoid of the
+    // logits), by the inlier count at τ after a least-squares refit; RegistrationResult::selected
+    // says which won. Off is the paper's pure form. Unset = on (what `gmf register` does), except
+    // for a dgr with dgr_safeguard = false: the paper's plain "DGR" asks for the network's
+    // answer alone. `gmf evaluate` and `gmf experiment` set it off, so that their "PointDSC",
+    // "W" and "Wo" rows stay the paper's forms (--selection safeguard reports the other).
+    // Separate from DGR's own safeguard above, which runs first when both are on.
+    std::optional<bool> safeguard;
+    bool safeguard_on() const { return safeguard.value_or(model != "dgr" || dgr_safeguard); }
+    // The guided RANSAC of the selection: iterations, confidence, seed, uniform share. Its
+    // inlier_threshold is replaced by the model's τ (the checkpoint's, as the solver's mask).
+    estimators::RANSACOptions safeguard_ransac;
     int threads = 0;             // LibTorch intra-op threads of each call; 0 = all cores
     std::string device = "cpu";  // a torch::Device string
     void validate() const;       // throws InvalidArgument naming the field
 };
 
 // One call per correspondence set; returns the backbone's transform, its inlier mask (one flag per
-// correspondence) and valid = false with the reason when its solver found none.
+// correspondence) and valid = false with the reason when its solver found none, or when the
+// correspondences it selected (its mask and the rows its classifier accepts) are coincident or
+// collinear, which leaves the rotation undetermined (estimators::learned_selection_degeneracy;
+// in both forms). With options.safeguard, the selection's winner (selected = learned|ransac).
 using estimators::CorrespondenceEstimator;
 
 // Loads the weights once (IoError/FormatError naming the file, InvalidArgument for an unknown
