@@ -222,6 +222,14 @@ void add_train(CLI::App& app) {
     cmd->add_option("--stream-fragments", so.synth.fragments_per_scene,
                     "stream: fragments per scene")
         ->capture_default_str();
+    cmd->add_flag("--stream-randomize", so.synth.randomize,
+                  "stream: each scene draws its own difficulty and lighting (gmf synth "
+                  "--randomize)");
+    cmd->add_flag("--stream-lighting-change", so.synth.lighting_change.enabled,
+                  "stream: each fragment lit differently (gmf synth --lighting-change)");
+    cmd->add_option("--stream-photo-textures", so.synth.photo_textures,
+                    "stream: photographs (files or folders) as surface textures (gmf synth "
+                    "--photo-textures)");
     cmd->add_option("--stream-threads", so.threads, "stream: threads making scenes")
         ->capture_default_str();
     cmd->add_option("--stream-dir", so.work_dir,

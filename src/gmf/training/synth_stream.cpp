@@ -61,6 +61,15 @@ nlohmann::json SynthStreamOptions::to_json() const {
                         {"repeated_groups_min", synth.scene.repeated_groups_min},
                         {"depth_noise", synth.sensor.noise_scale},
                         {"hole_rate", synth.sensor.hole_rate}};
+    // The variety options, only when on (a run without them logs as before they existed).
+    if (synth.randomize) s["randomize"] = true;
+    if (synth.lighting_change.enabled) s["lighting_change"] = true;
+    if (!synth.photo_textures.empty()) {
+        nlohmann::json photos = nlohmann::json::array();
+        for (const auto& p : synth.photo_textures) photos.push_back(p.string());
+        s["photo_textures"] = photos;
+        s["photo_max_side"] = synth.photo.max_side;
+    }
     return {{"seed", seed},
             {"pool_scenes", pool_scenes},
             {"steps_per_scene", steps_per_scene},
