@@ -10,14 +10,17 @@
 //   3dregnet         the original 3DRegNet with its regression head's pose
 //   dgr              DGR: 6-D sparse ResUNetBN2C (236 M parameters) + weighted Procrustes and the
 //                    safeguard (RANSAC when Σw < max(200, 0.05·N))
-// Training steps: the same names (pointdsc = its default BCE + SM loss, dense form, as the
-// trainer runs it) plus pointdsc-bce (BCE + Adam lr 1e-4 without weight decay: exactly the step
-// scripts/pointdsc_reference_bench.py --train-step times).
+// Training steps: the same names (pointdsc = its default BCE + SM loss, as the trainer runs it:
+// the NonLocal attention through the exact sparse Function, PointDSCOptions::sparse_training)
+// plus pointdsc-bce (BCE + Adam lr 1e-4 without weight decay: exactly the step
+// scripts/pointdsc_reference_bench.py --train-step times), and both again with the dense N×N
+// attention as the reference trains (pointdsc-dense-attention, pointdsc-bce-dense-attention).
 //
 //   gmf_torch_bench --table [--models=pointdsc-tiled,pointdsc-dense,pointcn,3dregnet,dgr]
 //                   [--sizes=1000,5000,20000,50000] [--dense-sizes=1000,5000]
 //                   [--dgr-sizes=1000,5000,20000,50000] [--repetitions=3] [--threads=2]
 //                   [--train=pointdsc,pointdsc-bce,pointcn,3dregnet,dgr | --no-train] [--json]
+//                   [--train-shapes=16x1000,4x500]   (batch × N of the training steps)
 //       runs every configuration in its own process (peak RSS is per process: VmHWM) and
 //       prints a markdown table (or one JSON line per row). N >= 20 000 runs once per process.
 //       The children run with OMP_WAIT_POLICY=passive unless it is set (see run_table).
@@ -30,7 +33,8 @@
 //       LCPE, one Fusion-2, PointDSC's feature network and the full forward with and without GMF,
 //       two 160×120 images, wall ms (medians).
 //   gmf_torch_bench [--benchmark_* flags]   plain Google Benchmark (infer/<model>/n:<N>,
-//                                           train/<model>/batch:16/n:1000).
+//                                           train/<model>/batch:<B>/n:<N>, B × N = 16 × 1000
+//                                           or 4 × 500).
 //
 // Inputs: $GMF_BENCH_INPUTS/case_n<N>.pt when set (the reference script's --write-inputs, so both
 // sides see the same sets), else the parity fixture's recipe drawn with torch's generator.
@@ -76,8 +80,14 @@ namespace fs = std::filesystem;
 
 const std::vector<std::string> kInferConfigs = {"pointdsc-tiled", "pointdsc-dense", "pointcn",
                                                 "3dregnet", "dgr"};
-const std::vector<std::string> kTrainConfigs = {"pointdsc", "pointdsc-bce", "pointcn", "3dregnet",
+const std::vector<std::string> kTrainConfigs = {"pointdsc",
+                                                "pointdsc-bce",
+                                                "pointdsc-dense-attention",
+                                                "pointdsc-bce-dense-attention",
+                                                "pointcn",
+                                                "3dregnet",
                                                 "dgr"};
+const std::vector<std::pair<int64_t, int64_t>> kTrainShapes = {{16, 1000}, {4, 500}};
 const std::vector<int64_t> kSizes = {1000, 5000, 20000, 50000};
 
 fs::path shared_dir() {
@@ -169,6 +179,11 @@ std::shared_ptr<Backbone> bench_backbone(const std::string& config) {
     if (config == "pointdsc" || config == "pointdsc-bce") {
         return pointdsc_model(PointDSCEvaluation::kAuto).ptr();
     }
+    if (config == "pointdsc-dense-attention" || config == "pointdsc-bce-dense-attention") {
+        PointDSC model = pointdsc_model(PointDSCEvaluation::kAuto);
+        model->options.sparse_training(false);
+        return model.ptr();
+    }
     if (config == "dgr") return std::make_shared<DGRImpl>(DGROptions::from_config({}));
     return make_backbone(config);
 }
@@ -244,11 +259,13 @@ struct TrainFixture {
     std::string model_name;
     std::unique_ptr<torch::optim::Optimizer> optimizer;
     bool warmed = false;
+    double beta_density = -1;  // PointDSC: the fraction of β > 0 of the set
 };
 
 TrainFixture& train_fixture(const std::string& config, int64_t batch, int64_t n) {
     static std::map<std::string, std::unique_ptr<TrainFixture>> cache;
-    std::unique_ptr<TrainFixture>& f = cache[config];
+    std::unique_ptr<TrainFixture>& f =
+        cache[config + "/" + std::to_string(batch) + "/" + std::to_string(n)];
     if (f) return *f;
     f = std::make_unique<TrainFixture>();
     const BenchSet set = recipe_set(batch, n, 77);
@@ -257,8 +274,13 @@ TrainFixture& train_fixture(const std::string& config, int64_t batch, int64_t n)
     f->T_gt = set.T_gt;
     f->model = bench_backbone(config);
     f->model->module().train();
-    const bool reference_step = config == "pointdsc-bce";
-    f->model_name = reference_step ? "pointdsc" : config;
+    const bool reference_step =
+        config == "pointdsc-bce" || config == "pointdsc-bce-dense-attention";
+    const bool pointdsc = config.rfind("pointdsc", 0) == 0;
+    f->model_name = pointdsc ? "pointdsc" : config;
+    if (auto* m = dynamic_cast<PointDSCImpl*>(f->model.get())) {
+        f->beta_density = (m->compatibility(f->input) > 0).to(torch::kFloat64).mean().item<double>();
+    }
     gmf::training::TrainOptions o = gmf::training::TrainOptions::for_model(f->model_name);
     f->losses = o.losses;
     std::vector<torch::Tensor> params;
@@ -304,6 +326,7 @@ void BM_TrainStep(benchmark::State& state, const std::string& config, int64_t ba
     double loss = 0;
     for (auto _ : state) loss = train_step(f);
     state.counters["loss"] = loss;
+    if (f.beta_density >= 0) state.counters["beta_density"] = f.beta_density;
     state.counters["params_M"] = static_cast<double>(parameter_count(f.model->module())) / 1e6;
     state.counters["peak_rss_MiB"] = static_cast<double>(proc_status_kib("VmHWM")) / 1024;
     state.SetLabel(config);
@@ -312,7 +335,9 @@ void BM_TrainStep(benchmark::State& state, const std::string& config, int64_t ba
 std::string infer_name(const std::string& config, int64_t n) {
     return "infer/" + config + "/n:" + std::to_string(n);
 }
-std::string train_name(const std::string& config) { return "train/" + config + "/batch:16/n:1000"; }
+std::string train_name(const std::string& config, int64_t batch = 16, int64_t n = 1000) {
+    return "train/" + config + "/batch:" + std::to_string(batch) + "/n:" + std::to_string(n);
+}
 
 void register_benchmarks() {
     for (const std::string& config : kInferConfigs) {
@@ -326,12 +351,16 @@ void register_benchmarks() {
         }
     }
     for (const std::string& config : kTrainConfigs) {
-        benchmark::RegisterBenchmark(
-            train_name(config).c_str(),
-            [config](benchmark::State& s) { BM_TrainStep(s, config, 16, 1000); })
-            ->Unit(benchmark::kMillisecond)
-            ->UseRealTime()
-            ->MeasureProcessCPUTime();
+        for (const auto& [batch, n] : kTrainShapes) {
+            benchmark::RegisterBenchmark(
+                train_name(config, batch, n).c_str(),
+                [config, batch = batch, n = n](benchmark::State& s) {
+                    BM_TrainStep(s, config, batch, n);
+                })
+                ->Unit(benchmark::kMillisecond)
+                ->UseRealTime()
+                ->MeasureProcessCPUTime();
+        }
     }
 }
 
@@ -459,14 +488,16 @@ TableRow run_child(const std::string& exe, const std::string& name, int repetiti
 
 std::string form_of(const std::string& config) {
     if (config == "pointdsc-tiled") return "tiled";
-    if (config == "pointdsc-dense" || config == "pointdsc" || config == "pointdsc-bce") {
+    if (config == "pointdsc-dense" || config == "pointdsc-dense-attention" ||
+        config == "pointdsc-bce-dense-attention") {
         return "dense";
     }
+    if (config == "pointdsc" || config == "pointdsc-bce") return "sparse";  // sparse_training
     return "";
 }
 
 void print_row_json(const std::string& kind, const std::string& config, int64_t n,
-                    const TableRow& r, const std::string& skipped) {
+                    const TableRow& r, const std::string& skipped, int64_t batch = 16) {
     nlohmann::json j = {{"config", kind},
                         {"model", config},
                         {"form", form_of(config)},
@@ -477,7 +508,7 @@ void print_row_json(const std::string& kind, const std::string& config, int64_t 
                         {"cpu_ms", r.cpu_ms},
                         {"peak_rss_MiB", r.peak_rss_mib},
                         {"load_before", r.load_before}};
-    if (kind == "train_step") j["batch"] = 16;
+    if (kind == "train_step") j["batch"] = batch;
     for (const auto& [k, v] : r.counters) j[k] = v;
     if (!r.error.empty()) j["error"] = r.error;
     if (!skipped.empty()) j["skipped"] = skipped;
@@ -501,6 +532,9 @@ std::string notes_of(const TableRow& r) {
           << static_cast<int64_t>(get("weight_sum"));
     }
     if (get("loss") >= 0) s << "loss " << get("loss");
+    if (get("beta_density") >= 0 && get("loss") >= 0) {
+        s << ", β density " << std::to_string(get("beta_density")).substr(0, 6);
+    }
     return s.str();
 }
 
@@ -516,6 +550,20 @@ int run_table(int argc, char** argv) {
                            ? std::vector<std::string>{}
                            : parse_list(flag_value(argc, argv, "train",
                                                    "pointdsc,pointdsc-bce,pointcn,3dregnet,dgr"));
+    std::vector<std::pair<int64_t, int64_t>> train_shapes;
+    for (const std::string& shape : parse_list(flag_value(argc, argv, "train-shapes", "16x1000"))) {
+        const auto x = shape.find('x');
+        const std::pair<int64_t, int64_t> bn =
+            x == std::string::npos ? std::pair<int64_t, int64_t>{-1, -1}
+                                   : std::pair<int64_t, int64_t>{std::stoll(shape.substr(0, x)),
+                                                                 std::stoll(shape.substr(x + 1))};
+        if (!contains(kTrainShapes, bn)) {
+            std::fprintf(stderr, "gmf_torch_bench: --train-shapes: %s is not 16x1000 or 4x500\n",
+                         shape.c_str());
+            return 2;
+        }
+        train_shapes.push_back(bn);
+    }
     const int repetitions = std::stoi(flag_value(argc, argv, "repetitions", "3"));
     const std::string threads = flag_value(argc, argv, "threads", "2");
     const bool json = has_flag(argc, argv, "json");
@@ -575,25 +623,29 @@ int run_table(int argc, char** argv) {
     }
     if (!train.empty() && !json) {
         std::printf(
-            "\ntraining step (forward + loss + backward + optimiser step), batch 16 × "
-            "N 1000, %s threads\n\n",
+            "\ntraining step (forward + loss + backward + optimiser step), %s threads\n\n",
             threads.c_str());
         std::printf(
-            "| backbone | median ms | min ms | CPU ms | runs | peak RSS MiB | load | notes |\n");
-        std::printf("|---|---|---|---|---|---|---|---|\n");
+            "| backbone | batch × N | median ms | min ms | CPU ms | runs | peak RSS MiB | load | "
+            "notes |\n");
+        std::printf("|---|---|---|---|---|---|---|---|---|\n");
     }
-    for (const std::string& config : train) {
-        const TableRow r = run_child(exe, train_name(config), repetitions, threads);
-        if (json) {
-            print_row_json("train_step", config, 1000, r, "");
-        } else if (!r.error.empty()) {
-            std::printf("| %s | — | — | — | 0 | — | — | %s |\n", config.c_str(), r.error.c_str());
-        } else {
-            std::printf("| %s | %.1f | %.1f | %.1f | %d | %.0f | %.2f | %s |\n", config.c_str(),
-                        r.median_ms, r.min_ms, r.cpu_ms, r.runs, r.peak_rss_mib, r.load_before,
-                        notes_of(r).c_str());
+    for (const auto& [batch, n] : train_shapes) {
+        for (const std::string& config : train) {
+            const TableRow r = run_child(exe, train_name(config, batch, n), repetitions, threads);
+            if (json) {
+                print_row_json("train_step", config, n, r, "", batch);
+            } else if (!r.error.empty()) {
+                std::printf("| %s | %ld × %ld | — | — | — | 0 | — | — | %s |\n", config.c_str(),
+                            static_cast<long>(batch), static_cast<long>(n), r.error.c_str());
+            } else {
+                std::printf("| %s | %ld × %ld | %.1f | %.1f | %.1f | %d | %.0f | %.2f | %s |\n",
+                            config.c_str(), static_cast<long>(batch), static_cast<long>(n),
+                            r.median_ms, r.min_ms, r.cpu_ms, r.runs, r.peak_rss_mib,
+                            r.load_before, notes_of(r).c_str());
+            }
+            std::fflush(stdout);
         }
-        std::fflush(stdout);
     }
     return 0;
 }

@@ -83,11 +83,12 @@ torch::Tensor NonLocalNetImpl::first_features(const torch::Tensor& corr,
     return feat;
 }
 
-torch::Tensor NonLocalNetImpl::forward(const torch::Tensor& corr,
-                                       const torch::Tensor& compatibility,
-                                       const torch::Tensor& image_context,
-                                       const FusionQueryExtras& extras,
-                                       const torch::Tensor& texture_features) {
+template <class Compatibility>
+torch::Tensor NonLocalNetImpl::run_blocks(const torch::Tensor& corr,
+                                          const Compatibility& compatibility,
+                                          const torch::Tensor& image_context,
+                                          const FusionQueryExtras& extras,
+                                          const torch::Tensor& texture_features) {
     torch::Tensor feat = first_features(corr, texture_features);
     for (size_t i = 0; i < pointcn.size(); ++i) {
         feat = pointcn[i]->forward(feat);
@@ -97,16 +98,27 @@ torch::Tensor NonLocalNetImpl::forward(const torch::Tensor& corr,
 }
 
 torch::Tensor NonLocalNetImpl::forward(const torch::Tensor& corr,
+                                       const torch::Tensor& compatibility,
+                                       const torch::Tensor& image_context,
+                                       const FusionQueryExtras& extras,
+                                       const torch::Tensor& texture_features) {
+    return run_blocks(corr, compatibility, image_context, extras, texture_features);
+}
+
+torch::Tensor NonLocalNetImpl::forward(const torch::Tensor& corr,
                                        const CompatibilityGraph& compatibility,
                                        const torch::Tensor& image_context,
                                        const FusionQueryExtras& extras,
                                        const torch::Tensor& texture_features) {
-    torch::Tensor feat = first_features(corr, texture_features);
-    for (size_t i = 0; i < pointcn.size(); ++i) {
-        feat = pointcn[i]->forward(feat);
-        feat = nonlocal[i]->forward(feat, compatibility, image_context, extras);
-    }
-    return feat;
+    return run_blocks(corr, compatibility, image_context, extras, texture_features);
+}
+
+torch::Tensor NonLocalNetImpl::forward(const torch::Tensor& corr,
+                                       const SparseCompatibility& compatibility,
+                                       const torch::Tensor& image_context,
+                                       const FusionQueryExtras& extras,
+                                       const torch::Tensor& texture_features) {
+    return run_blocks(corr, compatibility, image_context, extras, texture_features);
 }
 
 PointDSCOptions PointDSCOptions::from_config(const BackboneConfig& config) {
@@ -205,6 +217,13 @@ bool PointDSCImpl::uses_tiled(const BackboneInput& input) const {
     return input.src.device().is_cpu() && !torch::GradMode::is_enabled();
 }
 
+bool PointDSCImpl::uses_sparse_training(const BackboneInput& input) const {
+    // Elsewhere (other devices, other dtypes) the dense form, which autograd covers everywhere.
+    return options.sparse_training() && options.evaluation() == PointDSCEvaluation::kAuto &&
+           torch::GradMode::is_enabled() && input.src.device().is_cpu() &&
+           input.corr.scalar_type() == torch::kFloat32;
+}
+
 PointDSCInference PointDSCImpl::run_network(const BackboneInput& input, torch::Tensor* src_dist) {
     input.validate(options.in_dim());
     if (input.src.device() != sigma.device()) {
@@ -239,8 +258,15 @@ PointDSCInference PointDSCImpl::run_network(const BackboneInput& input, torch::T
             out.compatibility =
                 spatial_compatibility(*src_dist, pairwise_distance(input.tgt), sigma_spat);
         }
-        out.features =
-            encoder->forward(corr, out.compatibility, out.image_context, extras, texture_features);
+        // Training on the CPU: the same attention, exactly, through the β > 0 entries only.
+        if (uses_sparse_training(input)) {
+            out.sparse = SparseCompatibility::from_dense(out.compatibility);
+            out.features =
+                encoder->forward(corr, out.sparse, out.image_context, extras, texture_features);
+        } else {
+            out.features = encoder->forward(corr, out.compatibility, out.image_context, extras,
+                                            texture_features);
+        }
     }
     out.logits = classification->forward(out.features).squeeze(1);
     out.normed_features = nn::functional::normalize(

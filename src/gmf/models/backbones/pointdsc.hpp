@@ -58,6 +58,12 @@ class NonLocalNetImpl : public torch::nn::Cloneable<NonLocalNetImpl> {
                           const torch::Tensor& image_context = {},
                           const FusionQueryExtras& extras = {},
                           const torch::Tensor& texture_features = {});
+    // The same with the exact sparse attention and its backward (training; CPU float32;
+    // sparse_attention_function.hpp).
+    torch::Tensor forward(const torch::Tensor& corr, const SparseCompatibility& compatibility,
+                          const torch::Tensor& image_context = {},
+                          const FusionQueryExtras& extras = {},
+                          const torch::Tensor& texture_features = {});
 
     // GMF: F_i = Fusion1(source tokens, queries = target tokens), [B, M, C_i]; images
     // [B, 3, H, W]. Computed once per pair and shared by the 12 Fusion-2s.
@@ -76,6 +82,10 @@ class NonLocalNetImpl : public torch::nn::Cloneable<NonLocalNetImpl> {
 
    private:
     void link_blocks();  // fills pointcn / nonlocal from blocks
+    template <class Compatibility>
+    torch::Tensor run_blocks(const torch::Tensor& corr, const Compatibility& compatibility,
+                             const torch::Tensor& image_context, const FusionQueryExtras& extras,
+                             const torch::Tensor& texture_features);
     torch::Tensor first_features(const torch::Tensor& corr, const torch::Tensor& texture_features);
 };
 TORCH_MODULE(NonLocalNet);
@@ -83,7 +93,8 @@ TORCH_MODULE(NonLocalNet);
 // How the N×N stages are evaluated (compatibility β, the NonLocal attention, the solver's NMS):
 // kDense is the reference's form (N×N tensors, autograd; O(N²) memory), kTiled the memory-bounded
 // one (row tiles, the exact sparse attention; CPU inference only), kAuto picks kTiled on the CPU
-// when no gradient is recorded (torch::NoGradGuard / InferenceMode) and kDense otherwise.
+// when no gradient is recorded (torch::NoGradGuard / InferenceMode) and kDense otherwise, where
+// on the CPU the attention then runs sparse with its backward (PointDSCOptions::sparse_training).
 enum class PointDSCEvaluation { kAuto, kDense, kTiled };
 
 struct PointDSCOptions {
@@ -99,6 +110,12 @@ struct PointDSCOptions {
     TORCH_ARG(SeedSolverOptions, solver) = {};
     TORCH_ARG(PointDSCEvaluation, evaluation) = PointDSCEvaluation::kAuto;
     TORCH_ARG(CompatibilityTiling, tiling) = {};  // tile sizes of the kTiled form
+    // kAuto with gradients recorded on the CPU (training): the NonLocal attention goes through the
+    // exact sparse autograd Function (sparse_attention_function.hpp), which visits only the β > 0
+    // entries forward and backward and equals the dense form to float rounding (values and
+    // gradients; tests/models/sparse_attention_function_test.cpp). β itself, the SM loss's M and
+    // kDense (the reference's form) stay dense; false: the N×N softmax, as the reference trains.
+    TORCH_ARG(bool, sparse_training) = true;
     // GMF-PointDSC when enabled (both images then required in BackboneInput). Fusion-2 does not
     // depend on β, so the dense and the tiled forms both take it.
     TORCH_ARG(GMFOptions, gmf) = {};
@@ -109,6 +126,7 @@ struct PointDSCOptions {
 // Everything inference computes, for tests and diagnostics.
 struct PointDSCInference {
     torch::Tensor compatibility;                      // β [B, N, N] (kDense; undefined when tiled)
+    SparseCompatibility sparse;                       // β > 0 in CSR (sparse training; else empty)
     std::shared_ptr<const CompatibilityGraph> graph;  // β in row tiles (kTiled; null when dense)
     torch::Tensor image_context;                      // GMF's F_i [B, M, C_i] (undefined off)
     torch::Tensor features;                           // F_p [B, C, N]
@@ -140,6 +158,8 @@ class PointDSCImpl : public torch::nn::Cloneable<PointDSCImpl>, public Backbone 
     CompatibilityGraph compatibility_graph(const BackboneInput& input);
     // Whether forward/infer on this input take the tiled form (options.evaluation()).
     bool uses_tiled(const BackboneInput& input) const;
+    // Whether forward on this input attends through the exact sparse Function (sparse_training).
+    bool uses_sparse_training(const BackboneInput& input) const;
 
     PointDSCOptions options;
     torch::Tensor sigma;       // [1] learnable σ of the feature similarity

@@ -72,6 +72,13 @@ torch::Tensor NonLocalBlockImpl::attention_message(const torch::Tensor& feat,
         .reshape({feat.size(0), -1, feat.size(2)});
 }
 
+torch::Tensor NonLocalBlockImpl::attention_message(const torch::Tensor& feat,
+                                                   const SparseCompatibility& compatibility) {
+    const auto [q, k, v] = project(feat);
+    return sparse_compatibility_attention(q, k, v, compatibility)
+        .reshape({feat.size(0), -1, feat.size(2)});
+}
+
 torch::Tensor NonLocalBlockImpl::fuse_image(const torch::Tensor& feat,
                                             const torch::Tensor& image_context,
                                             const FusionQueryExtras& extras) {
@@ -107,6 +114,13 @@ torch::Tensor NonLocalBlockImpl::forward(const torch::Tensor& feat,
 
 torch::Tensor NonLocalBlockImpl::forward(const torch::Tensor& feat,
                                          const CompatibilityGraph& compatibility,
+                                         const torch::Tensor& image_context,
+                                         const FusionQueryExtras& extras) {
+    return combine(feat, attention_message(feat, compatibility), image_context, extras);
+}
+
+torch::Tensor NonLocalBlockImpl::forward(const torch::Tensor& feat,
+                                         const SparseCompatibility& compatibility,
                                          const torch::Tensor& image_context,
                                          const FusionQueryExtras& extras) {
     return combine(feat, attention_message(feat, compatibility), image_context, extras);

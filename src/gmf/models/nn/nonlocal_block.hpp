@@ -13,6 +13,7 @@
 
 #include "gmf/models/gmf/gmf.hpp"
 #include "gmf/models/nn/compatibility_graph.hpp"
+#include "gmf/models/nn/sparse_attention_function.hpp"
 
 namespace gmf::models {
 
@@ -47,6 +48,11 @@ class NonLocalBlockImpl : public torch::nn::Cloneable<NonLocalBlockImpl> {
     torch::Tensor forward(const torch::Tensor& feat, const CompatibilityGraph& compatibility,
                           const torch::Tensor& image_context = {},
                           const FusionQueryExtras& extras = {});
+    // The same with β as a SparseCompatibility: the exact sparse attention with autograd
+    // (sparse_attention_function.hpp; CPU float32), the training form.
+    torch::Tensor forward(const torch::Tensor& feat, const SparseCompatibility& compatibility,
+                          const torch::Tensor& image_context = {},
+                          const FusionQueryExtras& extras = {});
 
     // Fusion2(F_i, feat) transposed back: [B, C, N] (GMF only; exposed for tests).
     torch::Tensor fuse_image(const torch::Tensor& feat, const torch::Tensor& image_context,
@@ -56,6 +62,8 @@ class NonLocalBlockImpl : public torch::nn::Cloneable<NonLocalBlockImpl> {
     torch::Tensor attention_message(const torch::Tensor& feat, const torch::Tensor& compatibility);
     torch::Tensor attention_message(const torch::Tensor& feat,
                                     const CompatibilityGraph& compatibility);
+    torch::Tensor attention_message(const torch::Tensor& feat,
+                                    const SparseCompatibility& compatibility);
 
     NonLocalBlockOptions options;
     torch::nn::Sequential fc_message{nullptr};

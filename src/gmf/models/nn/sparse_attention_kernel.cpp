@@ -383,7 +383,7 @@ inline int64_t attention_segment_end(const SparseRows& rows, int64_t r, int64_t 
 template <class Ops>
 void sparse_attention_rows_impl(const float* q, const KeyValues& kv, const SparseRows& rows,
                                 float scale, int64_t key_block, float* out,
-                                SparseAttentionScratch& s) {
+                                SparseAttentionScratch& s, const SparseAttentionStats* stats) {
     const int64_t R = rows.num_rows;
     const int64_t n = kv.n;
     const int64_t d = kv.d;
@@ -424,9 +424,25 @@ void sparse_attention_rows_impl(const float* q, const KeyValues& kv, const Spars
             c = std::exp(-m);
         }
         const bool dense_row = missing < n - missing;
-        double z = Ops::exp_weights(w + (p0 - base), stored, m, dense_row ? 0.0f : c);
+        float* wr = w + (p0 - base);
+        double z;
+        if (stats && stats->weights) {
+            // e_oj before the − c of a sparse row; x − c below rounds as the vector form does.
+            z = Ops::exp_weights(wr, stored, m, 0.0f);
+            std::copy(wr, wr + stored, stats->weights + (p0 - base));
+            if (!dense_row) {
+                for (int64_t e = 0; e < stored; ++e) wr[e] -= c;
+            }
+        } else {
+            z = Ops::exp_weights(wr, stored, m, dense_row ? 0.0f : c);
+        }
         z += static_cast<double>(c) * static_cast<double>(missing);
         s.row_z[r] = static_cast<float>(z);
+        if (stats) {
+            if (stats->row_max) stats->row_max[r] = m;
+            if (stats->row_z) stats->row_z[r] = s.row_z[r];
+            if (stats->row_c) stats->row_c[r] = c;
+        }
         float* acc = s.acc.data() + r * d;
         if (missing == 0) continue;
         if (dense_row) {
@@ -487,7 +503,7 @@ bool sparse_attention_supported(SparseAttentionIsa isa, int64_t d) {
 
 void sparse_attention_rows(const float* q, const KeyValues& kv, const SparseRows& rows, float scale,
                            int64_t key_block, float* out, SparseAttentionScratch& scratch,
-                           SparseAttentionIsa isa) {
+                           SparseAttentionIsa isa, const SparseAttentionStats* stats) {
     if (rows.num_rows <= 0) return;
     if (isa == SparseAttentionIsa::kBest || !sparse_attention_supported(isa, kv.d)) {
         isa = sparse_attention_best_isa(kv.d);
@@ -495,13 +511,13 @@ void sparse_attention_rows(const float* q, const KeyValues& kv, const SparseRows
     switch (isa) {
         case SparseAttentionIsa::kAvx512:
             return sparse_attention_rows_impl<AttentionOpsAvx512>(q, kv, rows, scale, key_block,
-                                                                  out, scratch);
+                                                                  out, scratch, stats);
         case SparseAttentionIsa::kAvx2:
             return sparse_attention_rows_impl<AttentionOpsAvx2>(q, kv, rows, scale, key_block, out,
-                                                                scratch);
+                                                                scratch, stats);
         default:
             return sparse_attention_rows_impl<AttentionOpsScalar>(q, kv, rows, scale, key_block,
-                                                                  out, scratch);
+                                                                  out, scratch, stats);
     }
 }
 

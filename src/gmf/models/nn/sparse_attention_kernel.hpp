@@ -60,10 +60,21 @@ enum class SparseAttentionIsa { kBest, kScalar, kAvx2, kAvx512 };
 SparseAttentionIsa sparse_attention_best_isa(int64_t d);
 bool sparse_attention_supported(SparseAttentionIsa isa, int64_t d);
 
+// What the training backward (sparse_attention_function.hpp) reuses of a forward call, so that it
+// need not recompute a logit or an exponential. Any pointer may be null (not exported).
+struct SparseAttentionStats {
+    float* row_max = nullptr;  // [num_rows] m_o (with the 0 of the β = 0 keys when S̄_o ≠ ∅)
+    float* row_z = nullptr;    // [num_rows] Z_o
+    float* row_c = nullptr;    // [num_rows] c_o (0 for a row without β = 0 keys)
+    float* weights = nullptr;  // [stored entries of the block] e_oj, at entry p − row_ptr[0]
+};
+
 // out[r] = message of query row r (q [num_rows, d] row-major, out the same) under the formula
-// above; `scale` = √D as float32. Single-threaded: callers run row blocks in parallel.
+// above; `scale` = √D as float32. Single-threaded: callers run row blocks in parallel. With
+// `stats` the softmax terms are exported too; the messages are bit-identical either way.
 void sparse_attention_rows(const float* q, const KeyValues& kv, const SparseRows& rows, float scale,
                            int64_t key_block, float* out, SparseAttentionScratch& scratch,
-                           SparseAttentionIsa isa = SparseAttentionIsa::kBest);
+                           SparseAttentionIsa isa = SparseAttentionIsa::kBest,
+                           const SparseAttentionStats* stats = nullptr);
 
 }  // namespace gmf::models::kernels
