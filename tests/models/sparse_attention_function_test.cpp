@@ -135,6 +135,22 @@ TEST(SparseCompatibility, FromDenseStoresThePositiveEntriesAndTheirTranspose) {
     EXPECT_TRUE(torch::equal(by_cols, beta));
 }
 
+TEST(SparseCompatibility, FromPointsEqualsFromTheDenseBetaBitForBit) {
+    for (const double inliers : {0.1, 0.7}) {
+        const Points p = cube_points(3, 203, inliers, 7);  // 203: not a multiple of the row block
+        const torch::Tensor sigma = torch::full({1}, 0.1f);
+        const SparseCompatibility a = SparseCompatibility::from_points(p.src, p.tgt, sigma);
+        const SparseCompatibility b = SparseCompatibility::from_dense(spatial_compatibility(
+            pairwise_distance(p.src), pairwise_distance(p.tgt), sigma));
+        EXPECT_TRUE(torch::equal(a.row_ptr, b.row_ptr)) << inliers;
+        EXPECT_TRUE(torch::equal(a.col, b.col)) << inliers;
+        EXPECT_TRUE(torch::equal(a.val, b.val)) << inliers;
+        EXPECT_TRUE(torch::equal(a.col_ptr, b.col_ptr)) << inliers;
+        EXPECT_TRUE(torch::equal(a.col_row, b.col_row)) << inliers;
+        EXPECT_TRUE(torch::equal(a.col_pos, b.col_pos)) << inliers;
+    }
+}
+
 TEST(SparseAttentionFunction, MatchesTheDenseFormAndItsGradientsOnRecipeBeta) {
     // N = 301: not a multiple of the 64-row block; 10 % inliers: ~8 % β > 0.
     const torch::Tensor beta = with_special_rows(cube_beta(2, 301, 0.1, 2));

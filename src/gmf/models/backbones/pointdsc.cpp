@@ -251,6 +251,14 @@ PointDSCInference PointDSCImpl::run_network(const BackboneInput& input, torch::T
         out.graph = std::make_shared<const CompatibilityGraph>(
             CompatibilityGraph::build(input.src, input.tgt, sigma_spat, options.tiling()));
         out.features = encoder->forward(corr, *out.graph, out.image_context, extras, texture_features);
+    } else if (uses_sparse_training(input)) {
+        // Training on the CPU: the same attention, exactly, through the β > 0 entries only, and β
+        // built row by row from the points (no N×N tensor; the solver computes its distances row
+        // by row as in the tiled form).
+        *src_dist = torch::Tensor();
+        out.sparse = SparseCompatibility::from_points(input.src, input.tgt, sigma_spat);
+        out.features =
+            encoder->forward(corr, out.sparse, out.image_context, extras, texture_features);
     } else {
         {
             torch::NoGradGuard no_grad;
@@ -258,15 +266,8 @@ PointDSCInference PointDSCImpl::run_network(const BackboneInput& input, torch::T
             out.compatibility =
                 spatial_compatibility(*src_dist, pairwise_distance(input.tgt), sigma_spat);
         }
-        // Training on the CPU: the same attention, exactly, through the β > 0 entries only.
-        if (uses_sparse_training(input)) {
-            out.sparse = SparseCompatibility::from_dense(out.compatibility);
-            out.features =
-                encoder->forward(corr, out.sparse, out.image_context, extras, texture_features);
-        } else {
-            out.features = encoder->forward(corr, out.compatibility, out.image_context, extras,
-                                            texture_features);
-        }
+        out.features =
+            encoder->forward(corr, out.compatibility, out.image_context, extras, texture_features);
     }
     out.logits = classification->forward(out.features).squeeze(1);
     out.normed_features = nn::functional::normalize(

@@ -125,7 +125,7 @@ struct PointDSCOptions {
 
 // Everything inference computes, for tests and diagnostics.
 struct PointDSCInference {
-    torch::Tensor compatibility;                      // β [B, N, N] (kDense; undefined when tiled)
+    torch::Tensor compatibility;                      // β [B, N, N] (kDense; else undefined)
     SparseCompatibility sparse;                       // β > 0 in CSR (sparse training; else empty)
     std::shared_ptr<const CompatibilityGraph> graph;  // β in row tiles (kTiled; null when dense)
     torch::Tensor image_context;                      // GMF's F_i [B, M, C_i] (undefined off)

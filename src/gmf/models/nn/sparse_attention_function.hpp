@@ -29,6 +29,7 @@
 #include <torch/torch.h>
 
 #include <cstdint>
+#include <vector>
 
 namespace gmf::models {
 
@@ -47,6 +48,12 @@ struct SparseCompatibility {
 
     // From a dense β [B, N, N] (CPU; converted to float32), in parallel over rows and sets.
     static SparseCompatibility from_dense(const torch::Tensor& beta);
+    // β of the end points src, tgt [B, N, 3] with the one-element σ_d, row by row without any
+    // N×N tensor (pair_kernels.hpp; entries bit-identical to from_dense(spatial_compatibility(
+    // pairwise_distance(src), pairwise_distance(tgt), σ_d))). The training step's β: the dense
+    // form's [B, N, N, 3] differences and its N×N passes cost more than the sparse attention.
+    static SparseCompatibility from_points(const torch::Tensor& src, const torch::Tensor& tgt,
+                                           const torch::Tensor& sigma_d);
     bool defined() const { return row_ptr.defined(); }
     int64_t nonzeros() const { return col.defined() ? col.numel() : 0; }
     double density() const;  // nonzeros / (B N²)
