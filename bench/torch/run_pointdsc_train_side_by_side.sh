@@ -9,7 +9,9 @@
 #   bench/torch/run_pointdsc_train_side_by_side.sh [BUILD_DIR] [ROUNDS]     (defaults: build, 2)
 #
 # Environment: REPEAT (3 steps per process after one warm-up), THREADS (2), SHAPES (ours:
-# "16x1000,4x500"; the reference runs 16 × 1000 only). As run_pointdsc_side_by_side.sh: glibc told
+# "16x1000,4x500"; the reference runs 16 × 1000 only), CONFIGS (ours: "pointdsc-bce,
+# pointdsc-bce-dense-attention"; add pointdsc,pointdsc-dense-attention for the trainer's BCE + SM
+# step). As run_pointdsc_side_by_side.sh: glibc told
 # to keep freed memory, OMP_WAIT_POLICY=passive unless set; needs /usr/bin/python3 with
 # python3-torch.
 set -euo pipefail
@@ -20,6 +22,7 @@ bench="$build/gmf_torch_bench"
 repeat="${REPEAT:-3}"
 threads="${THREADS:-2}"
 shapes="${SHAPES:-16x1000,4x500}"
+configs="${CONFIGS:-pointdsc-bce,pointdsc-bce-dense-attention}"
 [[ -x "$bench" ]] || { echo "run_pointdsc_train_side_by_side.sh: $bench not found" >&2; exit 1; }
 /usr/bin/python3 -c "import torch" 2>/dev/null ||
     { echo "run_pointdsc_train_side_by_side.sh: /usr/bin/python3 cannot import torch (apt-get install python3-torch)" >&2; exit 1; }
@@ -31,7 +34,7 @@ trap 'rm -rf "$out"' EXIT
 for ((r = 0; r < rounds; ++r)); do
     echo "round $((r + 1))/$rounds: load $(cut -d' ' -f1-3 /proc/loadavg)" >&2
     "$bench" --table --json --threads="$threads" --models= --sizes= \
-        --train=pointdsc-bce,pointdsc-bce-dense-attention --train-shapes="$shapes" \
+        --train="$configs" --train-shapes="$shapes" \
         --repetitions="$repeat" >"$out/ours_$r.json"
     # The script's train-step child alone (its --sizes cannot be empty).
     /usr/bin/python3 "$root/scripts/pointdsc_reference_bench.py" --child-train \
