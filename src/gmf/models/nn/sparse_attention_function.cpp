@@ -335,7 +335,13 @@ class SparseAttentionFunction : public torch::autograd::Function<SparseAttention
         return out.transpose(2, 3).contiguous();
     }
 
+    // First order only: the gradients it returns have no graph of their own (PointDSC's losses
+    // need no second derivative through the attention).
     static variable_list backward(AutogradContext* ctx, variable_list grads) {
+        if (!grads[0].defined()) {  // the message did not reach the loss
+            return {torch::Tensor(), torch::Tensor(), torch::Tensor(), torch::Tensor(),
+                    torch::Tensor()};
+        }
         auto& saved = ctx->saved_data;
         const torch::Tensor qt = saved["q"].toTensor(), kt = saved["k"].toTensor(),
                             vt = saved["v"].toTensor(), out = saved["out"].toTensor();
