@@ -525,6 +525,12 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
         so.prepare.match = options.match;
         stream = std::make_unique<SynthStream>(
             so, static_cast<std::int64_t>(result.start_epoch) * static_cast<std::int64_t>(steps));
+        if (options.progress) {
+            std::fprintf(stderr,
+                         "stream: making the pool of step %lld (%d scenes) before the first step\n",
+                         static_cast<long long>(result.start_epoch) * static_cast<long long>(steps),
+                         so.pool_scenes);
+        }
         stream->on_drop = [&images, &tokens](const fs::path& view) {
             if (tokens) tokens->forget(view);
             if (images) images->forget(view);
