@@ -110,7 +110,7 @@ TEST(Safeguard, KeepsTheLearnedTransformWhenItIsRight) {
     EXPECT_TRUE(registered(s.registration.T_tgt_src, T_gt));
     EXPECT_LT(test::rotation_error_deg(s.registration.T_tgt_src, T_gt), 2.0);
     EXPECT_GT(s.learned_inliers, s.ransac_inliers);
-    EXPECT_EQ(s.registration.iterations, 200);
+    EXPECT_EQ(s.registration.iterations, 400);  // plain and guided RANSAC, 200 each
 
     // At the full budget both find the pair; a tie or a learned lead keeps the learned answer,
     // and whichever wins registers it.
@@ -140,8 +140,42 @@ TEST(Safeguard, TieKeepsTheLearnedAnswer) {
     EXPECT_EQ(s.registration.selected, "learned");
     EXPECT_EQ(s.learned_inliers, s.ransac_inliers);
     EXPECT_EQ(s.learned_inliers, 300u);
-    // Confident, right probabilities: guided RANSAC stops after its first block.
-    EXPECT_EQ(s.registration.iterations, 512);
+    // Confident, right probabilities: guided RANSAC stops after its first block, and so does
+    // plain RANSAC at 30% inliers (~250 samples needed).
+    EXPECT_EQ(s.registration.iterations, 1024);
+    EXPECT_EQ(s.guided_inliers, 300u);
+    EXPECT_EQ(s.uniform_inliers, 300u);
+}
+
+// A model confidently wrong about a consistent false cluster (repeated structure): 60
+// correspondences agree on another motion and get p = 0.95, the 200 true inliers p = 0.05. The
+// guided run finds the cluster at once and its adaptive stop, trusting the weights, ends it
+// there; plain RANSAC (10% inliers, ~6900 samples) finds the true motion, which has more support.
+TEST(Safeguard, PlainRansacCoversConfidentlyWrongProbabilities) {
+    Rng rng(21);
+    const Eigen::Matrix4d T = test::random_rigid(rng, M_PI, 2.0);
+    const Eigen::Matrix4d T_false = test::random_rigid(rng, M_PI, 2.0);
+    Correspondences c = test::make_correspondences(22, 2000, 200, T, 0.01);
+    std::vector<double> p(c.size(), 0.05);
+    for (std::size_t i = 200; i < 260; ++i) {
+        c.tgt[i] = apply(T_false, c.src[i]);
+        p[i] = 0.95;
+    }
+    const RegistrationResult fooled = learned_answer(c, T_false);
+    SafeguardOptions o;
+    o.ransac.seed = 3;
+    const RegistrationResult guided_alone = guided_ransac(c, p, o.ransac);
+    ASSERT_TRUE(guided_alone.valid);
+    EXPECT_FALSE(registered(guided_alone.T_tgt_src, T)) << "the guided run found the truth";
+    EXPECT_LE(guided_alone.iterations, 1024);
+    const SafeguardResult s = safeguard(c, fooled, p, o);
+    ASSERT_TRUE(s.registration.valid);
+    EXPECT_EQ(s.registration.selected, "ransac");
+    EXPECT_TRUE(registered(s.registration.T_tgt_src, T));
+    EXPECT_GE(s.uniform_inliers, 200u);
+    EXPECT_EQ(s.ransac_inliers, std::max(s.uniform_inliers, s.guided_inliers));
+    EXPECT_GE(s.learned_inliers, 60u);
+    EXPECT_LT(s.learned_inliers, s.ransac_inliers);
 }
 
 TEST(Safeguard, InvalidLearnedAnswerGoesToRansac) {

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "gmf/core/error.hpp"
+#include "gmf/core/rng.hpp"
 #include "gmf/geometry/procrustes.hpp"
 
 namespace gmf::estimators {
@@ -106,9 +107,23 @@ SafeguardResult safeguard(const Correspondences& c, const RegistrationResult& le
         }
     }
 
-    // The RANSAC candidate is RANSAC's answer as it stands (no extra test), so the selection is
-    // never worse than guided RANSAC alone.
-    RegistrationResult rr = guided_ransac(c, inlier_probabilities, options.ransac);
+    // The RANSAC candidates are RANSAC's answers as they stand (no extra test). Plain RANSAC
+    // runs with its full budget and stop: the guided run's adaptive stop trusts the
+    // probabilities, and a model confidently wrong about a consistent false cluster (repeated
+    // structure, low overlap) stops it early on that cluster; with plain RANSAC among the
+    // candidates the selection has at least the support RANSAC alone finds for this seed.
+    RegistrationResult plain = ransac(c, options.ransac);
+    RANSACOptions guided_options = options.ransac;
+    guided_options.seed = Rng(options.ransac.seed).fork(0x67756964ULL).next_u64();  // own stream
+    RegistrationResult guided = guided_ransac(c, inlier_probabilities, guided_options);
+    out.uniform_inliers = plain.valid ? plain.num_inliers : 0;
+    out.guided_inliers = guided.valid ? guided.num_inliers : 0;
+    const int iterations = plain.iterations + guided.iterations;
+    // Ties go to the guided run, whose samples favour the classifier's inliers.
+    RegistrationResult rr =
+        guided.valid && (!plain.valid || guided.num_inliers >= plain.num_inliers)
+            ? std::move(guided)
+            : std::move(plain);
     if (rr.valid) {
         out.ransac_inliers = rr.num_inliers;
     } else {
@@ -116,7 +131,6 @@ SafeguardResult safeguard(const Correspondences& c, const RegistrationResult& le
     }
 
     const bool learned_ok = out.learned_rejection.empty();
-    const int iterations = rr.iterations;
     if (learned_ok && (!rr.valid || lr.num_inliers >= rr.num_inliers)) {
         out.registration = std::move(lr);
         out.registration.selected = "learned";

@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
 // The final selection of a learned method (issue 16 item 5), DGR (s.g)'s idea generalised: the
 // learned solver's transform competes with a RANSAC whose samples follow the learned inlier
-// probabilities (guided_ransac), by one criterion, the inlier count over all correspondences at
-// τ after the same least-squares refit; the larger count wins. A wrong learned answer thus costs
-// at most what RANSAC would have found; a right one is kept. Before it competes, the learned
+// probabilities (guided_ransac) and with plain RANSAC, by one criterion, the inlier count over
+// all correspondences at τ after the same least-squares refit; the larger count wins. A wrong
+// learned answer thus costs at most what RANSAC would have found; a right one is kept. Before it competes, the learned
 // answer passes RANSAC's degeneracy test on the correspondences it selected (issue 21 item 3:
 // 1000 copies of one row, or collinear rows, gave "valid" arbitrary rotations).
 #pragma once
@@ -18,20 +18,25 @@
 namespace gmf::estimators {
 
 struct SafeguardOptions {
-    // The guided RANSAC. Its inlier_threshold is also τ of the criterion and of the refit of
-    // both candidates, refine_iterations the refit's length, uniform_fraction the share of
-    // uniform samples (ransac.hpp), seed its draws.
+    // Both RANSACs: plain RANSAC runs with these options (seed included, so it is ransac(c,
+    // options.ransac)), the guided one with a seed derived from it. inlier_threshold is also τ of
+    // the criterion and of the learned candidate's refit, refine_iterations the refit's length,
+    // uniform_fraction the guided run's share of uniform samples (ransac.hpp).
     RANSACOptions ransac;
     void validate() const;  // throws InvalidArgument naming the field
 };
 
 struct SafeguardResult {
     // The winner after the refit; registration.selected is "learned" or "ransac" ("none", with
-    // valid = false and both reasons, when neither gave a transform with 3 inliers).
+    // valid = false and both reasons, when neither gave a transform with 3 inliers);
+    // registration.iterations counts both RANSACs' samples.
     RegistrationResult registration;
-    // Each candidate's inlier count at τ after its refit (0 when it was no candidate).
+    // Each candidate's inlier count at τ after its refit (0 when it was no candidate):
+    // ransac_inliers is the better of the plain (uniform_inliers) and guided runs.
     std::size_t learned_inliers = 0;
     std::size_t ransac_inliers = 0;
+    std::size_t uniform_inliers = 0;
+    std::size_t guided_inliers = 0;
     // Why a candidate was out of the competition; empty when it took part.
     std::string learned_rejection;
     std::string ransac_rejection;
