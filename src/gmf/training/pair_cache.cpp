@@ -200,15 +200,7 @@ PreparedPairs prepare_pairs(const data::FragmentDataset& dataset, const PrepareO
             keypoints.clear();
             current_scene = p.scene;
         }
-        PairSample s;
-        s.scene = p.scene;
-        s.i = p.i;
-        s.j = p.j;
-        s.T_gt = p.T_gt;
-        s.overlap = p.overlap;
-        s.repeated = p.repeated;
-        s.src_image = p.src_image;
-        s.tgt_image = p.tgt_image;
+        PairSample s = pair_sample_without_correspondences(p);
         const std::string fp = pair_cache_fingerprint(p);
         const fs::path file = out.cache_folder.empty()
                                   ? fs::path()
@@ -232,6 +224,19 @@ PreparedPairs prepare_pairs(const data::FragmentDataset& dataset, const PrepareO
     }
     progress.finish();
     return out;
+}
+
+PairSample pair_sample_without_correspondences(const data::FragmentPair& p) {
+    PairSample s;
+    s.scene = p.scene;
+    s.i = p.i;
+    s.j = p.j;
+    s.T_gt = p.T_gt;
+    s.overlap = p.overlap;
+    s.repeated = p.repeated;
+    s.src_image = p.src_image;
+    s.tgt_image = p.tgt_image;
+    return s;
 }
 
 void require_views(const PairSample& pair, const std::string& why) {

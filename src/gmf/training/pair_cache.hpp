@@ -32,6 +32,9 @@ struct PairSample {
     std::filesystem::path src_image, tgt_image;
 };
 
+// A pair's sample without its correspondences: names, ground truth, overlap and views.
+PairSample pair_sample_without_correspondences(const data::FragmentPair& pair);
+
 struct PrepareOptions {
     geometry::FPFHOptions fpfh;          // spec §6 defaults, as `gmf evaluate`
     correspondence::MatchOptions match;  // NN, not mutual

@@ -160,15 +160,8 @@ std::vector<PairSample> SynthStream::make_scene(std::int64_t k) {
         fo.benchmark = b;
         const data::FragmentDataset ds(root, fo);
         for (const data::FragmentPair& p : ds.pairs()) {
-            PairSample s;
+            PairSample s = pair_sample_without_correspondences(p);
             s.scene = name;
-            s.i = p.i;
-            s.j = p.j;
-            s.T_gt = p.T_gt;
-            s.overlap = p.overlap;
-            s.repeated = p.repeated;
-            s.src_image = p.src_image;
-            s.tgt_image = p.tgt_image;
             s.correspondences = correspondence::match_descriptors(
                 fragment(p.src_cloud), fragment(p.tgt_cloud), options_.prepare.match);
             if (s.correspondences.size() < options_.prepare.min_correspondences) continue;
