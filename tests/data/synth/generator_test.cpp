@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "file_bytes.hpp"
+
 #include <fstream>
 #include <functional>
 #include <map>
@@ -27,6 +29,9 @@
 namespace fs = std::filesystem;
 using gmf::data::SynthOptions;
 
+using gmf::test::slurp;
+using gmf::test::tree;
+
 namespace {
 
 SynthOptions tiny(std::uint64_t seed = 3) {
@@ -39,22 +44,6 @@ SynthOptions tiny(std::uint64_t seed = 3) {
     o.seed = seed;
     o.threads = 1;
     return o;
-}
-
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
-
-// Every file under root, by relative path, with its bytes.
-std::map<std::string, std::string> tree(const fs::path& root) {
-    std::map<std::string, std::string> out;
-    for (const auto& e : fs::recursive_directory_iterator(root)) {
-        if (e.is_regular_file()) out[fs::relative(e.path(), root).string()] = slurp(e.path());
-    }
-    return out;
 }
 
 nlohmann::json dataset_json(const fs::path& root) {

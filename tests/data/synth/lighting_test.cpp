@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "file_bytes.hpp"
+
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -21,6 +23,8 @@
 
 namespace fs = std::filesystem;
 namespace synth = gmf::data::synth;
+
+using gmf::test::slurp;
 
 namespace {
 
@@ -39,13 +43,6 @@ double sd(const std::vector<double>& v) {
     m /= v.size();
     for (double x : v) m2 += (x - m) * (x - m);
     return std::sqrt(m2 / (v.size() - 1));
-}
-
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
 }
 
 }  // namespace

@@ -4,6 +4,8 @@
 // scripts/install-deps installs (mate-backgrounds).
 #include <gtest/gtest.h>
 
+#include "file_bytes.hpp"
+
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -21,6 +23,8 @@
 
 namespace fs = std::filesystem;
 namespace synth = gmf::data::synth;
+
+using gmf::test::slurp;
 
 namespace {
 
@@ -41,13 +45,6 @@ fs::path debian_photos() {
     EXPECT_TRUE(fs::is_directory(dir))
         << dir << " is missing: run scripts/install-deps (it installs mate-backgrounds)";
     return dir;
-}
-
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
 }
 
 gmf::data::SynthOptions tiny() {

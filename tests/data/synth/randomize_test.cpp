@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "file_bytes.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -24,21 +26,10 @@
 namespace fs = std::filesystem;
 namespace synth = gmf::data::synth;
 
+using gmf::test::slurp;
+using gmf::test::tree;
+
 namespace {
-
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
-
-std::map<std::string, std::string> tree(const fs::path& root) {
-    std::map<std::string, std::string> out;
-    for (const auto& e : fs::recursive_directory_iterator(root))
-        if (e.is_regular_file()) out[fs::relative(e.path(), root).string()] = slurp(e.path());
-    return out;
-}
 
 struct Spread {
     double min = 1e300, max = -1e300, mean = 0;
