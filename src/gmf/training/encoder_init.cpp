@@ -15,20 +15,25 @@ std::vector<models::ImageEncoderImpl*> find_image_encoders(torch::nn::Module& mo
     return out;
 }
 
+std::size_t image_encoder_trunk_start(const std::string& key) {
+    for (const char* marker : {"image_encoder.backbone.", "img_encoder.backbone."}) {
+        const auto at = key.find(marker);
+        if (at != std::string::npos) return at + std::string(marker).size();
+    }
+    return std::string::npos;
+}
+
 models::TensorDict read_image_encoder_weights(const std::filesystem::path& path) {
     models::TensorDict all = models::read_resnet_weights(path);
     // A gmf model names its trunk `<…>image_encoder.backbone.` (DGR: `img_encoder`); the first
     // such prefix is the encoder, and only its keys are kept.
     std::string prefix;
     for (const auto& [key, tensor] : all) {
-        for (const char* marker : {"image_encoder.backbone.", "img_encoder.backbone."}) {
-            const auto at = key.find(marker);
-            if (at != std::string::npos) {
-                prefix = key.substr(0, at + std::string(marker).size());
-                break;
-            }
+        const std::size_t start = image_encoder_trunk_start(key);
+        if (start != std::string::npos) {
+            prefix = key.substr(0, start);
+            break;
         }
-        if (!prefix.empty()) break;
     }
     if (prefix.empty()) return all;
     models::TensorDict trunk;

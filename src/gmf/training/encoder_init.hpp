@@ -11,6 +11,7 @@
 #include <torch/torch.h>
 
 #include <filesystem>
+#include <string>
 #include <vector>
 
 #include "gmf/models/gmf/image_encoder.hpp"
@@ -20,6 +21,10 @@ namespace gmf::training {
 
 // Every image encoder inside `model` (one per GMF or texture-feature backbone), in module order.
 std::vector<models::ImageEncoderImpl*> find_image_encoders(torch::nn::Module& model);
+
+// Where the trunk's own name starts in a gmf model's key (after `…image_encoder.backbone.`, DGR:
+// `…img_encoder.backbone.`), or std::string::npos when the key is not an image encoder's.
+std::size_t image_encoder_trunk_start(const std::string& key);
 
 // The trunk weights in `path` with torchvision's names. A file whose keys hold a gmf encoder
 // (`…image_encoder.backbone.conv1.weight`, DGR's `…img_encoder.backbone.…`) gives that encoder's

@@ -313,10 +313,8 @@ nlohmann::json TrainOptions::to_json() const {
 
 namespace {
 
-// The image encoder's keys (GMF's `…image_encoder.backbone.…`, DGR's `…img_encoder.backbone.…`).
 bool trainer_is_encoder_key(const std::string& key) {
-    return key.find("image_encoder.backbone.") != std::string::npos ||
-           key.find("img_encoder.backbone.") != std::string::npos;
+    return image_encoder_trunk_start(key) != std::string::npos;
 }
 
 // Whether last.pt leaves the encoder out: frozen, and from a file a resume can read again.
@@ -335,11 +333,9 @@ TrainResult train(const TrainOptions& options, const EpochCallback& on_epoch) {
     const fs::path train_root =
         options.stream ? fs::path() : data::resolve_split(options.dataset, options.train_split);
     fs::path val_root;
-    if (!options.val_split.empty() && options.stream) {
+    if (!options.val_split.empty()) {
         val_root = data::resolve_split(options.dataset, options.val_split);
-    } else if (!options.val_split.empty()) {
-        val_root = data::resolve_split(options.dataset, options.val_split);
-        if (fs::equivalent(train_root, val_root)) {
+        if (!options.stream && fs::equivalent(train_root, val_root)) {
             throw InvalidArgument(options.dataset.string() + ": the train and val splits are the "
                                   "same folder (" + train_root.string() +
                                   "); give a `gmf synth` root or disable validation");
@@ -523,13 +519,13 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
         SynthStreamOptions so = options.stream_options;
         so.prepare.fpfh = options.fpfh;
         so.prepare.match = options.match;
-        stream = std::make_unique<SynthStream>(
-            so, static_cast<std::int64_t>(result.start_epoch) * static_cast<std::int64_t>(steps));
+        const std::int64_t first_step =
+            static_cast<std::int64_t>(result.start_epoch) * static_cast<std::int64_t>(steps);
+        stream = std::make_unique<SynthStream>(so, first_step);
         if (options.progress) {
             std::fprintf(stderr,
                          "stream: making the pool of step %lld (%d scenes) before the first step\n",
-                         static_cast<long long>(result.start_epoch) * static_cast<long long>(steps),
-                         so.pool_scenes);
+                         static_cast<long long>(first_step), so.pool_scenes);
         }
         stream->on_drop = [&images, &tokens](const fs::path& view) {
             if (tokens) tokens->forget(view);
@@ -568,9 +564,11 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
                 for (std::size_t b = 0; b < options.batch_size; ++b) {
                     pairs.push_back(pool[rng.index(pool.size())]);
                 }
-            }
-            for (std::size_t b = 0; b < options.batch_size && !stream; ++b) {
-                pairs.push_back(&train_pairs[order[(step * options.batch_size + b) % order.size()]]);
+            } else {
+                for (std::size_t b = 0; b < options.batch_size; ++b) {
+                    pairs.push_back(
+                        &train_pairs[order[(step * options.batch_size + b) % order.size()]]);
+                }
             }
             std::vector<PairCameras> cameras;
             if (!train_cameras.empty()) {
