@@ -49,6 +49,10 @@ target_link_libraries(gmf_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads OpenMP::OpenMP_CXX
   PRIVATE Open3D::Open3D nanoflann::nanoflann PNG::PNG JPEG::JPEG ZLIB::ZLIB)
 gmf_warnings(gmf_core)
+# The descriptor scan's squared distances equal the k-d tree's bit for bit
+# (src/gmf/geometry/descriptor_scan.hpp) only if neither fuses a multiply-add, whatever -march is.
+set_source_files_properties(src/gmf/geometry/descriptor_scan.cpp src/gmf/geometry/kdtree.cpp
+                            PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 
 add_executable(gmf ${PROJECT_SOURCE_DIR}/apps/gmf/main.cpp)
 file(GLOB GMF_APP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/apps/gmf/*.cpp)

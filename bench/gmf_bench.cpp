@@ -17,6 +17,7 @@
 #include "gmf/correspondence/matching.hpp"
 #include "gmf/estimators/ransac.hpp"
 #include "gmf/geometry/fpfh.hpp"
+#include "gmf/geometry/kdtree.hpp"
 #include "gmf/geometry/normals.hpp"
 #include "gmf/geometry/voxel.hpp"
 #include "gmf/io/ply.hpp"
@@ -141,6 +142,21 @@ void BM_Match(benchmark::State& state) {
     state.counters["correspondences"] = double(in.matches.size());
 }
 
+// The same nearest-neighbour search through the 33-D k-d tree that matching used before
+// geometry/descriptor_scan.hpp (same rows but for exact ties): the scan's speed-up, side by side.
+void BM_MatchKDTree(benchmark::State& state) {
+    const Inputs& in = inputs();
+    for (auto _ : state) {
+        const geometry::FeatureKDTree tree(in.tgt_kp.features);
+        std::vector<std::int64_t> nn(std::size_t(in.src_kp.features.rows()));
+#pragma omp parallel for schedule(dynamic, 64)
+        for (Eigen::Index i = 0; i < in.src_kp.features.rows(); ++i) {
+            nn[std::size_t(i)] = tree.nearest(in.src_kp.features.row(i).data());
+        }
+        benchmark::DoNotOptimize(nn.data());
+    }
+}
+
 // Features + matching: the figure the 1.2x goal of docs/benchmarks.md is about.
 void BM_FeaturesAndMatch(benchmark::State& state) {
     const Inputs& in = inputs();
@@ -173,6 +189,7 @@ BENCHMARK(BM_NormalsOpen3dCpp)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_FPFHOpen3dCpp)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Features)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Match)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_MatchKDTree)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_FeaturesAndMatch)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Ransac50k)->Unit(benchmark::kMillisecond)->UseRealTime();
 

@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "gmf/core/error.hpp"
-#include "gmf/geometry/kdtree.hpp"
+#include "gmf/geometry/descriptor_scan.hpp"
 
 namespace gmf::correspondence {
 namespace {
@@ -37,25 +37,17 @@ Correspondences match_descriptors(const geometry::Keypoints& src, const geometry
                               std::to_string(tgt.features.cols()) + "-d");
     }
     const auto ns = std::int64_t(src.cloud.size()), nt = std::int64_t(tgt.cloud.size());
-    const geometry::FeatureKDTree tgt_tree(tgt.features);
-    std::vector<std::int64_t> nn(std::size_t(ns), -1);
-#pragma omp parallel for schedule(dynamic, 64)
-    for (std::int64_t i = 0; i < ns; ++i) {
-        nn[std::size_t(i)] = tgt_tree.nearest(src.features.row(i).data());
-    }
+    // An exact SIMD scan, not a k-d tree: 33-D trees barely prune (descriptor_scan.hpp).
+    const std::vector<std::int64_t> nn =
+        geometry::DescriptorScan(tgt.features).nearest(src.features);
 
     std::vector<std::uint8_t> keep(std::size_t(ns), 1);
     if (options.mutual) {
         // Only targets that some source picked need a backward query.
-        const geometry::FeatureKDTree src_tree(src.features);
-        std::vector<std::int64_t> back(std::size_t(nt), -2);
-        for (std::int64_t j : nn) back[std::size_t(j)] = -1;
-#pragma omp parallel for schedule(dynamic, 64)
-        for (std::int64_t j = 0; j < nt; ++j) {
-            if (back[std::size_t(j)] == -1) {
-                back[std::size_t(j)] = src_tree.nearest(tgt.features.row(j).data());
-            }
-        }
+        std::vector<std::uint8_t> picked(std::size_t(nt), 0);
+        for (std::int64_t j : nn) picked[std::size_t(j)] = 1;
+        const std::vector<std::int64_t> back =
+            geometry::DescriptorScan(src.features).nearest(tgt.features, nullptr, &picked);
         for (std::int64_t i = 0; i < ns; ++i) {
             keep[std::size_t(i)] = back[std::size_t(nn[std::size_t(i)])] == i;
         }

@@ -17,8 +17,7 @@ struct MatchOptions {
 // source-keypoint order; src_index/tgt_index index the keypoint clouds. With `mutual`, pairs whose
 // target's nearest source keypoint is another one are dropped. Throws InvalidArgument when a side
 // is empty, descriptor rows differ from the cloud size, or dimensions differ. Ties go to the
-// nanoflann search order, which is fixed for fixed input: the result is the same for any thread
-// count.
+// lowest target row (geometry/descriptor_scan.hpp); the result is the same for any thread count.
 Correspondences match_descriptors(const geometry::Keypoints& src, const geometry::Keypoints& tgt,
                                   const MatchOptions& options = {});
 
