@@ -2,6 +2,7 @@
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
+#include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
 
@@ -82,6 +83,14 @@ void add_register(CLI::App& app) {
         }
         if (!args->tgt_intrinsics.empty()) {
             views.tgt_camera = camera(args->tgt_intrinsics, args->tgt_image, views.tgt_image, "tgt");
+        }
+        if ((!args->src_image.empty() || !args->tgt_image.empty()) &&
+            !args->options.estimator.needs_images) {
+            // Never a silent no-op: the user asked for images to matter.
+            std::cerr << "gmf register: warning: --method " << args->options.method
+                      << (args->options.estimator ? " (this model was trained without images)"
+                                                  : "")
+                      << " does not read images; --src-image/--tgt-image only checked\n";
         }
         if (args->options.estimator.needs_images && !views.has_images()) {
             throw InvalidArgument("--method " + args->options.method +

@@ -55,6 +55,9 @@ TEST(Cli, RegisterRealPairWithFpfhRansac) {
                        " --src-image " + q(frames / "frame-000300.color.jpg") + " --tgt-image " +
                        q(frames / "frame-000000.color.jpg") + " --method ransac --json " + q(out));
     ASSERT_EQ(r.code, 0) << r.output;
+    // RANSAC cannot read the images it was given: a warning, not a silent no-op (issue 16 item 7).
+    EXPECT_NE(r.output.find("warning: --method ransac does not read images"), std::string::npos)
+        << r.output;
     std::ifstream in(out);
     const auto j = nlohmann::json::parse(in);
     Eigen::Matrix4d T;
