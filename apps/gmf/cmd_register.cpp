@@ -29,6 +29,8 @@ void add_register(CLI::App& app) {
     auto args = std::make_shared<Args>();
     // A user registering one pair wants the best answer: the safeguarded form (--selection).
     args->learned.safeguard_by_default = true;
+    // No --method: the best shipped method for the inputs given (auto_method).
+    args->options.method = "auto";
     auto* cmd = app.add_subcommand(
         "register",
         "register SRC onto TGT; prints {\"transform\", \"inliers\", \"num_correspondences\", "
@@ -57,6 +59,13 @@ void add_register(CLI::App& app) {
     add_estimator_flags(cmd, args->options, args->learned);
     cmd->callback([args] {
         const auto protocol = evaluation::Protocol::for_dataset(args->protocol);
+        std::string method_choice;
+        if (args->options.method == "auto") {
+            const AutoMethod chosen =
+                auto_method(!args->src_image.empty() && !args->tgt_image.empty());
+            args->options.method = chosen.method;
+            method_choice = chosen.reason;
+        }
         bind_learned_method(args->options, args->learned);
         args->options.validate();
         // Images are checked even when the method ignores them, so a bad path fails now and
@@ -88,6 +97,7 @@ void add_register(CLI::App& app) {
             !args->options.estimator.needs_images) {
             // Never a silent no-op: the user asked for images to matter.
             std::cerr << "gmf register: warning: --method " << args->options.method
+                      << (method_choice.empty() ? "" : " (auto)")
                       << (args->options.estimator ? " (this model was trained without images)"
                                                   : "")
                       << " does not read images; --src-image/--tgt-image only checked\n";
@@ -134,6 +144,7 @@ void add_register(CLI::App& app) {
         j["num_correspondences"] = reg.correspondences.size();
         j["time_ms"] = ms;
         j["method"] = args->options.method;
+        if (!method_choice.empty()) j["method_choice"] = method_choice;
         j["valid"] = r.valid;
         if (!r.valid) j["reason"] = r.reason;
         if (args->options.estimator) {

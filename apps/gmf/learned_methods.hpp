@@ -39,6 +39,15 @@ std::vector<std::string> learned_method_names();
 // Every name `--method` accepts: the classical estimators, then the learned ones.
 std::vector<std::string> all_method_names();
 
+// `--method auto`, register's default (issue 16 item 7): the shipped method that scores best on
+// the project's benchmarks for the inputs given, and why, for the JSON.
+struct AutoMethod {
+    std::string method;
+    std::string reason;
+};
+AutoMethod auto_method(bool with_images);
+std::string auto_method_help();
+
 // For a learned options.method, loads its weights and sets options.estimator; without --weights
 // it takes the model shipped with gmf (shipped_models.hpp) and is a usage error naming the flag
 // when there is none. A classical method with --weights is a usage error.

@@ -34,11 +34,17 @@ inline void add_descriptor_flags(CLI::App* cmd, pipeline::RegisterOptions& o) {
 // callback (loading a model is too slow and too fallible for a parse-time check).
 inline void add_estimator_flags(CLI::App* cmd, pipeline::RegisterOptions& o, LearnedFlags& learned) {
     std::string names;
-    for (const auto& n : all_method_names()) names += (names.empty() ? "" : ", ") + n;
+    std::vector<std::string> accepted = all_method_names();
+    for (const auto& n : accepted) names += (names.empty() ? "" : ", ") + n;
+    // A command that starts at "auto" (register) picks the method itself (auto_method).
+    const bool automatic = o.method == "auto";
+    if (automatic) accepted.insert(accepted.begin(), "auto");
     cmd->add_option("--method,--model", o.method,
-                    "estimator: " + names + " (learned ones need --weights)")
+                    "estimator: " + std::string(automatic ? "auto (" + auto_method_help() + "), "
+                                                          : "") +
+                        names + " (learned ones take the shipped model unless --weights)")
         ->capture_default_str()
-        ->check(CLI::IsMember(all_method_names()));
+        ->check(CLI::IsMember(accepted));
     cmd->add_option("--weights", learned.weights,
                     "weights of a learned --method: a `gmf train` checkpoint or a plain state "
                     "dict (default: the model shipped with gmf, see `gmf models`)");

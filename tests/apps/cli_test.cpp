@@ -121,6 +121,9 @@ TEST(Cli, RegisterFromCorrespondenceFileWithGroundTruth) {
     const auto j = nlohmann::json::parse(r.output.substr(r.output.find('{')));
     EXPECT_EQ(j["num_correspondences"].get<int>(), 5678);
     EXPECT_TRUE(j["success"].get<bool>()) << r.output;
+    // No --method: the automatic choice runs, and the JSON says which and why (issue 16 item 7).
+    EXPECT_EQ(j["method"], "ransac");
+    EXPECT_EQ(j["method_choice"].get<std::string>().rfind("auto: ransac", 0), 0u) << r.output;
 }
 
 TEST(Cli, BadInputsGiveOneLineAndNonZeroExit) {
