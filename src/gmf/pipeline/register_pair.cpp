@@ -25,6 +25,7 @@ RegisterOptions RegisterOptions::for_dataset(const std::string& name) {
     if (protocol.name == "KITTI") {
         o.fpfh = geometry::FPFHOptions::for_voxel(0.3);
         o.ransac.inlier_threshold = protocol.inlier_threshold_m;
+        o.sc2pcr.refine_threshold = 2 * protocol.inlier_threshold_m;
     }
     return o;
 }
@@ -38,10 +39,11 @@ void RegisterOptions::validate() const {
     }
     fpfh.validate();
     ransac.validate();
+    sc2pcr.validate();
 }
 
 const std::vector<std::string>& method_names() {
-    static const std::vector<std::string> names = {"ransac", "fgr", "svd"};
+    static const std::vector<std::string> names = {"ransac", "sc2pcr", "fgr", "svd"};
     return names;
 }
 
@@ -62,6 +64,11 @@ estimators::RegistrationResult estimate_transform(const Correspondences& c,
         estimators::RANSACOptions ro = options.ransac;
         ro.seed = options.seed;
         return estimators::ransac(c, ro);
+    }
+    if (options.method == "sc2pcr") {
+        estimators::SC2PCROptions so = options.sc2pcr;
+        so.inlier_threshold = options.ransac.inlier_threshold;
+        return estimators::sc2pcr(c, so);
     }
     if (options.method == "fgr") return estimators::fgr(c, options.fgr);
     return estimators::svd_all(c, options.ransac.inlier_threshold);

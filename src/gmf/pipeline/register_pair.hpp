@@ -16,6 +16,7 @@
 #include "gmf/estimators/icp.hpp"
 #include "gmf/estimators/ransac.hpp"
 #include "gmf/estimators/registration_result.hpp"
+#include "gmf/estimators/sc2pcr.hpp"
 #include "gmf/geometry/fpfh.hpp"
 
 namespace gmf::pipeline {
@@ -27,6 +28,8 @@ struct RegisterOptions {
     std::size_t max_correspondences = 0;        // 0: keep all; else sample this many (seeded)
     estimators::RANSACOptions ransac;           // 50k iterations, τ = 10 cm
     estimators::FGROptions fgr;
+    // Its inlier threshold is ransac.inlier_threshold (one τ for every estimator).
+    estimators::SC2PCROptions sc2pcr;
     bool icp = false;                           // refine the estimate with ICP on the full clouds
     estimators::ICPOptions icp_options;
     std::uint64_t seed = 0;                     // sampling and RANSAC
@@ -36,7 +39,8 @@ struct RegisterOptions {
 
     // The dataset's descriptor and estimator settings (spec §6), as Protocol::for_dataset gives
     // its thresholds: 3DMatch, 3DLoMatch and synthetic keep the defaults above; KITTI has FPFH at
-    // a 0.3 m voxel (radii 0.6 / 1.5 m) and RANSAC's τ = 0.6 m. InvalidArgument for other names.
+    // a 0.3 m voxel (radii 0.6 / 1.5 m), τ = 0.6 m and SC²-PCR's refits at 1.2 m (its
+    // authors' KITTI setting). InvalidArgument for other names.
     static RegisterOptions for_dataset(const std::string& name);
 
     void validate() const;

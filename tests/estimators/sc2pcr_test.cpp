@@ -1,0 +1,120 @@
+// SPDX-License-Identifier: MIT
+#include "gmf/estimators/sc2pcr.hpp"
+
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <iostream>
+
+#include "estimators/test_scene.hpp"
+#include "gmf/core/error.hpp"
+#include "gmf/correspondence/labels.hpp"
+#include "gmf/estimators/ransac.hpp"
+#include "gmf/io/correspondence_file.hpp"
+#include "test_data.hpp"
+
+namespace gmf::estimators {
+namespace {
+
+TEST(SC2PCR, RecoversTransformAtFivePercentInliers) {
+    Rng rng(1);
+    const Eigen::Matrix4d T = test::random_rigid(rng, M_PI, 2.0);
+    const Correspondences c = test::make_correspondences(2, 3000, 150, T, 0.01);
+    const RegistrationResult r = sc2pcr(c);
+    ASSERT_TRUE(r.valid) << r.reason;
+    EXPECT_LT(test::rotation_error_deg(r.T_tgt_src, T), 1.0);
+    EXPECT_LT(test::translation_error_m(r.T_tgt_src, T), 0.02);
+    std::size_t found = 0;
+    for (std::size_t i = 0; i < 150; ++i) found += r.inlier_mask[i];
+    EXPECT_EQ(found, 150u);
+    EXPECT_LT(r.num_inliers, 200u);
+    EXPECT_EQ(r.iterations, 600);  // seed_ratio 0.2 of 3000
+}
+
+TEST(SC2PCR, DeterministicForAnyThreadCountAndThinsLargeSets) {
+    Rng rng(4);
+    const Eigen::Matrix4d T = test::random_rigid(rng, M_PI, 2.0);
+    const Correspondences c = test::make_correspondences(5, 2500, 100, T, 0.02);
+    const int saved = omp_get_max_threads();
+    omp_set_num_threads(1);
+    const RegistrationResult a = sc2pcr(c);
+    omp_set_num_threads(std::max(2, saved));
+    const RegistrationResult b = sc2pcr(c);
+    omp_set_num_threads(saved);
+    ASSERT_TRUE(a.valid) << a.reason;
+    EXPECT_EQ(a.T_tgt_src, b.T_tgt_src);
+    EXPECT_EQ(a.inlier_mask, b.inlier_mask);
+
+    // Thinned to 1000 of 2500 (every 2.5th): still right, and the mask covers every input.
+    SC2PCROptions o;
+    o.max_correspondences = 1000;
+    const RegistrationResult thin = sc2pcr(c, o);
+    ASSERT_TRUE(thin.valid) << thin.reason;
+    EXPECT_EQ(thin.inlier_mask.size(), c.size());
+    EXPECT_EQ(thin.iterations, 200);
+    EXPECT_LT(test::rotation_error_deg(thin.T_tgt_src, T), 2.0);
+}
+
+TEST(SC2PCR, FewOrDegenerateCorrespondencesAreInvalidWithAReason) {
+    Correspondences c;
+    c.src = {{0, 0, 0}, {1, 0, 0}};
+    c.tgt = c.src;
+    RegistrationResult r = sc2pcr(c);
+    EXPECT_FALSE(r.valid);
+    EXPECT_NE(r.reason.find("at least 3"), std::string::npos) << r.reason;
+    c.src = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}, {3, 0, 0}};
+    c.tgt = c.src;
+    r = sc2pcr(c);
+    EXPECT_FALSE(r.valid);
+    EXPECT_NE(r.reason.find("collinear"), std::string::npos) << r.reason;
+    EXPECT_EQ(r.inlier_mask, std::vector<std::uint8_t>(4, 0));
+}
+
+TEST(SC2PCR, OptionsAreChecked) {
+    const Correspondences c = test::make_correspondences(1, 50, 20, Eigen::Matrix4d::Identity());
+    for (const auto& bad : std::vector<std::function<void(SC2PCROptions&)>>{
+             [](SC2PCROptions& o) { o.inlier_threshold = 0; },
+             [](SC2PCROptions& o) { o.compatibility_threshold = -1; },
+             [](SC2PCROptions& o) { o.seed_ratio = 1.5; },
+             [](SC2PCROptions& o) { o.k2 = 40; },
+             [](SC2PCROptions& o) { o.max_correspondences = 2; },
+             [](SC2PCROptions& o) { o.power_iterations = 0; }}) {
+        SC2PCROptions o;
+        bad(o);
+        EXPECT_THROW(sc2pcr(c, o), InvalidArgument);
+    }
+    Correspondences nan = c;
+    nan.src[3].x() = std::nan("");
+    EXPECT_THROW(sc2pcr(nan), InvalidArgument);
+}
+
+// MAC's real FPFH correspondences between redkitchen fragments 24 and 59: 5,678 pairs, 210 (3.7%)
+// inliers. SC²-PCR registers them, and finds more of the true inliers than RANSAC-50k does.
+TEST(SC2PCR, RegistersTheRealMacCorrespondences) {
+    const auto dir = test::real_data("3dmatch_fragments_redkitchen/mac_fpfh_correspondences_24_59");
+    GMF_REQUIRE_DATA(dir);
+    const Correspondences c = io::read_correspondences(dir / "corr_data.txt");
+    const Eigen::Matrix4d T_gt = test::read_matrix4_txt((dir / "GTmat.txt").string());
+    const auto labels = correspondence::inlier_labels(c, T_gt, 0.10);
+    const auto t0 = std::chrono::steady_clock::now();
+    const RegistrationResult r = sc2pcr(c);
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    ASSERT_TRUE(r.valid) << r.reason;
+    const double re = test::rotation_error_deg(r.T_tgt_src, T_gt);
+    const double te = test::translation_error_m(r.T_tgt_src, T_gt);
+    std::size_t tp = 0;
+    for (std::size_t i = 0; i < c.size(); ++i) tp += r.inlier_mask[i] && labels[i];
+    std::cout << "[ MAC 24-59 ] SC2-PCR RE " << re << " deg, TE " << te * 100 << " cm, "
+              << r.num_inliers << " inliers (" << tp << " true of 210), " << ms << " ms, "
+              << omp_get_max_threads() << " threads\n";
+    EXPECT_LT(re, 5.0);
+    EXPECT_LT(te, 0.10);
+    EXPECT_GT(double(tp) / double(r.num_inliers), 0.8);
+    EXPECT_GT(tp, 180u);
+}
+
+}  // namespace
+}  // namespace gmf::estimators
