@@ -14,6 +14,7 @@
 #include "gmf/core/error.hpp"
 #include "gmf/estimators/fgr.hpp"
 #include "gmf/estimators/ransac.hpp"
+#include "gmf/estimators/sc2pcr.hpp"
 #include "gmf/estimators/svd.hpp"
 
 namespace gmf::estimators {
@@ -28,7 +29,8 @@ struct Estimator {
 std::vector<Estimator> estimators() {
     return {{"ransac", [](const Correspondences& c) { return ransac(c); }, 3},
             {"svd_all", [](const Correspondences& c) { return svd_all(c); }, 3},
-            {"fgr", [](const Correspondences& c) { return fgr(c); }, 10}};
+            {"fgr", [](const Correspondences& c) { return fgr(c); }, 10},
+            {"sc2pcr", [](const Correspondences& c) { return sc2pcr(c); }, 3}};
 }
 
 // A failure that is reported, not a transform: valid false, a reason naming `expect`, the

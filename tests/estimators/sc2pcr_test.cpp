@@ -63,7 +63,7 @@ TEST(SC2PCR, FewOrDegenerateCorrespondencesAreInvalidWithAReason) {
     c.tgt = c.src;
     RegistrationResult r = sc2pcr(c);
     EXPECT_FALSE(r.valid);
-    EXPECT_NE(r.reason.find("at least 3"), std::string::npos) << r.reason;
+    EXPECT_NE(r.reason.find("need at least 3"), std::string::npos) << r.reason;
     c.src = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}, {3, 0, 0}};
     c.tgt = c.src;
     r = sc2pcr(c);

@@ -299,7 +299,7 @@ RegistrationResult sc2pcr(const Correspondences& c, const SC2PCROptions& options
     result.inlier_mask.assign(c.size(), 0);
     if (c.size() < 3) {
         result.reason = "sc2pcr: " + std::to_string(c.size()) +
-                        " correspondences; a rigid transform needs at least 3";
+                        " correspondences; need at least 3";
         return result;
     }
     for (const auto& [pts, which] : {std::pair{&c.src, "source"}, std::pair{&c.tgt, "target"}}) {
