@@ -13,24 +13,25 @@ std::vector<std::string> all_method_names() {
     return names;
 }
 
-// The README demo's table (3 fresh synthetic scenes, 62 3DMatch-like / 26 3DLoMatch-like pairs)
-// decides: RANSAC-50k 85.5 / 34.6 RR, the shipped PointDSC 58.1 / 11.5, PointDSC+GMF 72.6 / 11.5.
-// No shipped learned model beats RANSAC yet, with images or without; the campaign's models
-// (docs/training.md "The campaign") change these rows when they ship and do.
+// Decided by docs/sc2pcr.md's table: on the synthetic test split, the campaign's val set and the
+// real redkitchen pairs, SC²-PCR scores above RANSAC-50k (86.8 / 42.1 against 79.0 / 26.3 RR on
+// the test split; 100 / 62.5 against 100 / 25.0 on the real pairs), and no shipped learned model
+// reaches RANSAC yet, with images or without (README demo: PointDSC+GMF 72.6 / 11.5 against
+// RANSAC-50k's 85.5 / 34.6). The campaign's models (docs/training.md "The campaign") change the
+// row with images when they ship and beat SC²-PCR.
 AutoMethod auto_method(bool with_images) {
+    const std::string scores =
+        " (docs/sc2pcr.md: 86.8 / 42.1 RR on the synthetic 3DMatch / 3DLoMatch-like test split "
+        "against RANSAC-50k's 79.0 / 26.3)";
     if (with_images) {
-        return {"ransac",
-                "auto: ransac; with images too, no shipped learned model beats RANSAC-50k on the "
-                "project's benchmarks yet (README demo: 85.5 / 34.6 RR against PointDSC+GMF's "
-                "72.6 / 11.5)"};
+        return {"sc2pcr",
+                "auto: sc2pcr; with images too, no shipped learned model beats it yet" + scores};
     }
-    return {"ransac",
-            "auto: ransac, the best shipped method without images on the project's benchmarks "
-            "(README demo: 85.5 / 34.6 RR against PointDSC's 58.1 / 11.5)"};
+    return {"sc2pcr", "auto: sc2pcr, the best shipped method without images" + scores};
 }
 
 std::string auto_method_help() {
-    return "the shipped method that scores best for the inputs given: ransac today, with or "
+    return "the shipped method that scores best for the inputs given: sc2pcr today, with or "
            "without images";
 }
 

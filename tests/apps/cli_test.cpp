@@ -122,8 +122,8 @@ TEST(Cli, RegisterFromCorrespondenceFileWithGroundTruth) {
     EXPECT_EQ(j["num_correspondences"].get<int>(), 5678);
     EXPECT_TRUE(j["success"].get<bool>()) << r.output;
     // No --method: the automatic choice runs, and the JSON says which and why (issue 16 item 7).
-    EXPECT_EQ(j["method"], "ransac");
-    EXPECT_EQ(j["method_choice"].get<std::string>().rfind("auto: ransac", 0), 0u) << r.output;
+    EXPECT_EQ(j["method"], "sc2pcr");
+    EXPECT_EQ(j["method_choice"].get<std::string>().rfind("auto: sc2pcr", 0), 0u) << r.output;
 }
 
 TEST(Cli, BadInputsGiveOneLineAndNonZeroExit) {
