@@ -151,7 +151,7 @@ void add_evaluate(CLI::App& app) {
                 nlohmann::json sj;
                 sj["safeguard"] = safeguard;
                 if (safeguard) {
-                    for (const char* k : {"learned", "ransac", "none"}) {
+                    for (const char* k : {"learned", "ransac", "sc2pcr", "none"}) {
                         sj[k] = std::count(selected->begin(), selected->end(), k);
                     }
                 }

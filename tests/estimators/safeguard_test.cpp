@@ -42,6 +42,13 @@ std::vector<double> random_probabilities(std::size_t n, std::uint64_t seed) {
     return p;
 }
 
+// The selection between the learned answer and the two RANSACs only: the tests of RANSAC's part.
+SafeguardOptions ransac_only() {
+    SafeguardOptions o;
+    o.sc2pcr = false;
+    return o;
+}
+
 bool registered(const Eigen::Matrix4d& T, const Eigen::Matrix4d& T_gt) {
     return test::rotation_error_deg(T, T_gt) < 15.0 && test::translation_error_m(T, T_gt) < 0.30;
 }
@@ -59,7 +66,7 @@ TEST(Safeguard, PicksRansacWhenTheLearnedTransformIsWrong) {
                                                                   .normalized())
                            .toRotationMatrix(),
                        Eigen::Vector3d(0.3, -0.4, 0.0));
-    SafeguardOptions o;
+    SafeguardOptions o = ransac_only();
     o.ransac.seed = 0;
     const RegistrationResult uniform_fit = svd_all(c);
     ASSERT_TRUE(uniform_fit.valid);
@@ -99,7 +106,7 @@ TEST(Safeguard, KeepsTheLearnedTransformWhenItIsRight) {
         Eigen::AngleAxisd(2.0 * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix(),
         Eigen::Vector3d(0.03, 0.0, 0.0));
     const RegistrationResult right = learned_answer(c, nudge * T_gt);
-    SafeguardOptions o;
+    SafeguardOptions o = ransac_only();
     o.ransac.seed = 0;
     o.ransac.max_iterations = 200;
     const RegistrationResult ransac_alone = ransac(c, o.ransac);
@@ -114,7 +121,7 @@ TEST(Safeguard, KeepsTheLearnedTransformWhenItIsRight) {
 
     // At the full budget both find the pair; a tie or a learned lead keeps the learned answer,
     // and whichever wins registers it.
-    SafeguardOptions full;
+    SafeguardOptions full = ransac_only();
     const SafeguardResult f = safeguard(c, right, random_probabilities(c.size(), 2), full);
     ASSERT_TRUE(f.registration.valid);
     EXPECT_TRUE(registered(f.registration.T_tgt_src, T_gt));
@@ -135,7 +142,7 @@ TEST(Safeguard, TieKeepsTheLearnedAnswer) {
     }
     std::vector<double> p(c.size(), 0.1);
     std::fill(p.begin(), p.begin() + 300, 0.9);
-    const SafeguardResult s = safeguard(c, learned_answer(c, T), p);
+    const SafeguardResult s = safeguard(c, learned_answer(c, T), p, ransac_only());
     ASSERT_TRUE(s.registration.valid);
     EXPECT_EQ(s.registration.selected, "learned");
     EXPECT_EQ(s.learned_inliers, s.ransac_inliers);
@@ -162,7 +169,7 @@ TEST(Safeguard, PlainRansacCoversConfidentlyWrongProbabilities) {
         p[i] = 0.95;
     }
     const RegistrationResult fooled = learned_answer(c, T_false);
-    SafeguardOptions o;
+    SafeguardOptions o = ransac_only();
     o.ransac.seed = 3;
     const RegistrationResult guided_alone = guided_ransac(c, p, o.ransac);
     ASSERT_TRUE(guided_alone.valid);
@@ -185,7 +192,7 @@ TEST(Safeguard, InvalidLearnedAnswerGoesToRansac) {
     RegistrationResult none;
     none.inlier_mask.assign(c.size(), 0);
     none.reason = "2 correspondences with w > 0; need 3";
-    const SafeguardResult s = safeguard(c, none, random_probabilities(c.size(), 7));
+    const SafeguardResult s = safeguard(c, none, random_probabilities(c.size(), 7), ransac_only());
     ASSERT_TRUE(s.registration.valid);
     EXPECT_EQ(s.registration.selected, "ransac");
     EXPECT_NE(s.learned_rejection.find("need 3"), std::string::npos) << s.learned_rejection;
@@ -193,8 +200,32 @@ TEST(Safeguard, InvalidLearnedAnswerGoesToRansac) {
     // A non-finite learned T is no candidate either.
     RegistrationResult nan = learned_answer(c, T);
     nan.T_tgt_src(0, 3) = std::nan("");
-    EXPECT_EQ(safeguard(c, nan, random_probabilities(c.size(), 7)).registration.selected,
+    EXPECT_EQ(safeguard(c, nan, random_probabilities(c.size(), 7), ransac_only()).registration.selected,
               "ransac");
+}
+
+// SC²-PCR among the candidates (the default): with RANSAC starved to 200 samples at 3.7%
+// inliers and the learned answer 40° off, SC²-PCR's hypothesis wins and registers the real pair.
+TEST(Safeguard, SC2PCRCandidateRegistersWhereStarvedRansacCannot) {
+    const auto dir = test::real_data(kMac);
+    GMF_REQUIRE_DATA(dir);
+    const Correspondences c = io::read_correspondences(dir / "corr_data.txt");
+    const Eigen::Matrix4d T_gt = test::read_matrix4_txt((dir / "GTmat.txt").string());
+    const Eigen::Matrix4d off =
+        make_transform(Eigen::AngleAxisd(40.0 * M_PI / 180.0, Eigen::Vector3d::UnitY())
+                           .toRotationMatrix(),
+                       Eigen::Vector3d(0.3, -0.4, 0.0));
+    SafeguardOptions o;
+    o.ransac.seed = 0;
+    o.ransac.max_iterations = 200;
+    const SafeguardResult s =
+        safeguard(c, learned_answer(c, off * T_gt), random_probabilities(c.size(), 4), o);
+    ASSERT_TRUE(s.registration.valid) << s.registration.reason;
+    EXPECT_EQ(s.registration.selected, "sc2pcr");
+    EXPECT_TRUE(registered(s.registration.T_tgt_src, T_gt));
+    EXPECT_GT(s.sc2pcr_inliers, 180u);  // 210 true inliers
+    EXPECT_GT(s.sc2pcr_inliers, s.ransac_inliers);
+    EXPECT_EQ(s.registration.num_inliers, s.sc2pcr_inliers);
 }
 
 // Issue 21 item 3: 1000 copies of one row, and collinear rows. A learned solver answers them

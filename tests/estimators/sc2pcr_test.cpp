@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <iostream>
+#include <limits>
 
 #include "estimators/test_scene.hpp"
 #include "gmf/core/error.hpp"
@@ -31,6 +32,16 @@ TEST(SC2PCR, RecoversTransformAtFivePercentInliers) {
     EXPECT_EQ(found, 150u);
     EXPECT_LT(r.num_inliers, 200u);
     EXPECT_EQ(r.iterations, 600);  // seed_ratio 0.2 of 3000
+
+    // Seeds from a classifier's scores join the eigenvector's: more hypotheses, the same answer
+    // or one with more inliers.
+    std::vector<double> p(c.size(), 0.1);
+    std::fill(p.begin(), p.begin() + 150, 0.9);
+    const RegistrationResult guided = sc2pcr(c, {}, &p);
+    ASSERT_TRUE(guided.valid) << guided.reason;
+    EXPECT_GT(guided.iterations, 600);
+    EXPECT_GE(guided.num_inliers, r.num_inliers);
+    EXPECT_LT(test::rotation_error_deg(guided.T_tgt_src, T), 1.0);
 }
 
 TEST(SC2PCR, DeterministicForAnyThreadCountAndThinsLargeSets) {
@@ -85,6 +96,11 @@ TEST(SC2PCR, OptionsAreChecked) {
         bad(o);
         EXPECT_THROW(sc2pcr(c, o), InvalidArgument);
     }
+    const std::vector<double> short_scores(10, 0.5);
+    EXPECT_THROW(sc2pcr(c, {}, &short_scores), InvalidArgument);
+    std::vector<double> inf_scores(c.size(), 0.5);
+    inf_scores[4] = std::numeric_limits<double>::infinity();
+    EXPECT_THROW(sc2pcr(c, {}, &inf_scores), InvalidArgument);
     Correspondences nan = c;
     nan.src[3].x() = std::nan("");
     EXPECT_THROW(sc2pcr(nan), InvalidArgument);

@@ -48,6 +48,11 @@ void SafeguardOptions::validate() const {
     } catch (const InvalidArgument& e) {
         throw InvalidArgument(std::string("SafeguardOptions.ransac: ") + e.what());
     }
+    try {
+        sc2pcr_options.validate();
+    } catch (const InvalidArgument& e) {
+        throw InvalidArgument(std::string("SafeguardOptions.sc2pcr_options: ") + e.what());
+    }
 }
 
 std::string learned_selection_degeneracy(const Correspondences& c,
@@ -129,14 +134,32 @@ SafeguardResult safeguard(const Correspondences& c, const RegistrationResult& le
     } else {
         out.ransac_rejection = rr.reason;
     }
+    if (options.sc2pcr) {
+        // SC²-PCR as it stands (its own refits); it replaces RANSAC's answer on a tie, being the
+        // stronger estimator on every benchmark here (docs/sc2pcr.md).
+        SC2PCROptions so = options.sc2pcr_options;
+        so.inlier_threshold = tau;
+        RegistrationResult sc = sc2pcr(c, so, &inlier_probabilities);
+        if (sc.valid) {
+            out.sc2pcr_inliers = sc.num_inliers;
+            if (!rr.valid || sc.num_inliers >= rr.num_inliers) {
+                rr = std::move(sc);
+                rr.selected = "sc2pcr";
+                out.ransac_rejection.clear();
+            }
+        } else if (!rr.valid) {
+            out.ransac_rejection += "; " + sc.reason;
+        }
+    }
 
     const bool learned_ok = out.learned_rejection.empty();
     if (learned_ok && (!rr.valid || lr.num_inliers >= rr.num_inliers)) {
         out.registration = std::move(lr);
         out.registration.selected = "learned";
     } else if (rr.valid) {
+        const bool sc = rr.selected == "sc2pcr";
         out.registration = std::move(rr);
-        out.registration.selected = "ransac";
+        out.registration.selected = sc ? "sc2pcr" : "ransac";
     } else {
         out.registration.inlier_mask.assign(c.size(), 0);
         out.registration.valid = false;

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // The final selection of a learned method (issue 16 item 5), DGR (s.g)'s idea generalised: the
 // learned solver's transform competes with a RANSAC whose samples follow the learned inlier
-// probabilities (guided_ransac) and with plain RANSAC, by one criterion, the inlier count over
+// probabilities (guided_ransac), with plain RANSAC and with SC²-PCR, by one criterion, the inlier count over
 // all correspondences at τ after the same least-squares refit; the larger count wins. A wrong
 // learned answer thus costs at most what RANSAC would have found; a right one is kept. Before it competes, the learned
 // answer passes RANSAC's degeneracy test on the correspondences it selected (issue 21 item 3:
@@ -14,6 +14,7 @@
 #include "gmf/core/correspondences.hpp"
 #include "gmf/estimators/ransac.hpp"
 #include "gmf/estimators/registration_result.hpp"
+#include "gmf/estimators/sc2pcr.hpp"
 
 namespace gmf::estimators {
 
@@ -23,12 +24,16 @@ struct SafeguardOptions {
     // the criterion and of the learned candidate's refit, refine_iterations the refit's length,
     // uniform_fraction the guided run's share of uniform samples (ransac.hpp).
     RANSACOptions ransac;
+    // SC²-PCR (sc2pcr.hpp) as a third candidate, seeded by its eigenvector and by the learned
+    // probabilities; its inlier threshold is ransac.inlier_threshold. Off: the two RANSACs only.
+    bool sc2pcr = true;
+    SC2PCROptions sc2pcr_options;
     void validate() const;  // throws InvalidArgument naming the field
 };
 
 struct SafeguardResult {
-    // The winner after the refit; registration.selected is "learned" or "ransac" ("none", with
-    // valid = false and both reasons, when neither gave a transform with 3 inliers);
+    // The winner after the refit; registration.selected is "learned", "ransac" or "sc2pcr"
+    // ("none", with valid = false and the reasons, when none gave a transform with 3 inliers);
     // registration.iterations counts both RANSACs' samples.
     RegistrationResult registration;
     // Each candidate's inlier count at τ after its refit (0 when it was no candidate):
@@ -37,6 +42,7 @@ struct SafeguardResult {
     std::size_t ransac_inliers = 0;
     std::size_t uniform_inliers = 0;
     std::size_t guided_inliers = 0;
+    std::size_t sc2pcr_inliers = 0;  // 0 when it was off or found nothing
     // Why a candidate was out of the competition; empty when it took part.
     std::string learned_rejection;
     std::string ransac_rejection;

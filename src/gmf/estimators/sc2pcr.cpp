@@ -290,11 +290,41 @@ Eigen::Matrix4d refine(const Points& pts, Eigen::Matrix4d T, double tau, int ite
     return T;
 }
 
+// The first `count` of: the local maxima of `score` within the NMS radius, strongest first, then
+// the other correspondences, strongest first (ties to the lower index).
+std::vector<std::uint32_t> nms_seeds(const Graph& g, const std::vector<double>& score,
+                                     std::size_t count) {
+    const std::size_t n = score.size();
+    std::vector<std::uint8_t> local_max(n, 1);
+    for (std::size_t i = 0; i < n; ++i)
+        for (std::uint32_t j : g.near[i])
+            if (score[i] < score[j]) local_max[i] = 0;
+    std::vector<std::uint32_t> order = ranked(n, [&](std::uint32_t i) {
+        return std::pair<int, double>(local_max[i], score[i]);
+    });
+    order.resize(std::min(count, n));
+    return order;
+}
+
 }  // namespace
 
-RegistrationResult sc2pcr(const Correspondences& c, const SC2PCROptions& options) {
+RegistrationResult sc2pcr(const Correspondences& c, const SC2PCROptions& options,
+                          const std::vector<double>* extra_seed_scores) {
     options.validate();
     validate_correspondences(c, "sc2pcr");
+    if (extra_seed_scores) {
+        if (extra_seed_scores->size() != c.size()) {
+            throw InvalidArgument("sc2pcr: " + std::to_string(extra_seed_scores->size()) +
+                                  " seed scores for " + std::to_string(c.size()) +
+                                  " correspondences");
+        }
+        for (std::size_t i = 0; i < c.size(); ++i) {
+            if (!std::isfinite((*extra_seed_scores)[i])) {
+                throw InvalidArgument("sc2pcr: seed score " + std::to_string(i) +
+                                      " is not finite");
+            }
+        }
+    }
     RegistrationResult result;
     result.inlier_mask.assign(c.size(), 0);
     if (c.size() < 3) {
@@ -342,22 +372,25 @@ RegistrationResult sc2pcr(const Correspondences& c, const SC2PCROptions& options
                 out[i] = s;
             }
         });
-    std::vector<std::uint8_t> local_max(n, 1);
-    for (std::size_t i = 0; i < n; ++i)
-        for (std::uint32_t j : g.near[i])
-            if (score[i] < score[j]) local_max[i] = 0;
-    const std::vector<std::uint32_t> order = ranked(n, [&](std::uint32_t i) {
-        return std::pair<int, double>(local_max[i], score[i]);
-    });
     const std::size_t num_seeds =
         std::max<std::size_t>(1, std::size_t(double(n) * options.seed_ratio));
-
-    std::vector<Hypothesis> hypotheses(num_seeds);
-#pragma omp parallel for schedule(dynamic, 4)
-    for (std::int64_t s = 0; s < std::int64_t(num_seeds); ++s) {
-        hypotheses[std::size_t(s)] = seed_hypothesis(pts, g, order[std::size_t(s)], options, d);
+    std::vector<std::uint32_t> seeds = nms_seeds(g, score, num_seeds);
+    if (extra_seed_scores) {
+        // Seeds of the caller's scores too (a learned classifier's), the ones not already in.
+        std::vector<double> extra(n);
+        for (std::size_t k = 0; k < n; ++k) extra[k] = (*extra_seed_scores)[k * c.size() / n];
+        std::vector<std::uint8_t> taken(n, 0);
+        for (std::uint32_t i : seeds) taken[i] = 1;
+        for (std::uint32_t i : nms_seeds(g, extra, num_seeds))
+            if (!taken[i]) seeds.push_back(i);
     }
-    result.iterations = int(num_seeds);
+
+    std::vector<Hypothesis> hypotheses(seeds.size());
+#pragma omp parallel for schedule(dynamic, 4)
+    for (std::int64_t s = 0; s < std::int64_t(seeds.size()); ++s) {
+        hypotheses[std::size_t(s)] = seed_hypothesis(pts, g, seeds[std::size_t(s)], options, d);
+    }
+    result.iterations = int(seeds.size());
     const Hypothesis* best = nullptr;
     for (const Hypothesis& h : hypotheses) {
         if (h.valid && (!best || h.inliers > best->inliers)) best = &h;

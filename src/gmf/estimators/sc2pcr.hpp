@@ -24,6 +24,7 @@
 #pragma once
 
 #include <cstddef>
+#include <vector>
 
 #include "gmf/core/correspondences.hpp"
 #include "gmf/estimators/registration_result.hpp"
@@ -54,6 +55,13 @@ struct SC2PCROptions {
 // iterations is the number of hypotheses scored; inlier_mask/num_inliers are those of the
 // returned T at inlier_threshold over every input correspondence. Runs on the OpenMP threads;
 // the answer does not depend on their number.
-RegistrationResult sc2pcr(const Correspondences& c, const SC2PCROptions& options = {});
+//
+// With extra_seed_scores (one finite score per correspondence, any scale: a learned classifier's
+// inlier probabilities), the seeds of those scores join the eigenvector's (same NMS and count;
+// the ones already in are not repeated), all on the one compatibility graph, and the hypothesis
+// with most inliers among all wins (the eigenvector's on ties). A wrong score thus costs time,
+// never the eigenvector's answer. A count other than c.size() or a non-finite score throws.
+RegistrationResult sc2pcr(const Correspondences& c, const SC2PCROptions& options = {},
+                          const std::vector<double>* extra_seed_scores = nullptr);
 
 }  // namespace gmf::estimators
