@@ -59,10 +59,10 @@ inline void add_estimator_flags(CLI::App* cmd, pipeline::RegisterOptions& o, Lea
                   "dgr: no RANSAC fallback when the weights are too few (the paper's 'DGR'; "
                   "default 'DGR (s.g)')");
     cmd->add_option("--selection", learned.selection,
-                    std::string("a learned method's final transform: safeguard = its own or "
-                                "RANSAC's (samples drawn by its inlier probabilities), whichever "
-                                "has more inliers after a refit; pure = its solver's alone (the "
-                                "paper's form); auto = ") +
+                    std::string("a learned method's final transform: safeguard = its own, "
+                                "RANSAC's (plain and with samples drawn by its inlier "
+                                "probabilities) or SC²-PCR's, whichever has most inliers; pure = "
+                                "its solver's alone (the paper's form); auto = ") +
                         (learned.safeguard_by_default ? "safeguard here (pure for dgr with "
                                                         "--no-safeguard)"
                                                       : "pure here"))

@@ -49,6 +49,14 @@ SafeguardOptions ransac_only() {
     return o;
 }
 
+// A wrong learned answer: 40° and 50 cm away from the truth when composed with it.
+Eigen::Matrix4d forty_degrees_off() {
+    return make_transform(
+        Eigen::AngleAxisd(40.0 * M_PI / 180.0, Eigen::Vector3d(0.3, 0.9, 0.3).normalized())
+            .toRotationMatrix(),
+        Eigen::Vector3d(0.3, -0.4, 0.0));
+}
+
 bool registered(const Eigen::Matrix4d& T, const Eigen::Matrix4d& T_gt) {
     return test::rotation_error_deg(T, T_gt) < 15.0 && test::translation_error_m(T, T_gt) < 0.30;
 }
@@ -61,11 +69,7 @@ TEST(Safeguard, PicksRansacWhenTheLearnedTransformIsWrong) {
     GMF_REQUIRE_DATA(dir);
     const Correspondences c = io::read_correspondences(dir / "corr_data.txt");
     const Eigen::Matrix4d T_gt = test::read_matrix4_txt((dir / "GTmat.txt").string());
-    const Eigen::Matrix4d off =
-        make_transform(Eigen::AngleAxisd(40.0 * M_PI / 180.0, Eigen::Vector3d(0.3, 0.9, 0.3)
-                                                                  .normalized())
-                           .toRotationMatrix(),
-                       Eigen::Vector3d(0.3, -0.4, 0.0));
+    const Eigen::Matrix4d off = forty_degrees_off();
     SafeguardOptions o = ransac_only();
     o.ransac.seed = 0;
     const RegistrationResult uniform_fit = svd_all(c);
@@ -211,10 +215,7 @@ TEST(Safeguard, SC2PCRCandidateRegistersWhereStarvedRansacCannot) {
     GMF_REQUIRE_DATA(dir);
     const Correspondences c = io::read_correspondences(dir / "corr_data.txt");
     const Eigen::Matrix4d T_gt = test::read_matrix4_txt((dir / "GTmat.txt").string());
-    const Eigen::Matrix4d off =
-        make_transform(Eigen::AngleAxisd(40.0 * M_PI / 180.0, Eigen::Vector3d::UnitY())
-                           .toRotationMatrix(),
-                       Eigen::Vector3d(0.3, -0.4, 0.0));
+    const Eigen::Matrix4d off = forty_degrees_off();
     SafeguardOptions o;
     o.ransac.seed = 0;
     o.ransac.max_iterations = 200;

@@ -83,7 +83,7 @@ TEST(RegisterPair, UnknownMethodIsAnError) {
         o.validate();
         FAIL();
     } catch (const gmf::InvalidArgument& e) {
-        EXPECT_NE(std::string(e.what()).find("ransac, fgr, svd"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("ransac, sc2pcr, fgr, svd"), std::string::npos) << e.what();
     }
 }
 
