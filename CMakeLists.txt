@@ -62,8 +62,9 @@ target_link_libraries(gmf PRIVATE gmf_core CLI11::CLI11)
 # The models shipped in the repository are the defaults of a learned --method (shipped_models.hpp).
 target_compile_definitions(gmf PRIVATE GMF_SOURCE_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 install(TARGETS gmf RUNTIME DESTINATION bin)
+# models/campaign/ holds unfinished training runs (scripts/campaign), not models to ship.
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/models/ DESTINATION share/gmf/models
-        FILES_MATCHING PATTERN "*.pt" PATTERN "README.md")
+        FILES_MATCHING PATTERN "*.pt" PATTERN "README.md" PATTERN "campaign" EXCLUDE)
 if(GMF_TCMALLOC)
   target_link_libraries(gmf PRIVATE ${GMF_TCMALLOC})
 endif()
