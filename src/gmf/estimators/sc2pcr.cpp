@@ -109,25 +109,33 @@ Graph build_graph(const Points& pts, float d, float nms_radius) {
     const float d2 = d * d, half = d / 2, r2 = nms_radius * nms_radius;
 #pragma omp parallel
     {
-        std::vector<float> cross(n), source_sq(n);
+        std::vector<float> cross(n), source_sq(n), soft(n);
+        std::vector<std::uint32_t> compatible(n), near(n);
 #pragma omp for schedule(dynamic, 16)
         for (std::int64_t si = 0; si < std::int64_t(n); ++si) {
             const auto i = std::size_t(si);
             row_lengths(pts.px.data(), pts.py.data(), pts.pz.data(), pts.qx.data(),
                         pts.qy.data(), pts.qz.data(), n, i, cross.data(), source_sq.data());
-            std::uint64_t* tight = g.tight.data() + i * g.words;
+            // Branch-free compaction: every j is written, the end moves only for a kept one.
+            cross[i] = d;  // not its own neighbour
+            source_sq[i] = r2;
+            std::size_t m = 0, k = 0;
             for (std::size_t j = 0; j < n; ++j) {
-                if (j == i) {
-                    tight[i / 64] |= std::uint64_t(1) << (i % 64);
-                    continue;
-                }
-                if (source_sq[j] < r2) g.near[i].push_back(std::uint32_t(j));
-                if (cross[j] < d) {
-                    g.compatible[i].push_back(std::uint32_t(j));
-                    g.soft[i].push_back(1.0f - cross[j] * cross[j] / d2);
-                    if (cross[j] < half) tight[j / 64] |= std::uint64_t(1) << (j % 64);
-                }
+                compatible[m] = std::uint32_t(j);
+                soft[m] = 1.0f - cross[j] * cross[j] / d2;
+                m += cross[j] < d;
+                near[k] = std::uint32_t(j);
+                k += source_sq[j] < r2;
             }
+            std::uint64_t* tight = g.tight.data() + i * g.words;
+            tight[i / 64] |= std::uint64_t(1) << (i % 64);
+            for (std::size_t e = 0; e < m; ++e) {
+                const std::uint32_t j = compatible[e];
+                if (cross[j] < half) tight[j / 64] |= std::uint64_t(1) << (j % 64);
+            }
+            g.compatible[i].assign(compatible.begin(), compatible.begin() + std::ptrdiff_t(m));
+            g.soft[i].assign(soft.begin(), soft.begin() + std::ptrdiff_t(m));
+            g.near[i].assign(near.begin(), near.begin() + std::ptrdiff_t(k));
         }
     }
     return g;
@@ -169,13 +177,35 @@ std::vector<std::uint32_t> ranked(std::size_t n, Key key) {
     return order;
 }
 
-// The x86-64 baseline has no popcount instruction; the library call would be a fifth of the time.
-__attribute__((target_clones("popcnt", "default"))) std::size_t popcount_and(
-    const std::uint64_t* a, const std::uint64_t* b, std::size_t words) {
+// The x86-64 baseline has no popcount instruction (the library call was a fifth of the time);
+// with AVX-512 VPOPCNTDQ the loop vectorises. One body, compiled three ways, picked once.
+__attribute__((always_inline)) inline std::size_t popcount_and_body(const std::uint64_t* a,
+                                                                    const std::uint64_t* b,
+                                                                    std::size_t words) {
     std::size_t count = 0;
     for (std::size_t w = 0; w < words; ++w) count += std::size_t(__builtin_popcountll(a[w] & b[w]));
     return count;
 }
+__attribute__((target("avx512f,avx512vpopcntdq"))) std::size_t popcount_and_vpopcnt(
+    const std::uint64_t* a, const std::uint64_t* b, std::size_t words) {
+    return popcount_and_body(a, b, words);
+}
+__attribute__((target("popcnt"))) std::size_t popcount_and_popcnt(const std::uint64_t* a,
+                                                                  const std::uint64_t* b,
+                                                                  std::size_t words) {
+    return popcount_and_body(a, b, words);
+}
+std::size_t popcount_and_baseline(const std::uint64_t* a, const std::uint64_t* b,
+                                  std::size_t words) {
+    return popcount_and_body(a, b, words);
+}
+using PopcountAnd = std::size_t (*)(const std::uint64_t*, const std::uint64_t*, std::size_t);
+const PopcountAnd popcount_and = [] {
+    __builtin_cpu_init();
+    if (__builtin_cpu_supports("avx512vpopcntdq")) return &popcount_and_vpopcnt;
+    if (__builtin_cpu_supports("popcnt")) return &popcount_and_popcnt;
+    return &popcount_and_baseline;
+}();
 
 struct Hypothesis {
     Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
