@@ -222,7 +222,9 @@ TEST(LearnedEstimator, SafeguardKeepsARightAnswerRight) {
     const estimators::RegistrationResult pure = make_learned_estimator(eo)(c);
     EXPECT_TRUE(sg_registered(pure, pair.T_tgt_src)) << pure.reason;
     EXPECT_TRUE(sg_registered(guarded, pair.T_tgt_src)) << guarded.reason;
-    EXPECT_TRUE(guarded.selected == "learned" || guarded.selected == "ransac") << guarded.selected;
+    EXPECT_TRUE(guarded.selected == "learned" || guarded.selected == "ransac" ||
+                guarded.selected == "sc2pcr")
+        << guarded.selected;
     // Never less support than the pure answer at τ: the pure answer, refit (which never loses
     // support), was a candidate. (PointDSC's own mask is its seed's labels, not this count.)
     const auto pure_at_tau = correspondence::inlier_labels(c, pure.T_tgt_src, 0.10);
@@ -312,7 +314,9 @@ TEST(LearnedEstimator, RegisterStatesTheSelection) {
     ASSERT_EQ(guarded.code, 0) << guarded.out;
     const auto g = json(guarded);
     EXPECT_EQ(g["safeguard"], true);
-    EXPECT_TRUE(g["selected"] == "learned" || g["selected"] == "ransac") << g.dump();
+    EXPECT_TRUE(g["selected"] == "learned" || g["selected"] == "ransac" ||
+                g["selected"] == "sc2pcr")
+        << g.dump();
     const test::CliRun pure = test::run_gmf("register", clouds + " --selection pure");
     ASSERT_EQ(pure.code, 0) << pure.out;
     const auto p = json(pure);
