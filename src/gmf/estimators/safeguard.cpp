@@ -131,6 +131,7 @@ SafeguardResult safeguard(const Correspondences& c, const RegistrationResult& le
             : std::move(plain);
     if (rr.valid) {
         out.ransac_inliers = rr.num_inliers;
+        rr.selected = "ransac";
     } else {
         out.ransac_rejection = rr.reason;
     }
@@ -157,9 +158,7 @@ SafeguardResult safeguard(const Correspondences& c, const RegistrationResult& le
         out.registration = std::move(lr);
         out.registration.selected = "learned";
     } else if (rr.valid) {
-        const bool sc = rr.selected == "sc2pcr";
-        out.registration = std::move(rr);
-        out.registration.selected = sc ? "sc2pcr" : "ransac";
+        out.registration = std::move(rr);  // selected: "ransac" or "sc2pcr"
     } else {
         out.registration.inlier_mask.assign(c.size(), 0);
         out.registration.valid = false;

@@ -378,8 +378,9 @@ RegistrationResult sc2pcr(const Correspondences& c, const SC2PCROptions& options
     const std::size_t n = std::min(c.size(), options.max_correspondences);
     Points pts;
     for (auto* v : {&pts.px, &pts.py, &pts.pz, &pts.qx, &pts.qy, &pts.qz}) v->resize(n);
+    std::vector<std::size_t> used(n);  // input row of each correspondence worked on
     for (std::size_t k = 0; k < n; ++k) {
-        const std::size_t i = k * c.size() / n;
+        const std::size_t i = used[k] = k * c.size() / n;
         pts.px[k] = float(c.src[i].x());
         pts.py[k] = float(c.src[i].y());
         pts.pz[k] = float(c.src[i].z());
@@ -408,7 +409,7 @@ RegistrationResult sc2pcr(const Correspondences& c, const SC2PCROptions& options
     if (extra_seed_scores) {
         // Seeds of the caller's scores too (a learned classifier's), the ones not already in.
         std::vector<double> extra(n);
-        for (std::size_t k = 0; k < n; ++k) extra[k] = (*extra_seed_scores)[k * c.size() / n];
+        for (std::size_t k = 0; k < n; ++k) extra[k] = (*extra_seed_scores)[used[k]];
         std::vector<std::uint8_t> taken(n, 0);
         for (std::uint32_t i : seeds) taken[i] = 1;
         for (std::uint32_t i : nms_seeds(g, extra, num_seeds))
