@@ -23,6 +23,7 @@ find_package(CLI11 REQUIRED)
 find_package(PNG REQUIRED)
 find_package(JPEG REQUIRED)
 find_package(ZLIB REQUIRED)           # .npz archives (io/npz.cpp): deflate and CRC-32
+find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)  # SHA-256 of checkpoints (io/sha256.cpp)
 find_package(Threads REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 # tcmalloc: glibc serves big blocks with fresh mmap, which costs ~150 ms per 100 MB on the target VMs.
@@ -47,7 +48,7 @@ add_library(gmf_core STATIC ${GMF_CORE_SOURCES})
 target_include_directories(gmf_core PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(gmf_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads OpenMP::OpenMP_CXX
-  PRIVATE Open3D::Open3D nanoflann::nanoflann PNG::PNG JPEG::JPEG ZLIB::ZLIB)
+  PRIVATE Open3D::Open3D nanoflann::nanoflann PNG::PNG JPEG::JPEG ZLIB::ZLIB OpenSSL::Crypto)
 gmf_warnings(gmf_core)
 # The descriptor scan's squared distances equal the k-d tree's bit for bit
 # (src/gmf/geometry/descriptor_scan.hpp) only if neither fuses a multiply-add, whatever -march is.

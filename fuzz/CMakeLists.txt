@@ -12,13 +12,19 @@ set(GMF_FUZZ_SANITIZERS address,undefined)
 set(GMF_FUZZ_FLAGS -g -O1 -fno-omit-frame-pointer -fno-sanitize-recover=all)
 
 set(GMF_FUZZ_IO_SOURCES
+    ${PROJECT_SOURCE_DIR}/src/gmf/core/correspondences.cpp
     ${PROJECT_SOURCE_DIR}/src/gmf/core/point_cloud.cpp
     ${PROJECT_SOURCE_DIR}/src/gmf/core/transform.cpp
+    ${PROJECT_SOURCE_DIR}/src/gmf/data/datasets/prepared_manifest.cpp
+    ${PROJECT_SOURCE_DIR}/src/gmf/geometry/fpfh_json.cpp
+    ${PROJECT_SOURCE_DIR}/src/gmf/geometry/fpfh_options.cpp
     ${PROJECT_SOURCE_DIR}/src/gmf/io/atomic_file.cpp
+    ${PROJECT_SOURCE_DIR}/src/gmf/io/correspondence_file.cpp
     ${PROJECT_SOURCE_DIR}/src/gmf/io/detail/cloud_check.cpp
     ${PROJECT_SOURCE_DIR}/src/gmf/io/detail/text.cpp
     ${PROJECT_SOURCE_DIR}/src/gmf/io/image.cpp
     ${PROJECT_SOURCE_DIR}/src/gmf/io/kitti.cpp
+    ${PROJECT_SOURCE_DIR}/src/gmf/io/mapped_file.cpp
     ${PROJECT_SOURCE_DIR}/src/gmf/io/npy.cpp
     ${PROJECT_SOURCE_DIR}/src/gmf/io/npz.cpp
     ${PROJECT_SOURCE_DIR}/src/gmf/io/pcd.cpp
@@ -31,11 +37,12 @@ target_compile_options(gmf_fuzz_io PUBLIC ${GMF_FUZZ_FLAGS}
                        PRIVATE -fsanitize=fuzzer-no-link,${GMF_FUZZ_SANITIZERS})
 target_link_options(gmf_fuzz_io PUBLIC -fsanitize=${GMF_FUZZ_SANITIZERS})
 # libpng / libjpeg stay uninstrumented system libraries: what is fuzzed is gmf's use of them.
-target_link_libraries(gmf_fuzz_io PUBLIC Eigen3::Eigen PRIVATE PNG::PNG JPEG::JPEG ZLIB::ZLIB)
+target_link_libraries(gmf_fuzz_io PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+                      PRIVATE PNG::PNG JPEG::JPEG ZLIB::ZLIB)
 gmf_warnings(gmf_fuzz_io)
 
 # fuzz_<name>.cpp -> fuzz_<name>
-set(GMF_FUZZ_TARGETS ply pcd kitti_bin threedmatch text image npz)
+set(GMF_FUZZ_TARGETS ply pcd kitti_bin threedmatch text image npz corr json)
 foreach(name IN LISTS GMF_FUZZ_TARGETS)
   add_executable(fuzz_${name} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_${name}.cpp)
   target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,${GMF_FUZZ_SANITIZERS})
@@ -54,3 +61,23 @@ add_custom_target(gmf_fuzz DEPENDS fuzz_make_seeds)
 foreach(name IN LISTS GMF_FUZZ_TARGETS)
   add_dependencies(gmf_fuzz fuzz_${name})
 endforeach()
+
+# The weights reader links LibTorch (Debian's, uninstrumented): what is fuzzed is gmf's reader
+# around it (models/state_dict.cpp, compiled here with the sanitizers) and the bytes LibTorch
+# hands it. Built when LibTorch is found (scripts/fuzz configures with it when installed).
+find_package(Torch QUIET)
+if(Torch_FOUND)
+  add_executable(fuzz_checkpoint
+    ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_checkpoint.cpp
+    ${PROJECT_SOURCE_DIR}/src/gmf/models/state_dict.cpp
+    ${PROJECT_SOURCE_DIR}/src/gmf/models/detail/checkpoint_outline.cpp)
+  target_include_directories(fuzz_checkpoint PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_compile_options(fuzz_checkpoint PRIVATE ${GMF_FUZZ_FLAGS} -fsanitize=fuzzer,${GMF_FUZZ_SANITIZERS})
+  target_link_options(fuzz_checkpoint PRIVATE -fsanitize=fuzzer,${GMF_FUZZ_SANITIZERS})
+  target_link_libraries(fuzz_checkpoint PRIVATE gmf_fuzz_io ${TORCH_LIBRARIES})
+  add_executable(fuzz_make_checkpoint_seeds ${CMAKE_CURRENT_SOURCE_DIR}/make_checkpoint_seeds.cpp)
+  target_link_libraries(fuzz_make_checkpoint_seeds PRIVATE ${TORCH_LIBRARIES})
+  add_dependencies(gmf_fuzz fuzz_checkpoint fuzz_make_checkpoint_seeds)
+else()
+  message(STATUS "fuzz: LibTorch not found, fuzz_checkpoint not built")
+endif()

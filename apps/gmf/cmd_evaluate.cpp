@@ -107,6 +107,8 @@ void add_evaluate(CLI::App& app) {
         }
         std::vector<evaluation::ReportRow> rows;
         std::vector<evaluation::PairResult> all_pairs;
+        std::vector<double> all_rss;  // MiB after each pair, parallel to all_pairs
+        std::size_t errors = 0;
         std::vector<std::string> all_selected;  // parallel to all_pairs when the counts agree
         bool selected_per_pair = true;
         nlohmann::json per_bench = nlohmann::json::object();
@@ -147,6 +149,8 @@ void add_evaluate(CLI::App& app) {
             nlohmann::json bj = evaluation::summary_json(result.summary);
             bj["seconds"] = result.seconds;
             bj["rendered_views"] = result.rendered_views;
+            bj["errors"] = result.errors;
+            errors += result.errors;
             if (args->options.estimator) {
                 nlohmann::json sj;
                 sj["safeguard"] = safeguard;
@@ -159,6 +163,7 @@ void add_evaluate(CLI::App& app) {
             }
             per_bench[b] = bj;
             all_pairs.insert(all_pairs.end(), result.pairs.begin(), result.pairs.end());
+            all_rss.insert(all_rss.end(), result.rss_mib.begin(), result.rss_mib.end());
             if (selected->size() == result.pairs.size()) {
                 all_selected.insert(all_selected.end(), selected->begin(), selected->end());
             } else {
@@ -167,6 +172,12 @@ void add_evaluate(CLI::App& app) {
         }
         const std::string table = evaluation::markdown_table(rows);
         std::printf("%s", table.c_str());
+        if (errors > 0) {
+            std::fprintf(stderr,
+                         "gmf evaluate: %zu pair(s) could not be read or processed; they count as "
+                         "failures (each one's error is on stderr above and in --json)\n",
+                         errors);
+        }
         if (!args->markdown.empty()) io::write_file_atomic(args->markdown, table);
         if (!args->json.empty()) {
             nlohmann::json j = evaluation::summary_json(evaluation::summarize(all_pairs));
@@ -174,10 +185,12 @@ void add_evaluate(CLI::App& app) {
             if (args->options.estimator) j["selection"] = safeguard ? "safeguard" : "pure";
             j["dataset"] = root.string();
             j["benchmarks"] = per_bench;
+            j["errors"] = errors;
             nlohmann::json pj = nlohmann::json::array();
             for (std::size_t k = 0; k < all_pairs.size(); ++k) {
                 nlohmann::json p = evaluation::pair_json(all_pairs[k]);
                 if (safeguard && selected_per_pair) p["selected"] = all_selected[k];
+                if (k < all_rss.size()) p["rss_mib"] = all_rss[k];
                 pj.push_back(p);
             }
             j["per_pair"] = pj;

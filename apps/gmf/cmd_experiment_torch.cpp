@@ -32,6 +32,7 @@
 #include "gmf/core/error.hpp"
 #include "gmf/core/rng.hpp"
 #include "gmf/data/datasets/fragment_dataset.hpp"
+#include "gmf/data/datasets/prepared_manifest.hpp"
 #include "gmf/data/image_perturbation.hpp"
 #include "gmf/correspondence/labels.hpp"
 #include "gmf/evaluation/correspondence_render.hpp"
@@ -40,7 +41,6 @@
 #include "gmf/evaluation/plots.hpp"
 #include "gmf/evaluation/report.hpp"
 #include "gmf/geometry/fpfh.hpp"
-#include "gmf/geometry/fpfh_json.hpp"
 #include "gmf/io/atomic_file.hpp"
 #include "gmf/io/image.hpp"
 #include "gmf/io/point_cloud_io.hpp"
@@ -119,18 +119,15 @@ std::vector<ExperimentSet> experiment_sets(const ExperimentArgs& a) {
     std::vector<ExperimentSet> sets;
     const fs::path data = a.data;
     if (fs::exists(data / "prepared.json")) {
-        const auto m = nlohmann::json::parse(io::read_file(data / "prepared.json"));
-        for (const auto& s : m.at("sets")) {
-            const std::string label = s.at("label").get<std::string>();
+        const data::PreparedManifest m = data::read_prepared_manifest(data);
+        for (const data::PreparedSet& s : m.sets) {
             // A synth cache holds train/val/test: only the requested split is scored.
-            if ((label == "train" || label == "val" || label == "test") && label != a.split) continue;
-            const std::string bench = s.at("benchmark").get<std::string>();
-            ExperimentSet set{s.at("root").get<std::string>(), bench,
-                              pipeline::RegisterOptions::for_dataset(evaluation::dataset_for_benchmark(bench))};
-            if (m.contains("fpfh")) {
-                set.registration.fpfh = geometry::fpfh_options_from_json(
-                    m.at("fpfh"), (data / "prepared.json").string());
-            }
+            if ((s.label == "train" || s.label == "val" || s.label == "test") && s.label != a.split)
+                continue;
+            ExperimentSet set{s.root, s.benchmark,
+                              pipeline::RegisterOptions::for_dataset(
+                                  evaluation::dataset_for_benchmark(s.benchmark))};
+            if (m.fpfh) set.registration.fpfh = *m.fpfh;
             sets.push_back(set);
         }
     } else {

@@ -26,8 +26,8 @@ void list_shipped_models() {
         return;
     }
     std::printf("shipped models in %s\n\n", dir.string().c_str());
-    std::printf("| --method | --gmf | file | MB | precision | trained on | epoch |\n");
-    std::printf("|---|---|---|---:|---|---|---:|\n");
+    std::printf("| --method | --gmf | file | MB | precision | trained on | epoch | weights SHA-256 |\n");
+    std::printf("|---|---|---|---:|---|---|---:|---|\n");
     int found = 0;
     for (const auto& m : training::learned_method_names()) {
         for (bool gmf : {false, true}) {
@@ -41,11 +41,13 @@ void list_shipped_models() {
                            .filename()
                            .string();
             }
-            std::printf("| %s | %s | %s | %.1f | %s | %s | %d |\n", m.c_str(), gmf ? "on" : "off",
-                        p.filename().string().c_str(),
+            // read_checkpoint has checked it; "-" for a file written before the hash existed.
+            const std::string hash = meta.value(training::kWeightsHashKey, std::string("-"));
+            std::printf("| %s | %s | %s | %.1f | %s | %s | %d | %s |\n", m.c_str(),
+                        gmf ? "on" : "off", p.filename().string().c_str(),
                         static_cast<double>(std::filesystem::file_size(p)) / 1e6,
                         meta.value("precision", std::string("float32")).c_str(), data.c_str(),
-                        meta.value("epoch", 0));
+                        meta.value("epoch", 0), hash.c_str());
             ++found;
         }
     }

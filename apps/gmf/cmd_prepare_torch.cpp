@@ -75,6 +75,7 @@ void run_prepare(const PrepareArgs& a) {
     const fs::path root = a.root, out = a.out;
     if (!fs::is_directory(root)) throw IoError(root.string() + ": no such dataset folder");
     fs::create_directories(out);
+    io::remove_stale_temporaries(out, /*recursive=*/true);
     const bool kitti = a.dataset == "kitti";
 
     std::vector<PrepareTarget> targets;

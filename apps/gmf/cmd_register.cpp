@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
@@ -107,6 +108,9 @@ void add_register(CLI::App& app) {
                                   ": this model was trained with GMF and fuses the two views; "
                                   "give --src-image and --tgt-image");
         }
+        // Read before the registration runs: a bad --gt file should not cost one.
+        std::optional<Eigen::Matrix4d> gt;
+        if (!args->gt.empty()) gt = io::read_pose(args->gt);
         const auto t0 = std::chrono::steady_clock::now();
         const PointCloud src = read_registration_cloud(args->src);
         const PointCloud tgt = read_registration_cloud(args->tgt);
@@ -119,7 +123,9 @@ void add_register(CLI::App& app) {
                                       std::to_string(reg.correspondences.size()) +
                                       " correspondences; a rigid transform needs at least 3");
             }
-            reg.result = pipeline::estimate_transform(reg.correspondences, args->options, views);
+            reg.result = with_cloud_name(args->corr, [&] {
+                return pipeline::estimate_transform(reg.correspondences, args->options, views);
+            });
         } else {
             reg = with_cloud_name(args->src + " -> " + args->tgt, [&] {
                 return pipeline::register_clouds(src, tgt, args->options, views);
@@ -152,12 +158,11 @@ void add_register(CLI::App& app) {
             j["safeguard"] = args->learned.safeguard();
             if (!r.selected.empty()) j["selected"] = r.selected;
         }
-        if (!args->gt.empty()) {
-            const Eigen::Matrix4d gt = io::read_pose(args->gt);
+        if (gt) {
             const double re = evaluation::rotation_error_deg(r.T_tgt_src.topLeftCorner<3, 3>(),
-                                                             gt.topLeftCorner<3, 3>());
+                                                             gt->topLeftCorner<3, 3>());
             const double te = evaluation::translation_error_m(r.T_tgt_src.topRightCorner<3, 1>(),
-                                                              gt.topRightCorner<3, 1>());
+                                                              gt->topRightCorner<3, 1>());
             j["RE"] = re;
             j["TE"] = te * 100.0;
             j["success"] = r.valid && re < protocol.max_rotation_deg && te < protocol.max_translation_m;

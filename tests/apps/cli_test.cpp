@@ -139,7 +139,14 @@ TEST(Cli, BadInputsGiveOneLineAndNonZeroExit) {
         std::ofstream(dir / "empty.ply") << "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\n"
                                             "property float y\nproperty float z\nend_header\n";
         std::ofstream(dir / "bad.png") << "not a png";
+        std::ofstream corr(dir / "ten.txt");
+        for (int i = 0; i < 10; ++i) corr << i << " " << i * i % 7 << " " << i % 3 << " 0 0 0\n";
+        std::ofstream(dir / "far_gt.txt") << "1 0 0 1e300\n0 1 0 0\n0 0 1 0\n0 0 0 1\n";
     }
+    // A 40 GB sparse file that is not a PLY (issue 21 item 4: was std::bad_alloc).
+    { std::ofstream(dir / "huge.ply").put('\0'); }
+    std::error_code sparse_error;
+    std::filesystem::resize_file(dir / "huge.ply", 40ull << 30, sparse_error);
     struct Case {
         std::string args, expect;
     };
@@ -159,8 +166,17 @@ TEST(Cli, BadInputsGiveOneLineAndNonZeroExit) {
              q(dir / "c.txt"),
          "missing.pcd"},
         {"synth --out " + q(dir / "s") + " --scenes 0", "scenes"},
+        // --gt is read before the registration runs, and a translation of 1e300 m is refused.
+        {"register " + q(dir / "ok.ply") + " " + q(dir / "ok.ply") + " --corr " + q(dir / "ten.txt") +
+             " --method svd --gt " + q(dir / "far_gt.txt"),
+         "far_gt.txt: translation component 1e+300 m is beyond 1e7 m"},
     };
-    for (const auto& c : cases) {
+    std::vector<Case> all = cases;
+    if (!sparse_error) {
+        all.push_back({"register " + q(dir / "huge.ply") + " " + q(dir / "ok.ply"),
+                       "huge.ply: line 1: not a PLY file"});
+    }
+    for (const auto& c : all) {
         const auto r = run(c.args);
         EXPECT_NE(r.code, 0) << c.args;
         EXPECT_NE(r.output.find(c.expect), std::string::npos) << c.args << "\n" << r.output;

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <fstream>
 #include <limits>
 #include <string>
 
@@ -78,6 +79,30 @@ TEST(PointCloudIo, EmptyFilesAreErrorsNamingTheFile) {
                       "HEIGHT 1\nPOINTS 5\nDATA binary\n");
     EXPECT_TRUE((throws_with<FormatError>([&] { read_point_cloud(dir / "short.pcd"); },
                                           {"short.pcd", "binary body has 0 bytes", "POINTS 5"})));
+}
+
+// Issue 21 item 4: a 40 GB sparse file was read whole (std::bad_alloc), and a 2 GB one cost 2.3 GB
+// and seconds before "not a PLY file". The readers map the file and check its header first.
+TEST(PointCloudIo, HugeFilesThatAreNotCloudsFailAtTheirHeader) {
+    const auto dir = gmf::test::scratch_dir();
+    constexpr std::uintmax_t k40GB = 40ull << 30;
+    for (const char* name : {"zeros.ply", "zeros.pcd"}) {
+        { std::ofstream(dir / name).put('\0'); }
+        std::error_code ec;
+        std::filesystem::resize_file(dir / name, k40GB, ec);  // sparse: no disk used
+        if (ec) GTEST_SKIP() << "this file system cannot hold a 40 GB sparse file: " << ec.message();
+        EXPECT_TRUE((throws_with<FormatError>([&] { read_point_cloud(dir / name); },
+                                              {(dir / name).string()})))
+            << name;
+    }
+    // A header that promises more rows than the file holds, in a large file.
+    const std::string header =
+        "ply\nformat binary_little_endian 1.0\nelement vertex 1000000000\nproperty float x\n"
+        "property float y\nproperty float z\nend_header\n";
+    write_file_atomic(dir / "claims.ply", header);
+    std::filesystem::resize_file(dir / "claims.ply", 1ull << 30);
+    EXPECT_TRUE((throws_with<FormatError>([&] { read_point_cloud(dir / "claims.ply"); },
+                                          {"claims.ply", "declares 1000000000 rows"})));
 }
 
 TEST(PointCloudIo, NaNPointsAreErrorsNamingTheFileAndPoint) {

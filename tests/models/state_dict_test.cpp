@@ -4,6 +4,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <string>
@@ -179,6 +180,73 @@ TEST(StateDict, ReadsTheTorchSaveLayoutOfAPlainDict) {
     EXPECT_TRUE(torch::equal(d[0].second, torch::tensor({0.5f, 1.0f, 2.0f})));
     EXPECT_EQ(d[1].first, "b");
     EXPECT_TRUE(torch::equal(d[1].second, torch::tensor({3.0f, 4.0f})));
+}
+
+// Issue 21: a record shorter than the storage its header declares used to be accepted, and the
+// tensor then read past the record's buffer.
+TEST(StateDict, ARecordShorterThanItsDeclaredStorageIsAFormatErrorNamingTheTensor) {
+    const auto dir = test::scratch_dir();
+    write_torch_save(
+        dir / "short.pt",
+        TorchSavePickle().dict().str("w").tensor("0", 3).str("b").tensor("1", 2).end_items().done(),
+        {{"0", {0.5f, 1.0f, 2.0f}}, {"1", {3.0f}}});
+    const std::string message = read_error(dir / "short.pt");
+    EXPECT_THAT(message, HasSubstr((dir / "short.pt").string() + ": tensor 'b'"));
+    EXPECT_THAT(message, HasSubstr("declares 8 bytes, its data record holds 4"));
+}
+
+TEST(StateDict, AViewPastItsStorageIsAnErrorNotARead) {
+    const auto dir = test::scratch_dir();
+    write_torch_save(dir / "view.pt",
+                     TorchSavePickle().dict().str("w").tensor_view("0", 3, 2, 3).end_items().done(),
+                     {{"0", {0.5f, 1.0f, 2.0f}}});
+    // LibTorch's own set_ or our check refuses it; either way a FormatError naming the file.
+    EXPECT_THAT(read_error(dir / "view.pt"), HasSubstr((dir / "view.pt").string()));
+    // The same view inside the storage reads.
+    write_torch_save(dir / "inside.pt",
+                     TorchSavePickle().dict().str("w").tensor_view("0", 3, 1, 2).end_items().done(),
+                     {{"0", {0.5f, 1.0f, 2.0f}}});
+    const TensorDict d = read_tensor_dict(dir / "inside.pt");
+    ASSERT_EQ(d.size(), 1u);
+    EXPECT_TRUE(torch::equal(d[0].second, torch::tensor({1.0f, 2.0f})));
+}
+
+TEST(StateDict, ATruncatedRecordOfARealCheckpointIsRefused) {
+    const auto dir = test::scratch_dir();
+    PointDSC model(PointDSCOptions().num_layers(2).num_channels(16));
+    save_state_dict(*model, dir / "full.pt");
+    // Rewrite the archive with one storage record cut to 2 bytes (the issue's reproduction).
+    caffe2::serialize::PyTorchStreamReader reader((dir / "full.pt").string());
+    caffe2::serialize::PyTorchStreamWriter writer((dir / "cut.pt").string());
+    std::string cut;
+    for (const std::string& name : reader.getAllRecords()) {
+        if (name == ".data/version") continue;  // the writer adds its own
+        auto [data, size] = reader.getRecord(name);
+        if (cut.empty() && name.rfind("data/", 0) == 0 && size > 64) {
+            cut = name;
+            size = 2;
+        }
+        writer.writeRecord(name, data.get(), size);
+    }
+    writer.writeEndOfFile();
+    ASSERT_FALSE(cut.empty());
+    const std::string message = read_error(dir / "cut.pt");
+    EXPECT_THAT(message, HasSubstr("its data record holds 2"));
+    EXPECT_THAT(message, HasSubstr("(a truncated or altered file)"));
+    PointDSC other(PointDSCOptions().num_layers(2).num_channels(16));
+    EXPECT_THROW(load_state_dict(*other, dir / "cut.pt"), FormatError);
+    EXPECT_NO_THROW(load_state_dict(*other, dir / "full.pt"));
+}
+
+TEST(StateDict, NonFiniteWeightsAreAFormatErrorNamingTheTensor) {
+    const auto dir = test::scratch_dir();
+    write_torch_save(
+        dir / "nan.pt",
+        TorchSavePickle().dict().str("w").tensor("0", 3).str("b").tensor("1", 2).end_items().done(),
+        {{"0", {0.5f, 1.0f, 2.0f}}, {"1", {std::nanf(""), INFINITY}}});
+    EXPECT_THAT(read_error(dir / "nan.pt"),
+                HasSubstr((dir / "nan.pt").string() +
+                          ": tensor 'b': 2 of its 2 values are NaN or Inf"));
 }
 
 // model_best.pkl of the reference project: torch.save(model.state_dict()).

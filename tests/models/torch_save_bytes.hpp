@@ -46,10 +46,15 @@ class TorchSavePickle {
     TorchSavePickle& end_items() { return raw("u"); }
     // A float32 tensor of `numel` values stored in record data/<key>, with its hooks OrderedDict.
     TorchSavePickle& tensor(const std::string& storage_key, int numel) {
+        return tensor_view(storage_key, numel, 0, numel);
+    }
+    // A 1-d view of `size` values from `offset` into a storage that declares `storage_numel`.
+    TorchSavePickle& tensor_view(const std::string& storage_key, int storage_numel, int offset,
+                                 int size) {
         global("torch._utils", "_rebuild_tensor_v2").raw("((");
         str("storage").global("torch", "FloatStorage").str(storage_key).str("cpu");
-        small_int(numel).raw("tQ");
-        small_int(0).small_int(numel).raw("\x85").small_int(1).raw("\x85\x89");
+        small_int(storage_numel).raw("tQ");
+        small_int(offset).small_int(size).raw("\x85").small_int(1).raw("\x85\x89");
         global("collections", "OrderedDict").raw(")RtR");
         return put();
     }

@@ -4,6 +4,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <caffe2/serialize/inline_container.h>
+
 #include "gmf/core/error.hpp"
 #include "gmf/models/backbones/pointcn.hpp"
 #include "gmf/models/backbones/pointdsc.hpp"
@@ -43,7 +45,9 @@ TEST(Checkpoint, RoundTripOfWeightsMetaAndOptimizer) {
     write_checkpoint(dir / "ck.pt", a->module(), &opt_a, meta);
 
     const Checkpoint ck = read_checkpoint(dir / "ck.pt");
-    EXPECT_EQ(ck.meta, meta);
+    nlohmann::json expected = meta;
+    expected[kWeightsHashKey] = weights_sha256(models::state_dict(a->module()));
+    EXPECT_EQ(ck.meta, expected);
     EXPECT_FALSE(ck.optimizer.empty());
     EXPECT_EQ(ck.weights.size(), models::state_dict(a->module()).size());  // "_gmf." keys apart
 
@@ -57,6 +61,42 @@ TEST(Checkpoint, RoundTripOfWeightsMetaAndOptimizer) {
     checkpoint_test_step(*b, opt_b);
     const auto pa = a->module().parameters(), pb = b->module().parameters();
     for (size_t i = 0; i < pa.size(); ++i) EXPECT_TRUE(torch::equal(pa[i], pb[i])) << i;
+}
+
+// Issue 21 item 5: a flipped bit inside a tensor used to load silently and change the result.
+TEST(Checkpoint, AnAlteredTensorFailsTheWeightsHash) {
+    const fs::path dir = test::scratch_dir();
+    auto a = models::make_backbone("pointcn", checkpoint_test_config());
+    write_checkpoint(dir / "ck.pt", a->module(), nullptr, {{"model", "pointcn"}});
+    EXPECT_EQ(read_checkpoint(dir / "ck.pt").meta.at(kWeightsHashKey).get<std::string>().size(),
+              64u);
+    // Copy the archive with the lowest bit of one float flipped: still finite, still loadable.
+    caffe2::serialize::PyTorchStreamReader reader((dir / "ck.pt").string());
+    {
+        caffe2::serialize::PyTorchStreamWriter writer((dir / "flipped.pt").string());
+        bool flipped = false;
+        for (const std::string& name : reader.getAllRecords()) {
+            if (name == ".data/version") continue;  // the writer adds its own
+            auto [data, size] = reader.getRecord(name);
+            if (!flipped && name.rfind("data/", 0) == 0 && size >= 4) {
+                static_cast<unsigned char*>(data.get())[0] ^= 1;
+                flipped = true;
+            }
+            writer.writeRecord(name, data.get(), size);
+        }
+        writer.writeEndOfFile();
+        ASSERT_TRUE(flipped);
+    }
+    EXPECT_NO_THROW(models::read_tensor_dict(dir / "flipped.pt"));  // the bytes themselves read
+    try {
+        read_checkpoint(dir / "flipped.pt");
+        FAIL() << "expected a FormatError";
+    } catch (const FormatError& e) {
+        EXPECT_THAT(e.what(), HasSubstr((dir / "flipped.pt").string() + ": the weights' SHA-256"));
+        EXPECT_THAT(e.what(), HasSubstr("altered or corrupted"));
+    }
+    EXPECT_THROW(load_backbone("pointcn", dir / "flipped.pt", checkpoint_test_config()),
+                 FormatError);
 }
 
 TEST(Checkpoint, WritesAreAtomic) {

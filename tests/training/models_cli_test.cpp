@@ -6,9 +6,11 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "gmf/training/checkpoint.hpp"
 #include "test_data.hpp"
 #include "training_fixtures.hpp"
 
@@ -49,6 +51,11 @@ TEST(ModelsCli, ExportedModelIsTheDefaultOfItsMethod) {
     ASSERT_EQ(list.code, 0) << list.out;
     EXPECT_THAT(list.out, HasSubstr("| pointdsc | off | pointdsc.pt |"));
     EXPECT_THAT(list.out, HasSubstr("float16"));
+    // Each shipped model's weights hash, the one read_checkpoint verifies (issue 21 item 5).
+    const std::string hash =
+        read_checkpoint(dir / "models" / "pointdsc.pt").meta.at(kWeightsHashKey).get<std::string>();
+    EXPECT_EQ(hash.size(), 64u);
+    EXPECT_THAT(list.out, HasSubstr("| " + hash + " |"));
 
     const fs::path frag = dir / "data" / "train" / "fragments" / "tiny-0";
     const std::string clouds = (frag / "cloud_bin_1.ply").string() + " " + (frag / "cloud_bin_0.ply").string();
@@ -79,6 +86,20 @@ TEST(ModelsCli, ExportedModelIsTheDefaultOfItsMethod) {
         test::run_gmf("register", clouds + " --method ransac --no-safeguard");
     EXPECT_EQ(classical.code, 2);
     EXPECT_THAT(classical.out, HasSubstr("is classical"));
+
+    // Coordinates beyond float32 given to a learned method: one line naming the file and why
+    // (issue 21 item 4), where it used to be "BackboneInput.src: contains NaN or Inf".
+    {
+        std::ofstream corr(dir / "huge.txt");
+        for (int i = 0; i < 20; ++i) corr << i << " " << i % 3 << " " << i % 5 << " 0 1 2\n";
+        corr << "1e300 0 0 1 2 3\n";
+    }
+    const test::CliRun huge = test::run_gmf(
+        "register", clouds + " --method pointdsc --corr " + (dir / "huge.txt").string());
+    EXPECT_EQ(huge.code, 2) << huge.out;
+    EXPECT_THAT(huge.out, HasSubstr((dir / "huge.txt").string() + ": "));
+    EXPECT_THAT(huge.out, HasSubstr("correspondence 20 has a coordinate of 1e+300"));
+    EXPECT_THAT(huge.out, HasSubstr("float32"));
 }
 
 // A model that reads each correspondence's pixel ([xyz rgb] concatenation) trains and validates

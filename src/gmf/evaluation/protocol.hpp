@@ -47,6 +47,9 @@ struct PairResult {
     double time_ms = 0.0;             // estimation time (descriptors excluded)
     bool repeated = false;            // synthetic pairs whose overlap holds repeated geometry
     double overlap = -1.0;            // from gt_overlap.log / pairs.csv; -1 when unknown
+    // The pair could not be processed (a fragment file unreadable, its descriptors failing):
+    // `reason` holds the error; it counts as a failure and the evaluation goes on.
+    bool error = false;
 };
 
 // Fills the error fields and `success` of `r` from r.T_tgt_src and r.T_gt.

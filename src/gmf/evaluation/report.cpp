@@ -64,6 +64,7 @@ nlohmann::json pair_json(const PairResult& r) {
     j["j"] = r.j;
     j["valid"] = r.valid;
     if (!r.reason.empty()) j["reason"] = r.reason;
+    if (r.error) j["error"] = true;
     j["success"] = r.success;
     j["RE"] = r.rotation_error_deg;
     j["TE"] = r.translation_error_m * 100.0;

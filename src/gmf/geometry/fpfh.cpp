@@ -20,20 +20,6 @@
 namespace gmf::geometry {
 namespace {
 
-void check_radius(double r, const char* field) {
-    if (!(r > 0.0) || !std::isfinite(r)) {
-        throw InvalidArgument(std::string("FPFHOptions.") + field + " = " + std::to_string(r) +
-                              ": must be finite and > 0");
-    }
-}
-
-void check_max_nn(int nn, const char* field) {
-    if (nn < 3) {
-        throw InvalidArgument(std::string("FPFHOptions.") + field + " = " + std::to_string(nn) +
-                              ": must be >= 3");
-    }
-}
-
 void check_cloud(const PointCloud& cloud, const char* what) {
     if (cloud.empty()) throw InvalidArgument(std::string(what) + ": the cloud is empty");
     try {
@@ -127,25 +113,6 @@ void store_row(const double* h, bool l2_normalize, Descriptors* out, Eigen::Inde
 }
 
 }  // namespace
-
-FPFHOptions FPFHOptions::for_voxel(double voxel_size) {
-    FPFHOptions o;
-    o.voxel_size = voxel_size;
-    o.normal_radius = 2 * voxel_size;
-    o.feature_radius = 5 * voxel_size;
-    return o;
-}
-
-void FPFHOptions::validate() const {
-    if (!(voxel_size >= 0.0) || !std::isfinite(voxel_size)) {
-        throw InvalidArgument("FPFHOptions.voxel_size = " + std::to_string(voxel_size) +
-                              ": must be finite and >= 0");
-    }
-    check_radius(normal_radius, "normal_radius");
-    check_max_nn(normal_max_nn, "normal_max_nn");
-    check_radius(feature_radius, "feature_radius");
-    check_max_nn(feature_max_nn, "feature_max_nn");
-}
 
 Descriptors compute_fpfh(const PointCloud& cloud_with_normals, const FPFHOptions& options) {
     return detail::compute_fpfh(cloud_with_normals, options, kMaxStoredNeighbours);

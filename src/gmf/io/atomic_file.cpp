@@ -2,12 +2,15 @@
 #include "gmf/io/atomic_file.hpp"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <new>
+#include <string>
 
 #include "gmf/core/error.hpp"
 
@@ -109,6 +112,52 @@ void write_file_atomic(const std::filesystem::path& path, std::string_view bytes
     file.commit();
 }
 
+namespace {
+
+// The pid of "<name>.tmp.<pid>", or -1.
+long temp_owner(const std::string& name) {
+    const auto at = name.rfind(".tmp.");
+    if (at == std::string::npos || at == 0 || at + 5 >= name.size()) return -1;
+    long pid = 0;
+    for (std::size_t i = at + 5; i < name.size(); ++i) {
+        if (name[i] < '0' || name[i] > '9' || pid > 100000000) return -1;
+        pid = pid * 10 + (name[i] - '0');
+    }
+    return pid > 0 ? pid : -1;
+}
+
+bool process_is_gone(long pid) { return ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH; }
+
+template <class Iterator>
+std::size_t remove_stale_in(Iterator it) {
+    std::size_t removed = 0;
+    std::error_code ec;
+    for (const Iterator end; it != end; it.increment(ec)) {
+        if (ec) break;
+        const auto& entry = *it;
+        std::error_code type_ec;
+        if (!entry.is_regular_file(type_ec)) continue;
+        const long pid = temp_owner(entry.path().filename().string());
+        if (pid < 0 || pid == static_cast<long>(::getpid()) || !process_is_gone(pid)) continue;
+        std::error_code rm_ec;
+        if (std::filesystem::remove(entry.path(), rm_ec)) ++removed;
+    }
+    return removed;
+}
+
+}  // namespace
+
+std::size_t remove_stale_temporaries(const std::filesystem::path& dir, bool recursive) {
+    std::error_code ec;
+    if (!std::filesystem::is_directory(dir, ec)) return 0;
+    if (recursive) {
+        return remove_stale_in(std::filesystem::recursive_directory_iterator(
+            dir, std::filesystem::directory_options::skip_permission_denied, ec));
+    }
+    return remove_stale_in(std::filesystem::directory_iterator(
+        dir, std::filesystem::directory_options::skip_permission_denied, ec));
+}
+
 std::string read_file(const std::filesystem::path& path) {
     Fd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
     if (fd.get() < 0) throw IoError(path.string() + ": cannot open (" + errno_text() + ")");
@@ -118,7 +167,12 @@ std::string read_file(const std::filesystem::path& path) {
     }
     if (!S_ISREG(st.st_mode)) throw IoError(path.string() + ": not a regular file");
     std::string out;
-    out.reserve(static_cast<std::size_t>(st.st_size));
+    try {
+        out.reserve(static_cast<std::size_t>(st.st_size));
+    } catch (const std::bad_alloc&) {
+        throw IoError(path.string() + ": its " + std::to_string(st.st_size) +
+                      " bytes do not fit in memory");
+    }
     char buf[1 << 16];
     for (;;) {
         const ssize_t n = ::read(fd.get(), buf, sizeof buf);

@@ -36,6 +36,12 @@ class AtomicFile {
     bool committed_ = false;
 };
 
+// Removes "<name>.tmp.<pid>" files under `dir` (recursively when asked) whose process is gone:
+// what a kill -9 or power loss during a write leaves behind. A temp file of a live process, this
+// one included, is kept. Returns how many were removed; a missing `dir` is none. Called where a
+// long run starts (gmf train, synth, prepare, the pair cache), not on every write.
+std::size_t remove_stale_temporaries(const std::filesystem::path& dir, bool recursive = false);
+
 // The whole content of `path`. Throws IoError naming the path when it is missing, a directory or
 // unreadable.
 std::string read_file(const std::filesystem::path& path);

@@ -4,13 +4,14 @@
 #include <cmath>
 
 #include "gmf/core/error.hpp"
+#include "gmf/io/mapped_file.hpp"
 #include "gmf/io/atomic_file.hpp"
 #include "gmf/io/detail/text.hpp"
 
 namespace gmf::io {
 
 Correspondences read_correspondences(const std::filesystem::path& path) {
-    return parse_correspondences(read_file(path), path.string());
+    return parse_correspondences(MappedFile(path).bytes(), path.string());
 }
 
 Correspondences parse_correspondences(std::string_view text, const std::string& name) {

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "gmf/core/error.hpp"
+#include "gmf/io/mapped_file.hpp"
 #include "gmf/io/atomic_file.hpp"
 #include "gmf/io/detail/text.hpp"
 
@@ -277,7 +278,7 @@ ColorImage decode_color_image(std::string_view bytes, const std::string& name) {
 }
 
 ColorImage read_color_image(const std::filesystem::path& path) {
-    return decode_color_image(read_file(path), path.string());
+    return decode_color_image(MappedFile(path).bytes(), path.string());
 }
 
 std::string encode_png(const ColorImage& image, const std::string& name) {
@@ -330,7 +331,7 @@ DepthImage decode_depth_png(std::string_view bytes, const std::string& name, dou
 }
 
 DepthImage read_depth_png(const std::filesystem::path& path, double depth_scale) {
-    return decode_depth_png(read_file(path), path.string(), depth_scale);
+    return decode_depth_png(MappedFile(path).bytes(), path.string(), depth_scale);
 }
 
 std::string encode_depth_png(const DepthImage& depth, double depth_scale, const std::string& name) {

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "gmf/core/error.hpp"
+#include "gmf/io/mapped_file.hpp"
 #include "gmf/io/atomic_file.hpp"
 #include "gmf/io/detail/binary.hpp"
 #include "gmf/io/detail/text.hpp"
@@ -57,7 +58,7 @@ KittiScan parse_kitti_bin(std::string_view bytes, const std::string& name) {
 }
 
 KittiScan read_kitti_bin(const std::filesystem::path& path) {
-    return parse_kitti_bin(read_file(path), path.string());
+    return parse_kitti_bin(MappedFile(path).bytes(), path.string());
 }
 
 void write_kitti_bin(const std::filesystem::path& path, const KittiScan& scan) {
@@ -122,7 +123,7 @@ KittiCalib parse_kitti_calib(std::string_view text, const std::string& name) {
 }
 
 KittiCalib read_kitti_calib(const std::filesystem::path& path) {
-    return parse_kitti_calib(read_file(path), path.string());
+    return parse_kitti_calib(MappedFile(path).bytes(), path.string());
 }
 
 std::vector<Eigen::Matrix4d> parse_kitti_poses(std::string_view text, const std::string& name) {
@@ -139,7 +140,7 @@ std::vector<Eigen::Matrix4d> parse_kitti_poses(std::string_view text, const std:
 }
 
 std::vector<Eigen::Matrix4d> read_kitti_poses(const std::filesystem::path& path) {
-    return parse_kitti_poses(read_file(path), path.string());
+    return parse_kitti_poses(MappedFile(path).bytes(), path.string());
 }
 
 void write_kitti_poses(const std::filesystem::path& path,

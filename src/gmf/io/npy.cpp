@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "gmf/core/error.hpp"
+#include "gmf/io/mapped_file.hpp"
 #include "gmf/io/atomic_file.hpp"
 
 namespace gmf::io {
@@ -560,7 +561,7 @@ NpyArray parse_npy(std::string_view bytes, const std::string& name) {
 }
 
 NpyArray read_npy(const std::filesystem::path& path) {
-    return parse_npy(read_file(path), path.string());
+    return parse_npy(MappedFile(path).bytes(), path.string());
 }
 
 std::string format_npy(const NpyArray& a) {

@@ -10,6 +10,7 @@
 #include <set>
 
 #include "gmf/core/error.hpp"
+#include "gmf/io/mapped_file.hpp"
 #include "gmf/io/atomic_file.hpp"
 
 namespace gmf::io {
@@ -311,7 +312,7 @@ NpzArchive parse_npz(std::string_view bytes, const std::string& name) {
 }
 
 NpzArchive read_npz(const std::filesystem::path& path) {
-    return parse_npz(read_file(path), path.string());
+    return parse_npz(MappedFile(path).bytes(), path.string());
 }
 
 std::string format_npz(const std::vector<std::pair<std::string, NpyArray>>& arrays) {

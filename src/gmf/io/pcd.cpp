@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "gmf/core/error.hpp"
+#include "gmf/io/mapped_file.hpp"
 #include "gmf/io/atomic_file.hpp"
 #include "gmf/io/detail/binary.hpp"
 #include "gmf/io/detail/cloud_check.hpp"
@@ -98,6 +99,10 @@ Header parse_header(std::string_view bytes, const std::string& name) {
         if (!cur.next(&line))
             fail(name, cur.line_number(), "missing DATA line (header ends early)");
         const int ln = cur.line_number();
+        // Real headers are a few hundred bytes; a file of blank lines is not read to its end.
+        if (cur.offset() > detail::kMaxLineBytes) {
+            fail(name, ln, "no DATA line in the first 1 MiB (not a PCD header)");
+        }
         const auto f = detail::split_fields(line);
         if (f.empty() || f[0].front() == '#') continue;
         const std::string_view key = f[0];
@@ -370,7 +375,7 @@ PointCloud parse_pcd(std::string_view bytes, const std::string& name, const PcdO
 }
 
 PointCloud read_pcd(const std::filesystem::path& path, const PcdOptions& options) {
-    return parse_pcd(read_file(path), path.string(), options);
+    return parse_pcd(MappedFile(path).bytes(), path.string(), options);
 }
 
 std::string format_pcd(const PointCloud& cloud, bool binary, const std::string& name) {

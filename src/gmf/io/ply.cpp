@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "gmf/core/error.hpp"
+#include "gmf/io/mapped_file.hpp"
 #include "gmf/io/atomic_file.hpp"
 #include "gmf/io/detail/binary.hpp"
 #include "gmf/io/detail/cloud_check.hpp"
@@ -76,6 +77,10 @@ Header parse_header(std::string_view bytes, const std::string& name) {
     for (;;) {
         if (!cur.next(&line)) fail(name, cur.line_number(), "missing end_header");
         const int ln = cur.line_number();
+        // Real headers are a few hundred bytes; a file of blank lines is not read to its end.
+        if (cur.offset() > detail::kMaxLineBytes) {
+            fail(name, ln, "no end_header in the first 1 MiB (not a PLY header)");
+        }
         const auto f = detail::split_fields(line);
         if (f.empty()) continue;
         const std::string_view key = f[0];
@@ -278,7 +283,12 @@ class BodyReader {
         }
         if (pos_ >= body_.size()) return false;
         const std::size_t start = pos_;
-        while (pos_ < body_.size() && !detail::is_space(body_[pos_])) ++pos_;
+        // No number is 1 KiB long; a longer token is cut there and fails as "not a number", so a
+        // body of binary garbage is not scanned to its end for a separator.
+        constexpr std::size_t kMaxToken = 1024;
+        while (pos_ < body_.size() && !detail::is_space(body_[pos_]) && pos_ - start < kMaxToken) {
+            ++pos_;
+        }
         *tok = body_.substr(start, pos_ - start);
         return true;
     }
@@ -383,7 +393,7 @@ PointCloud parse_ply(std::string_view bytes, const std::string& name) {
 }
 
 PointCloud read_ply(const std::filesystem::path& path) {
-    return parse_ply(read_file(path), path.string());
+    return parse_ply(MappedFile(path).bytes(), path.string());
 }
 
 std::string format_ply(const PointCloud& cloud, PlyFormat format, bool as_double,

@@ -2,7 +2,9 @@
 #include "gmf/io/point_cloud_io.hpp"
 
 #include <cctype>
+#include <new>
 #include <string>
+#include <system_error>
 
 #include "gmf/core/error.hpp"
 #include "gmf/io/kitti.hpp"
@@ -28,15 +30,25 @@ Kind kind_of(const std::filesystem::path& path) {
 }  // namespace
 
 PointCloud read_point_cloud(const std::filesystem::path& path) {
-    switch (kind_of(path)) {
-        case Kind::kPly:
-            return read_ply(path);
-        case Kind::kPcd:
-            return read_pcd(path);
-        case Kind::kBin:
-            break;
+    // Every count is checked against the file's size before it sizes an allocation, so what is
+    // left is a file whose content is as large as it says: name it rather than let "std::bad_alloc"
+    // reach the user.
+    try {
+        switch (kind_of(path)) {
+            case Kind::kPly:
+                return read_ply(path);
+            case Kind::kPcd:
+                return read_pcd(path);
+            case Kind::kBin:
+                break;
+        }
+        return read_kitti_bin(path).cloud;
+    } catch (const std::bad_alloc&) {
+        std::error_code ec;
+        const auto bytes = std::filesystem::file_size(path, ec);
+        throw IoError(path.string() + ": out of memory reading its " +
+                      (ec ? std::string("points") : std::to_string(bytes) + " bytes of points"));
     }
-    return read_kitti_bin(path).cloud;
 }
 
 void write_point_cloud(const std::filesystem::path& path, const PointCloud& cloud) {

@@ -7,6 +7,7 @@
 #include <cstdio>
 
 #include "gmf/core/error.hpp"
+#include "gmf/io/mapped_file.hpp"
 #include "gmf/io/atomic_file.hpp"
 #include "gmf/io/detail/text.hpp"
 
@@ -82,7 +83,7 @@ PinholeIntrinsics parse_intrinsics(std::string_view text, const std::string& nam
 }
 
 PinholeIntrinsics read_intrinsics(const std::filesystem::path& path, int width, int height) {
-    return parse_intrinsics(read_file(path), path.string(), width, height);
+    return parse_intrinsics(MappedFile(path).bytes(), path.string(), width, height);
 }
 
 void write_intrinsics(const std::filesystem::path& path, const PinholeIntrinsics& K) {
@@ -113,11 +114,20 @@ Eigen::Matrix4d parse_pose(std::string_view text, const std::string& name) {
                          detail::format_double(ortho) + " and det " + detail::format_double(det) +
                          " (expected an orthonormal R with det +1)");
     }
+    // Poses are in metres: beyond 10,000 km the translation is a unit or format error, and its
+    // square (in RE/TE and every residual) would overflow to Inf and print as null.
+    constexpr double kMaxTranslation = 1e7;
+    const double t = T.topRightCorner<3, 1>().cwiseAbs().maxCoeff();
+    if (!(t <= kMaxTranslation)) {
+        detail::fail(name, 0,
+                     "translation component " + detail::format_double(t) +
+                         " m is beyond 1e7 m (10,000 km); poses are rigid transforms in metres");
+    }
     return T;
 }
 
 Eigen::Matrix4d read_pose(const std::filesystem::path& path) {
-    return parse_pose(read_file(path), path.string());
+    return parse_pose(MappedFile(path).bytes(), path.string());
 }
 
 void write_pose(const std::filesystem::path& path, const Eigen::Matrix4d& pose) {

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "gmf/core/error.hpp"
+#include "gmf/io/mapped_file.hpp"
 #include "gmf/io/atomic_file.hpp"
 #include "gmf/io/detail/text.hpp"
 
@@ -129,13 +130,13 @@ std::vector<OverlapEntry> parse_gt_overlap(std::string_view text, const std::str
 }
 
 std::vector<GtLogEntry> read_gt_log(const std::filesystem::path& path) {
-    return parse_gt_log(read_file(path), path.string());
+    return parse_gt_log(MappedFile(path).bytes(), path.string());
 }
 std::vector<GtInfoEntry> read_gt_info(const std::filesystem::path& path) {
-    return parse_gt_info(read_file(path), path.string());
+    return parse_gt_info(MappedFile(path).bytes(), path.string());
 }
 std::vector<OverlapEntry> read_gt_overlap(const std::filesystem::path& path) {
-    return parse_gt_overlap(read_file(path), path.string());
+    return parse_gt_overlap(MappedFile(path).bytes(), path.string());
 }
 
 void write_gt_log(const std::filesystem::path& path, const std::vector<GtLogEntry>& entries) {

@@ -1,11 +1,19 @@
 // SPDX-License-Identifier: MIT
 #include "gmf/models/state_dict.hpp"
 
+#include <caffe2/serialize/in_memory_adapter.h>
+#include <caffe2/serialize/inline_container.h>
+#include <torch/csrc/jit/serialization/unpickler.h>
+
+#include <algorithm>
+#include <cstring>
 #include <map>
 #include <sstream>
+#include <unordered_map>
 
 #include "gmf/core/error.hpp"
 #include "gmf/io/atomic_file.hpp"
+#include "gmf/io/mapped_file.hpp"
 #include "gmf/models/detail/checkpoint_outline.hpp"
 
 namespace gmf::models {
@@ -37,7 +45,7 @@ std::filesystem::path plain_name(const std::filesystem::path& path) {
 
 // The file could not be read as a plain dict of tensors: say why, and when the weights can be
 // found in it (an OrderedDict, a nested dict, the pre-1.6 format), the one line that fixes it.
-[[noreturn]] void throw_unreadable(const std::filesystem::path& path, const std::string& bytes,
+[[noreturn]] void throw_unreadable(const std::filesystem::path& path, std::string_view bytes,
                                    const std::string& why) {
     const auto where = detail::locate_weights(bytes);
     const bool legacy = detail::is_legacy_torch_save(bytes);
@@ -67,6 +75,85 @@ std::filesystem::path plain_name(const std::filesystem::path& path) {
                       detail::conversion_command(path.string(), plain_name(path).string(), *where));
 }
 
+
+// The byte size of each storage record, by the address of the buffer the unpickler was given.
+using StorageRecords = std::unordered_map<const void*, std::size_t>;
+
+// torch::pickle_load, but with the size of every storage record kept. LibTorch 1.13's unpickler
+// gives a storage the byte size data.pkl declares (numel × itemsize), not its record's size, so
+// a record shorter than declared makes every later read of the tensor run past the buffer
+// (issue 21: a heap out-of-bounds read from a crafted weights file). check_tensor_record compares
+// the two once the file is unpickled, before any tensor data is touched.
+torch::IValue unpickle_archive(std::string_view bytes, StorageRecords* records) {
+    auto adapter =
+        std::make_shared<caffe2::serialize::MemoryReadAdapter>(bytes.data(), bytes.size());
+    caffe2::serialize::PyTorchStreamReader reader(adapter);
+    // torch.save's layout (what pickle_load reads): the object in data.pkl, storages in data/KEY.
+    auto [pickle, pickle_size] = reader.getRecord("data.pkl");
+    std::size_t at = 0;
+    const auto read_pickle = [&, size = pickle_size](char* buffer, std::size_t n) {
+        const std::size_t k = std::min(n, size - at);
+        std::memcpy(buffer, static_cast<const char*>(pickle.get()) + at, k);
+        at += k;
+        return k;
+    };
+    const auto read_record = [&reader, records](const std::string& name) {
+        auto [data, size] = reader.getRecord("data/" + name);
+        (*records)[data.get()] = size;
+        return std::move(data);
+    };
+    torch::jit::Unpickler unpickler(read_pickle, /*type_resolver=*/nullptr,
+                                    /*obj_loader=*/nullptr, read_record,
+                                    /*device=*/c10::nullopt);
+    unpickler.set_version(reader.version());
+    return unpickler.parse_ivalue();
+}
+
+// The tensor's storage must be the record it names, no larger than that record, and its view
+// (offset, sizes, strides) must lie inside the storage.
+void check_tensor_record(const std::filesystem::path& path, const std::string& key,
+                         const torch::Tensor& t, const StorageRecords& records) {
+    const auto fail = [&](const std::string& why) {
+        throw FormatError(path.string() + ": tensor '" + key + "': " + why +
+                          " (a truncated or altered file)");
+    };
+    if (!t.has_storage() || t.layout() != torch::kStrided) fail("is not a dense tensor");
+    const c10::Storage& storage = t.storage();
+    std::size_t record = 0;
+    if (storage.nbytes() > 0 || t.numel() > 0) {
+        const auto it = records.find(storage.data());
+        if (it == records.end()) fail("its storage is not a record of the archive");
+        record = it->second;
+    }
+    if (storage.nbytes() > record) {
+        fail("its header declares " + std::to_string(storage.nbytes()) +
+             " bytes, its data record holds " + std::to_string(record));
+    }
+    if (t.numel() == 0) return;
+    // The last element's index, without overflow: offset + Σ (size - 1) · stride.
+    unsigned __int128 last = static_cast<unsigned __int128>(t.storage_offset());
+    for (int64_t d = 0; d < t.dim(); ++d) {
+        if (t.stride(d) < 0) fail("has a negative stride");
+        last += static_cast<unsigned __int128>(t.size(d) - 1) *
+                static_cast<unsigned __int128>(t.stride(d));
+    }
+    const unsigned __int128 end = (last + 1) * static_cast<unsigned __int128>(t.element_size());
+    if (t.storage_offset() < 0 || end > record) {
+        fail("its view reaches past the " + std::to_string(record) + " bytes of its data record");
+    }
+}
+
+// Weights with NaN or Inf load silently and surface later as a backtrace far from the file.
+void check_tensor_finite(const std::filesystem::path& path, const std::string& key,
+                         const torch::Tensor& t) {
+    if (!t.is_floating_point() && !t.is_complex()) return;
+    if (!torch::isfinite(t).all().item<bool>()) {
+        const int64_t bad = (~torch::isfinite(t)).sum().item<int64_t>();
+        throw FormatError(path.string() + ": tensor '" + key + "': " + std::to_string(bad) +
+                          " of its " + std::to_string(t.numel()) + " values are NaN or Inf");
+    }
+}
+
 }  // namespace
 
 TensorDict state_dict(const torch::nn::Module& module) {
@@ -88,11 +175,15 @@ TensorDict state_dict(const torch::nn::Module& module) {
 }
 
 TensorDict read_tensor_dict(const std::filesystem::path& path) {
-    const std::string bytes = io::read_file(path);
-    const std::vector<char> data(bytes.begin(), bytes.end());
+    const io::MappedFile file(path);
+    return parse_tensor_dict(file.bytes(), path);
+}
+
+TensorDict parse_tensor_dict(std::string_view bytes, const std::filesystem::path& path) {
+    StorageRecords records;
     torch::IValue value;
     try {
-        value = torch::pickle_load(data);
+        value = unpickle_archive(bytes, &records);
     } catch (const c10::Error& e) {
         // An OrderedDict with items: the unpickler builds it as None, then asserts on SETITEMS.
         throw_unreadable(path, bytes, first_line(e));
@@ -118,6 +209,9 @@ TensorDict read_tensor_dict(const std::filesystem::path& path) {
         }
         out.emplace_back(key, entry.value().toTensor());
     }
+    // Every tensor's bytes are checked to lie inside its record before anything reads them.
+    for (const auto& [key, tensor] : out) check_tensor_record(path, key, tensor, records);
+    for (const auto& [key, tensor] : out) check_tensor_finite(path, key, tensor);
     return out;
 }
 

@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -25,8 +26,14 @@ TensorDict state_dict(const torch::nn::Module& module);
 // weights sit in an OrderedDict (what `torch.save(model.state_dict())` writes, e.g. the reference
 // projects' model_best.pkl), under a key of an outer dict, or in the pre-1.6 format gives a
 // FormatError that says so and ends with the one-line python3 command that converts it for the
-// file's nesting, e.g. `torch.save(dict(torch.load(p, map_location='cpu')), q)`.
+// file's nesting, e.g. `torch.save(dict(torch.load(p, map_location='cpu')), q)`. Before any tensor
+// data is read, each tensor's storage and view are checked against the size of its record in the
+// archive (a shorter record is a FormatError, not a read past the buffer); floating tensors with
+// NaN or Inf are a FormatError naming the file and the key.
 TensorDict read_tensor_dict(const std::filesystem::path& path);
+
+// read_tensor_dict on a file's bytes; `path` names it in messages. The tensors own their data.
+TensorDict parse_tensor_dict(std::string_view bytes, const std::filesystem::path& path);
 
 // Writes `dict` as a plain dict that Python's torch.load and read_tensor_dict both read; the write
 // is atomic (temp file + rename).

@@ -2,10 +2,12 @@
 #include "gmf/pipeline/evaluate_dataset.hpp"
 
 #include <chrono>
+#include <cstdio>
 #include <map>
 #include <memory>
 
 #include "gmf/core/error.hpp"
+#include "gmf/core/memory.hpp"
 #include "gmf/core/progress.hpp"
 #include "gmf/core/rng.hpp"
 #include "gmf/correspondence/labels.hpp"
@@ -105,6 +107,19 @@ class ViewCache {
 
 }  // namespace
 
+namespace {
+
+void record_error(evaluation::PairResult& r, const Error& e, std::size_t* errors) {
+    r.valid = false;
+    r.error = true;
+    r.reason = std::string("error: ") + e.what();
+    r.T_tgt_src = Eigen::Matrix4d::Identity();
+    ++*errors;
+    std::fprintf(stderr, "evaluate: pair %s %d-%d: %s\n", r.scene.c_str(), r.j, r.i, e.what());
+}
+
+}  // namespace
+
 EvaluateResult evaluate_dataset(const data::FragmentDataset& dataset,
                                 const EvaluateOptions& options) {
     options.registration.validate();
@@ -137,38 +152,48 @@ EvaluateResult evaluate_dataset(const data::FragmentDataset& dataset,
         r.repeated = p.repeated;
         r.overlap = p.overlap;
 
-        RegisterOptions ro = options.registration;
-        ro.seed = pair_seed(ro.seed, p);
-        const auto src = keypoints(p.src_cloud);
-        const auto tgt = keypoints(p.tgt_cloud);
-        const Correspondences c = match_keypoints(*src, *tgt, ro);
-        const auto labels =
-            correspondence::inlier_labels(c, p.T_gt, options.protocol.inlier_threshold_m);
-        r.num_correspondences = c.size();
-        r.input_inlier_ratio = correspondence::inlier_ratio(labels);
+        // One pair's unreadable or malformed file (IoError, FormatError) is recorded as that
+        // pair's failure with its message, and the others still run: a long evaluation is not
+        // lost to one file. Bad options (InvalidArgument) still stop it: every pair would fail.
+        try {
+            RegisterOptions ro = options.registration;
+            ro.seed = pair_seed(ro.seed, p);
+            const auto src = keypoints(p.src_cloud);
+            const auto tgt = keypoints(p.tgt_cloud);
+            const Correspondences c = match_keypoints(*src, *tgt, ro);
+            const auto labels =
+                correspondence::inlier_labels(c, p.T_gt, options.protocol.inlier_threshold_m);
+            r.num_correspondences = c.size();
+            r.input_inlier_ratio = correspondence::inlier_ratio(labels);
 
-        PairViews views = ro.estimator.needs_images ? view_cache.views(p) : PairViews();
-        if (ro.estimator.needs_images && options.view_perturbation.kind != data::PerturbationKind::none) {
-            Rng rng = Rng(ro.seed).fork(0x7065727475ULL);  // its own stream, the pair's seed
-            data::perturb_one_view(&views, options.view_perturbation, options.perturbed_view, rng);
-        }
-        const auto t0 = std::chrono::steady_clock::now();
-        const auto est = estimate_transform(c, ro, views);
-        r.time_ms =
-            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
-                .count();
-        r.valid = est.valid;
-        r.reason = est.reason;
-        r.T_tgt_src = est.T_tgt_src;
-        if (est.inlier_mask.size() == labels.size()) {
-            r.inliers = evaluation::inlier_scores(est.inlier_mask, labels);
-        } else {
-            r.inliers = evaluation::inlier_scores(std::vector<std::uint8_t>(labels.size(), 0),
-                                                  labels);
+            PairViews views = ro.estimator.needs_images ? view_cache.views(p) : PairViews();
+            if (ro.estimator.needs_images && options.view_perturbation.kind != data::PerturbationKind::none) {
+                Rng rng = Rng(ro.seed).fork(0x7065727475ULL);  // its own stream, the pair's seed
+                data::perturb_one_view(&views, options.view_perturbation, options.perturbed_view, rng);
+            }
+            const auto t0 = std::chrono::steady_clock::now();
+            const auto est = estimate_transform(c, ro, views);
+            r.time_ms =
+                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                    .count();
+            r.valid = est.valid;
+            r.reason = est.reason;
+            r.T_tgt_src = est.T_tgt_src;
+            if (est.inlier_mask.size() == labels.size()) {
+                r.inliers = evaluation::inlier_scores(est.inlier_mask, labels);
+            } else {
+                r.inliers = evaluation::inlier_scores(std::vector<std::uint8_t>(labels.size(), 0),
+                                                      labels);
+            }
+        } catch (const IoError& e) {
+            record_error(r, e, &out.errors);
+        } catch (const FormatError& e) {
+            record_error(r, e, &out.errors);
         }
         evaluation::score_pair(r, options.protocol);
         successes += r.success;
         out.pairs.push_back(std::move(r));
+        out.rss_mib.push_back(resident_mib());
         progress.tick(1, "RR " + std::to_string(100 * successes / out.pairs.size()) + "%");
     }
     progress.finish();

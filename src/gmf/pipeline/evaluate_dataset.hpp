@@ -38,6 +38,9 @@ struct EvaluateResult {
     evaluation::Summary summary;
     double seconds = 0.0;
     std::size_t rendered_views = 0;  // fragments whose view was rendered (texture-missing mode)
+    std::size_t errors = 0;          // pairs with PairResult::error
+    // The process's resident memory after each pair, in MiB (scripts/soak watches it for growth).
+    std::vector<double> rss_mib;
 };
 
 // Descriptors are computed once per fragment and shared by its pairs (and by later calls given

@@ -4,6 +4,8 @@
 #include <sstream>
 
 #include "gmf/core/error.hpp"
+#include "gmf/io/mapped_file.hpp"
+#include "gmf/io/sha256.hpp"
 
 namespace gmf::training {
 
@@ -25,7 +27,27 @@ std::string checkpoint_tensor_bytes(const torch::Tensor& t, const std::string& s
     return std::string(p, p + c.numel());
 }
 
+// meta with the hash of the weights that go with it.
+nlohmann::json with_weights_hash(const nlohmann::json& meta, const models::TensorDict& weights) {
+    nlohmann::json m = meta;
+    if (m.is_null()) m = nlohmann::json::object();
+    m[kWeightsHashKey] = weights_sha256(weights);
+    return m;
+}
+
 }  // namespace
+
+std::string weights_sha256(const models::TensorDict& weights) {
+    io::Sha256 hash;
+    for (const auto& [key, tensor] : weights) {
+        const torch::Tensor t = tensor.detach().cpu().contiguous();
+        std::ostringstream header;
+        header << key << '\0' << c10::toString(t.scalar_type()) << '\0' << t.sizes() << '\0';
+        hash.update(header.str());
+        hash.update(t.data_ptr(), t.nbytes());
+    }
+    return hash.hex_digest();
+}
 
 void write_checkpoint(const std::filesystem::path& path, const torch::nn::Module& model,
                       const torch::optim::Optimizer* optimizer, const nlohmann::json& meta,
@@ -34,7 +56,8 @@ void write_checkpoint(const std::filesystem::path& path, const torch::nn::Module
     for (auto& [key, tensor] : models::state_dict(model)) {
         if (!omit || !omit(key)) dict.emplace_back(key, tensor);
     }
-    dict.emplace_back(std::string(kCheckpointPrefix) + "meta", checkpoint_bytes_tensor(meta.dump()));
+    dict.emplace_back(std::string(kCheckpointPrefix) + "meta",
+                      checkpoint_bytes_tensor(with_weights_hash(meta, dict).dump()));
     if (optimizer) {
         torch::serialize::OutputArchive archive;
         optimizer->save(archive);
@@ -58,16 +81,21 @@ void write_checkpoint(const std::filesystem::path& path, const models::TensorDic
         }
         dict.emplace_back(key, tensor);
     }
-    dict.emplace_back(prefix + "meta", checkpoint_bytes_tensor(meta.dump()));
+    dict.emplace_back(prefix + "meta", checkpoint_bytes_tensor(with_weights_hash(meta, dict).dump()));
     if (!path.parent_path().empty()) std::filesystem::create_directories(path.parent_path());
     models::write_tensor_dict(path, dict);
 }
 
 Checkpoint read_checkpoint(const std::filesystem::path& path) {
+    const io::MappedFile file(path);
+    return parse_checkpoint(file.bytes(), path);
+}
+
+Checkpoint parse_checkpoint(std::string_view bytes, const std::filesystem::path& path) {
     const std::string source = path.string();
     Checkpoint ck;
     const std::string prefix = kCheckpointPrefix;
-    for (auto& [key, tensor] : models::read_tensor_dict(path)) {
+    for (auto& [key, tensor] : models::parse_tensor_dict(bytes, path)) {
         if (key.rfind(prefix, 0) != 0) {
             ck.weights.emplace_back(key, tensor);
         } else if (key == prefix + "meta") {
@@ -81,6 +109,18 @@ Checkpoint read_checkpoint(const std::filesystem::path& path) {
             ck.optimizer = checkpoint_tensor_bytes(tensor, source, key);
         } else {
             throw FormatError(source + ": unknown reserved key '" + key + "'");
+        }
+    }
+    // Checkpoints written before the hash existed carry none and load unchecked.
+    if (ck.meta.is_object() && ck.meta.contains(kWeightsHashKey)) {
+        const auto& recorded = ck.meta[kWeightsHashKey];
+        const std::string actual = weights_sha256(ck.weights);
+        if (!recorded.is_string() || recorded.get<std::string>() != actual) {
+            throw FormatError(source + ": the weights' SHA-256 is " + actual.substr(0, 16) +
+                              "..., its metadata records " +
+                              (recorded.is_string() ? recorded.get<std::string>().substr(0, 16)
+                                                    : recorded.dump()) +
+                              "...: the file was altered or corrupted after it was written");
         }
     }
     return ck;

@@ -14,6 +14,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <string_view>
 
 #include "gmf/models/backbone.hpp"
 #include "gmf/models/state_dict.hpp"
@@ -21,6 +22,9 @@
 namespace gmf::training {
 
 inline constexpr const char* kCheckpointPrefix = "_gmf.";
+// meta's SHA-256 of the weights (weights_sha256), written with every checkpoint and checked by
+// read_checkpoint: a flipped byte inside a tensor would otherwise load and change the result.
+inline constexpr const char* kWeightsHashKey = "weights_sha256";
 
 struct Checkpoint {
     models::TensorDict weights;        // the model's keys only
@@ -28,7 +32,10 @@ struct Checkpoint {
     std::string optimizer;             // torch::save bytes; empty when absent
 };
 
-// Atomic (temp + rename). `optimizer` may be null (weights and meta only). Keys for which `omit`
+// SHA-256 over the weights in order: each key, dtype, shape and its bytes (hex digest).
+std::string weights_sha256(const models::TensorDict& weights);
+
+// Atomic (temp + rename); meta gets kWeightsHashKey. `optimizer` may be null (weights and meta only). Keys for which `omit`
 // returns true are left out (a frozen part that can be had again from elsewhere).
 void write_checkpoint(const std::filesystem::path& path, const torch::nn::Module& model,
                       const torch::optim::Optimizer* optimizer, const nlohmann::json& meta,
@@ -40,8 +47,12 @@ void write_checkpoint(const std::filesystem::path& path, const models::TensorDic
                       const nlohmann::json& meta);
 
 // A checkpoint of write_checkpoint or a plain state dict. Throws IoError/FormatError naming the
-// file (read_tensor_dict's messages, e.g. the OrderedDict conversion hint).
+// file (read_tensor_dict's messages, e.g. the OrderedDict conversion hint), and FormatError when the
+// weights do not match the SHA-256 their meta records.
 Checkpoint read_checkpoint(const std::filesystem::path& path);
+
+// read_checkpoint on a file's bytes; `path` names it in messages.
+Checkpoint parse_checkpoint(std::string_view bytes, const std::filesystem::path& path);
 
 // Restores optimizer state saved by write_checkpoint. FormatError naming `source` on failure.
 void load_optimizer_state(torch::optim::Optimizer& optimizer, const std::string& bytes,

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "gmf/training/inference.hpp"
 
+#include <algorithm>
+#include <cstdio>
 #include <string>
 
 #include "gmf/core/error.hpp"
@@ -56,6 +58,19 @@ estimators::RegistrationResult infer_correspondences(models::Backbone& backbone,
                                                      const ViewCamera* src_camera,
                                                      const ViewCamera* tgt_camera) {
     validate_correspondences(c, "infer_correspondences");
+    // The networks compute in float32: a coordinate beyond its range would become Inf there and
+    // fail far from the input (the caller names the file).
+    constexpr double kFloatMax = 3.4028234663852886e38;
+    for (std::size_t i = 0; i < c.size(); ++i) {
+        const double m = std::max(c.src[i].cwiseAbs().maxCoeff(), c.tgt[i].cwiseAbs().maxCoeff());
+        if (m > kFloatMax) {
+            char value[32];
+            std::snprintf(value, sizeof value, "%.3g", m);
+            throw InvalidArgument("correspondence " + std::to_string(i) + " has a coordinate of " +
+                                  value + ", beyond float32's range (3.4e38), in which the "
+                                  "learned methods compute");
+        }
+    }
     if (c.size() < 3) {
         estimators::RegistrationResult r;
         r.inlier_mask.assign(c.size(), 0);

@@ -167,6 +167,7 @@ PreparedPairs prepare_pairs(const data::FragmentDataset& dataset, const PrepareO
                                     {"options", pair_cache_options_json(options)}};
         out.cache_folder = options.cache_dir / pair_cache_hash(key.dump());
         fs::create_directories(out.cache_folder);
+        io::remove_stale_temporaries(out.cache_folder, /*recursive=*/true);
         io::write_file_atomic(out.cache_folder / "cache.json", key.dump(2) + "\n");
     }
     // Descriptors per fragment, kept while its scene is being processed.

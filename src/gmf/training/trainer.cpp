@@ -12,6 +12,7 @@
 #include <numeric>
 
 #include "gmf/core/error.hpp"
+#include "gmf/io/atomic_file.hpp"
 #include "gmf/core/progress.hpp"
 #include "gmf/core/rng.hpp"
 #include "gmf/data/datasets/fragment_dataset.hpp"
@@ -398,6 +399,7 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
     result.last = options.out / "last.pt";
     result.best = options.out / "best.pt";
     fs::create_directories(options.out);
+    io::remove_stale_temporaries(options.out);  // a kill -9 mid-checkpoint leaves last.pt.tmp.PID
     if (!options.resume && fs::exists(result.last)) {
         throw InvalidArgument(options.out.string() + ": already holds a run (last.pt); pass "
                               "--resume to continue it, or choose another --out");

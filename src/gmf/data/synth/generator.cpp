@@ -440,6 +440,7 @@ SynthSummary generate_synthetic_dataset(const fs::path& out, const SynthOptions&
         photos = synth::PhotoLibrary::load_cached(options.photo_textures, options.photo);
     try {
         fs::create_directories(out);
+        io::remove_stale_temporaries(out, /*recursive=*/true);
     } catch (const fs::filesystem_error& e) {
         throw IoError(out.string() + ": cannot create the output directory: " + e.what());
     }

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "gmf/io/detail/text.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <limits>
@@ -12,11 +13,13 @@ namespace gmf::io::detail {
 
 bool LineCursor::next(std::string_view* line) {
     if (pos_ >= text_.size()) return false;
-    const std::size_t nl = text_.find('\n', pos_);
-    const std::size_t end = nl == std::string_view::npos ? text_.size() : nl;
-    std::string_view l = text_.substr(pos_, end - pos_);
+    // The newline is looked for in the next kMaxLineBytes only (text.hpp).
+    const std::size_t window = std::min(text_.size() - pos_, kMaxLineBytes);
+    const std::size_t nl = text_.substr(pos_, window).find('\n');
+    const std::size_t len = nl == std::string_view::npos ? window : nl;
+    std::string_view l = text_.substr(pos_, len);
     if (!l.empty() && l.back() == '\r') l.remove_suffix(1);
-    pos_ = nl == std::string_view::npos ? text_.size() : nl + 1;
+    pos_ += nl == std::string_view::npos ? len : len + 1;
     line_ = add_lines(line_, 1);
     *line = l;
     return true;

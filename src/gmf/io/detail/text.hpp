@@ -12,7 +12,13 @@
 
 namespace gmf::io::detail {
 
-// Iterates over the lines of a text, numbered from 1, without their "\n" or "\r\n".
+// No text format gmf reads has lines this long. LineCursor returns a longer line in pieces of this
+// size, so that the parser fails on the first piece instead of scanning a large binary file (or a
+// 40 GB sparse one) for a newline.
+inline constexpr std::size_t kMaxLineBytes = std::size_t{1} << 20;
+
+// Iterates over the lines of a text, numbered from 1, without their "\n" or "\r\n"; a line over
+// kMaxLineBytes comes back as pieces of that size, each counted as a line.
 class LineCursor {
    public:
     explicit LineCursor(std::string_view text) : text_(text) {}

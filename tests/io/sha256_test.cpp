@@ -1,0 +1,34 @@
+// SPDX-License-Identifier: MIT
+#include "gmf/io/sha256.hpp"
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "gmf/core/error.hpp"
+
+namespace gmf::io {
+namespace {
+
+// FIPS 180-4's examples (NIST's SHA-256 example values).
+TEST(Sha256, MatchesTheStandardsExamples) {
+    EXPECT_EQ(sha256_hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+    EXPECT_EQ(sha256_hex("abc"),
+              "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+    EXPECT_EQ(sha256_hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq"),
+              "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
+    EXPECT_EQ(sha256_hex(std::string(1000000, 'a')),
+              "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+}
+
+TEST(Sha256, IncrementalEqualsOneShotAndIsFinal) {
+    const std::string text = "the quick brown fox jumps over the lazy dog";
+    Sha256 h;
+    h.update(text.substr(0, 7)).update(text.data() + 7, 0).update(text.substr(7));
+    EXPECT_EQ(h.hex_digest(), sha256_hex(text));
+    EXPECT_THROW(h.update("more"), Error);
+    EXPECT_THROW(h.hex_digest(), Error);
+}
+
+}  // namespace
+}  // namespace gmf::io
