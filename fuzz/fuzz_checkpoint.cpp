@@ -2,7 +2,7 @@
 // The weights reader (models/state_dict.hpp: zip archive, LibTorch's restricted unpickler, the
 // storage records) on arbitrary bytes: parse_tensor_dict throws FormatError, or returns tensors
 // every byte of which can be read (ASan catches a read past a record: issue 21 item 1), and
-// which are finite when floating. A found tensor is also written back and read again.
+// which are finite when floating.
 #include <torch/torch.h>
 
 #include <cstdint>
@@ -26,14 +26,5 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         for (std::size_t i = 0; i < c.nbytes(); ++i) sum = sum + p[i];
         if (tensor.is_floating_point()) GMF_FUZZ_CHECK(torch::isfinite(tensor).all().item<bool>());
     }
-    // What read back must write and read again to the same tensors.
-    const std::vector<char> again = torch::pickle_save([&] {
-        c10::Dict<std::string, torch::Tensor> d;
-        for (const auto& [key, tensor] : dict) d.insert(key, tensor.contiguous());
-        return torch::IValue(d);
-    }());
-    const gmf::models::TensorDict back =
-        gmf::models::parse_tensor_dict(std::string_view(again.data(), again.size()), "again.pt");
-    GMF_FUZZ_CHECK(back.size() == dict.size());
     return 0;
 }

@@ -23,7 +23,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     try {
         const Eigen::Matrix4d T = parse_pose(text, "frame.pose.txt");  // also the --gt reader
         GMF_FUZZ_CHECK(gmf::is_rigid(T, 1e-2));
-        GMF_FUZZ_CHECK(T.topRightCorner<3, 1>().cwiseAbs().maxCoeff() <= 1e7);
+        GMF_FUZZ_CHECK((T.topRightCorner<3, 1>().cwiseAbs().maxCoeff() <= 1e7));
     } catch (const gmf::FormatError&) {
     }
     try {

@@ -32,7 +32,7 @@ void add_evaluate(CLI::App& app) {
     struct Args {
         std::string dataset, split = "test", benchmark = "3DMatch", json, markdown, protocol;
         std::size_t max_pairs = 0;
-        bool quiet = false, with_images_only = false;
+        bool quiet = false, with_images_only = false, keep_going = false;
         std::string perturb = "none", perturb_view = "tgt", texture_missing = "error";
         pipeline::RegisterOptions options;
         LearnedFlags learned;
@@ -75,6 +75,9 @@ void add_evaluate(CLI::App& app) {
         ->check(CLI::IsMember({"error", "render"}))
         ->capture_default_str();
     cmd->add_flag("--quiet", args->quiet, "no progress output");
+    cmd->add_flag("--keep-going", args->keep_going,
+                  "a pair whose files cannot be read or processed counts as a failure (its "
+                  "error on stderr and in --json) and the others still run; default: stop at it");
     add_descriptor_flags(cmd, args->options);
     add_estimator_flags(cmd, args->options, args->learned);
     cmd->callback([args, cmd] {
@@ -129,6 +132,7 @@ void add_evaluate(CLI::App& app) {
             eopt.registration = with_dataset_defaults(*cmd, args->options, dataset);
             eopt.protocol = evaluation::Protocol::for_dataset(dataset);
             eopt.progress = !args->quiet;
+            eopt.keep_going = args->keep_going;
             eopt.view_perturbation = perturbation;
             eopt.perturbed_view = args->perturb_view == "src" ? 0 : 1;
             eopt.render_missing_views = args->texture_missing == "render";

@@ -53,5 +53,22 @@ TEST(FPFHJson, DatasetSettingsFollowSpec6) {
     EXPECT_THROW(pipeline::RegisterOptions::for_dataset("ScanNet"), InvalidArgument);
 }
 
+// nlohmann's get<int>() of 1e300 is an out-of-range float-to-int cast (undefined behaviour), and of
+// 2.5 a silent truncation: the recorded FPFH options are read with strict types.
+TEST(FPFHJson, OptionsOfTheWrongTypeOrOutOfRangeAreRefused) {
+    for (const char* bad : {R"({"normal_max_nn": 1e300})", R"({"normal_max_nn": 2.5})",
+                            R"({"feature_max_nn": 4294967296})", R"({"l2_normalize": 1})",
+                            R"({"voxel_size": "0.05"})", R"({"feature_max_nn": -5})"}) {
+        EXPECT_THROW(fpfh_options_from_json(nlohmann::json::parse(bad), "f"), InvalidArgument)
+            << bad;
+    }
+    const auto o = fpfh_options_from_json(
+        nlohmann::json::parse(R"({"voxel_size": 1, "normal_max_nn": 31, "l2_normalize": false})"),
+        "f");
+    EXPECT_DOUBLE_EQ(o.voxel_size, 1.0);
+    EXPECT_EQ(o.normal_max_nn, 31);
+    EXPECT_FALSE(o.l2_normalize);
+}
+
 }  // namespace
 }  // namespace gmf::geometry

@@ -132,6 +132,30 @@ TEST_F(EvaluateViews, AMissingViewIsAnErrorOrThePairIsDropped) {
         EXPECT_THAT(e.what(), HasSubstr("cloud_bin_" + std::to_string(first.i) + ".color.png"));
         EXPECT_THAT(e.what(), HasSubstr("does not exist"));
     }
+    // keep_going: the pairs that need the missing view fail with that error, the others run.
+    {
+        auto going = std::make_shared<SeenViews>();
+        EvaluateOptions e = options(going, true);
+        e.keep_going = true;
+        const EvaluateResult r = evaluate_dataset(ds, e);
+        ASSERT_EQ(r.pairs.size(), ds.pairs().size());
+        ASSERT_EQ(r.rss_mib.size(), ds.pairs().size());
+        std::size_t failed = 0;
+        for (const auto& p : r.pairs) {
+            const bool needs_it = p.scene == first.scene && (p.i == first.i || p.j == first.i);
+            EXPECT_EQ(p.error, needs_it) << p.scene << " " << p.j << "-" << p.i;
+            if (p.error) {
+                ++failed;
+                EXPECT_THAT(p.reason, HasSubstr("error: "));
+                EXPECT_THAT(p.reason, HasSubstr(".color.png"));
+                EXPECT_FALSE(p.success);
+            }
+        }
+        EXPECT_GT(failed, 0u);
+        EXPECT_EQ(r.errors, failed);
+        EXPECT_EQ(going->src_name.size(), ds.pairs().size() - failed);  // the others ran
+        EXPECT_GT(r.rss_mib.back(), 0.0);
+    }
     data::FragmentDatasetOptions only;
     only.with_images_only = true;
     const data::FragmentDataset kept(split_, only);

@@ -2,10 +2,12 @@
 // `gmf train` end to end on a two-scene fragment dataset, and its errors.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
-#include <fstream>
 #include <cstdio>
+#include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -47,6 +49,20 @@ TEST(TrainCli, TrainsWritesTheRunAndReportsBadInput) {
     for (const char* f : {"best.pt", "last.pt", "log.csv", "log.json"}) {
         EXPECT_TRUE(fs::exists(dir / "run" / f)) << f;
     }
+    // What a kill -9 during a checkpoint write leaves (issue 21 item 6): the resumed run removes
+    // it; a temporary of a live process (this one) stays.
+    const pid_t child = ::fork();
+    if (child == 0) ::_exit(0);
+    ::waitpid(child, nullptr, 0);
+    const fs::path stale = dir / "run" / ("last.pt.tmp." + std::to_string(child));
+    const fs::path live = dir / "run" / ("best.pt.tmp." + std::to_string(::getpid()));
+    std::ofstream(stale) << "half a checkpoint";
+    std::ofstream(live) << "being written";
+    const TrainCliRun resumed = train_cli_run("--model pointcn --out " + (dir / "run").string() +
+                                              common + " --epochs 3 --resume");
+    ASSERT_EQ(resumed.code, 0) << resumed.out;
+    EXPECT_FALSE(fs::exists(stale));
+    EXPECT_TRUE(fs::exists(live));
     // Bad input is one line on stderr and exit code 2 (the library cases: trainer_test.cpp).
     const TrainCliRun data = train_cli_run("--model pointcn --out " + (dir / "r2").string() +
                                            " --dataset " + (dir / "missing").string());

@@ -89,9 +89,11 @@ torch::IValue unpickle_archive(std::string_view bytes, StorageRecords* records) 
         std::make_shared<caffe2::serialize::MemoryReadAdapter>(bytes.data(), bytes.size());
     caffe2::serialize::PyTorchStreamReader reader(adapter);
     // torch.save's layout (what pickle_load reads): the object in data.pkl, storages in data/KEY.
-    auto [pickle, pickle_size] = reader.getRecord("data.pkl");
+    auto record = reader.getRecord("data.pkl");
+    const at::DataPtr pickle = std::move(std::get<0>(record));
+    const std::size_t size = std::get<1>(record);
     std::size_t at = 0;
-    const auto read_pickle = [&, size = pickle_size](char* buffer, std::size_t n) {
+    const auto read_pickle = [&](char* buffer, std::size_t n) {
         const std::size_t k = std::min(n, size - at);
         std::memcpy(buffer, static_cast<const char*>(pickle.get()) + at, k);
         at += k;

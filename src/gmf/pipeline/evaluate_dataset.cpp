@@ -152,9 +152,6 @@ EvaluateResult evaluate_dataset(const data::FragmentDataset& dataset,
         r.repeated = p.repeated;
         r.overlap = p.overlap;
 
-        // One pair's unreadable or malformed file (IoError, FormatError) is recorded as that
-        // pair's failure with its message, and the others still run: a long evaluation is not
-        // lost to one file. Bad options (InvalidArgument) still stop it: every pair would fail.
         try {
             RegisterOptions ro = options.registration;
             ro.seed = pair_seed(ro.seed, p);
@@ -185,9 +182,8 @@ EvaluateResult evaluate_dataset(const data::FragmentDataset& dataset,
                 r.inliers = evaluation::inlier_scores(std::vector<std::uint8_t>(labels.size(), 0),
                                                       labels);
             }
-        } catch (const IoError& e) {
-            record_error(r, e, &out.errors);
-        } catch (const FormatError& e) {
+        } catch (const Error& e) {
+            if (!options.keep_going) throw;
             record_error(r, e, &out.errors);
         }
         evaluation::score_pair(r, options.protocol);

@@ -28,6 +28,11 @@ struct EvaluateOptions {
     // instead of being an error. Only estimators that need images see it.
     bool render_missing_views = false;
     geometry::PointRenderOptions render;
+    // A pair whose files cannot be read or processed (any gmf::Error from its descriptors,
+    // matching, views or estimator) stops the evaluation with that error (false, the default), or
+    // is recorded as that pair's failure (PairResult::error, the message in reason, one line on
+    // stderr) while the others go on (true: `gmf evaluate --keep-going`, scripts/soak).
+    bool keep_going = false;
     // Descriptors shared across calls (e.g. every method of an experiment on one benchmark);
     // null = a cache of this call only.
     std::shared_ptr<KeypointCache> keypoints;

@@ -39,8 +39,10 @@ PreparedManifest parse_prepared_manifest(std::string_view text, const std::strin
     Json j;
     try {
         j = Json::parse(text.begin(), text.end());
-    } catch (const Json::parse_error& e) {
-        // nlohmann's message names the byte; ours names the file first.
+    } catch (const Json::exception& e) {
+        // parse_error, and out_of_range for a number beyond double (fuzz_json found
+        // "1e3000000" aborting the process when only parse_error was caught). nlohmann's message
+        // names the byte; ours names the file first.
         throw FormatError(name + ": not JSON (" + e.what() + ")");
     }
     if (!j.is_object()) throw FormatError(name + ": a JSON " + j.type_name() + ", expected an object");
