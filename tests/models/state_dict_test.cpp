@@ -11,6 +11,7 @@
 
 #include "gmf/core/error.hpp"
 #include "gmf/models/backbones/pointdsc.hpp"
+#include "gmf/models/detail/bounded_read_adapter.hpp"
 #include "models/torch_save_bytes.hpp"
 #include "test_data.hpp"
 
@@ -236,6 +237,25 @@ TEST(StateDict, ATruncatedRecordOfARealCheckpointIsRefused) {
     PointDSC other(PointDSCOptions().num_layers(2).num_channels(16));
     EXPECT_THROW(load_state_dict(*other, dir / "cut.pt"), FormatError);
     EXPECT_NO_THROW(load_state_dict(*other, dir / "full.pt"));
+}
+
+// fuzz_checkpoint's finding: LibTorch's MemoryReadAdapter copied any range miniz asked for, and a
+// zip whose end record points past the file made it read beyond the buffer. The corpus keeps
+// that input (fuzz/corpus/checkpoint/central_directory_past_the_end.pt) for the ASan build.
+TEST(StateDict, TheZipReaderNeverReadsPastTheBytes) {
+    const std::string bytes = "0123456789";
+    const detail::BoundedReadAdapter in(bytes);
+    char buf[16] = {};
+    EXPECT_EQ(in.size(), 10u);
+    EXPECT_EQ(in.read(4, buf, 3), 3u);
+    EXPECT_EQ(std::string(buf, 3), "456");
+    EXPECT_EQ(in.read(8, buf, 16), 2u);  // clipped to the end
+    EXPECT_EQ(std::string(buf, 2), "89");
+    EXPECT_EQ(in.read(10, buf, 4), 0u);
+    EXPECT_EQ(in.read(1ull << 40, buf, 4), 0u);
+    const auto corpus = std::filesystem::path(GMF_SOURCE_DIR) / "fuzz" / "corpus" / "checkpoint" /
+                        "central_directory_past_the_end.pt";
+    EXPECT_THAT(read_error(corpus), HasSubstr("central_directory_past_the_end.pt"));
 }
 
 TEST(StateDict, NonFiniteWeightsAreAFormatErrorNamingTheTensor) {

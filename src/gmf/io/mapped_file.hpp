@@ -5,7 +5,10 @@
 // (issue 21 item 4). The body's pages are read by the kernel as the parser reaches them and can be
 // dropped again under memory pressure, so a valid large file is streamed, not copied.
 //
-// A file truncated by another process while it is mapped would fault on the missing pages; the
+// Nothing may read past bytes(): beyond the file's last page the process dies of SIGBUS, where a
+// heap copy would have been a silent over-read (fuzz_checkpoint found LibTorch's zip reader doing
+// it: models/detail/bounded_read_adapter.hpp). A file truncated by another process while it is
+// mapped would fault the same way on the missing pages; the
 // readers map only files they are about to parse, and this is the trade Open3D's and PCL's
 // readers make in the other direction (they read into memory, the failure being bad_alloc).
 #pragma once

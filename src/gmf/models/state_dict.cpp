@@ -1,7 +1,6 @@
 // SPDX-License-Identifier: MIT
 #include "gmf/models/state_dict.hpp"
 
-#include <caffe2/serialize/in_memory_adapter.h>
 #include <caffe2/serialize/inline_container.h>
 #include <torch/csrc/jit/serialization/unpickler.h>
 
@@ -14,6 +13,7 @@
 #include "gmf/core/error.hpp"
 #include "gmf/io/atomic_file.hpp"
 #include "gmf/io/mapped_file.hpp"
+#include "gmf/models/detail/bounded_read_adapter.hpp"
 #include "gmf/models/detail/checkpoint_outline.hpp"
 
 namespace gmf::models {
@@ -85,9 +85,8 @@ using StorageRecords = std::unordered_map<const void*, std::size_t>;
 // (issue 21: a heap out-of-bounds read from a crafted weights file). check_tensor_record compares
 // the two once the file is unpickled, before any tensor data is touched.
 torch::IValue unpickle_archive(std::string_view bytes, StorageRecords* records) {
-    auto adapter =
-        std::make_shared<caffe2::serialize::MemoryReadAdapter>(bytes.data(), bytes.size());
-    caffe2::serialize::PyTorchStreamReader reader(adapter);
+    caffe2::serialize::PyTorchStreamReader reader(
+        std::make_shared<detail::BoundedReadAdapter>(bytes));
     // torch.save's layout (what pickle_load reads): the object in data.pkl, storages in data/KEY.
     auto record = reader.getRecord("data.pkl");
     const at::DataPtr pickle = std::move(std::get<0>(record));

@@ -143,7 +143,15 @@ EvaluateResult evaluate_dataset(const data::FragmentDataset& dataset,
     const auto& pairs = dataset.pairs();
     Progress progress("evaluate " + options.registration.method, pairs.size(), options.progress);
     std::size_t successes = 0;
+    std::string scene;
     for (const auto& p : pairs) {
+        // Pairs come scene by scene: a cache of this call keeps one scene's descriptors, so memory
+        // stays flat over a long dataset (scripts/soak). A shared cache (options.keypoints) is
+        // kept whole for the caller's next call.
+        if (!options.keypoints && p.scene != scene) {
+            cache->clear();
+            scene = p.scene;
+        }
         evaluation::PairResult r;
         r.scene = p.scene;
         r.i = p.i;

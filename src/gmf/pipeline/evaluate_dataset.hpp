@@ -49,7 +49,8 @@ struct EvaluateResult {
 };
 
 // Descriptors are computed once per fragment and shared by its pairs (and by later calls given
-// the same options.keypoints). The seed of a pair is derived
+// the same options.keypoints; without one, only the current scene's are kept, so memory does not
+// grow with the dataset). The seed of a pair is derived
 // from (options seed, scene, i, j), so a pair's result does not depend on which other pairs run.
 // Ground-truth labels use protocol.inlier_threshold_m.
 EvaluateResult evaluate_dataset(const data::FragmentDataset& dataset,

@@ -2,7 +2,6 @@
 #include "gmf/models/detail/checkpoint_outline.hpp"
 
 #include <c10/util/Exception.h>
-#include <caffe2/serialize/in_memory_adapter.h>
 #include <caffe2/serialize/inline_container.h>
 
 #include <cstdint>
@@ -11,6 +10,8 @@
 #include <set>
 #include <unordered_map>
 #include <utility>
+
+#include "gmf/models/detail/bounded_read_adapter.hpp"
 
 namespace gmf::models::detail {
 
@@ -375,9 +376,8 @@ std::optional<WeightsLocation> locate_weights(std::string_view file_bytes) {
         return locate_weights_in_pickle(file_bytes, offset);
     }
     try {
-        auto adapter = std::make_shared<caffe2::serialize::MemoryReadAdapter>(file_bytes.data(),
-                                                                              file_bytes.size());
-        caffe2::serialize::PyTorchStreamReader reader(adapter);
+        caffe2::serialize::PyTorchStreamReader reader(
+            std::make_shared<BoundedReadAdapter>(file_bytes));
         if (!reader.hasRecord("data.pkl")) return std::nullopt;
         auto [data, size] = reader.getRecord("data.pkl");
         return locate_weights_in_pickle(
