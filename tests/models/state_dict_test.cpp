@@ -12,6 +12,7 @@
 #include "gmf/core/error.hpp"
 #include "gmf/models/backbones/pointdsc.hpp"
 #include "gmf/models/detail/bounded_read_adapter.hpp"
+#include "gmf/models/detail/checkpoint_outline.hpp"
 #include "models/torch_save_bytes.hpp"
 #include "test_data.hpp"
 
@@ -256,6 +257,31 @@ TEST(StateDict, TheZipReaderNeverReadsPastTheBytes) {
     const auto corpus = std::filesystem::path(GMF_SOURCE_DIR) / "fuzz" / "corpus" / "checkpoint" /
                         "central_directory_past_the_end.pt";
     EXPECT_THAT(read_error(corpus), HasSubstr("central_directory_past_the_end.pt"));
+}
+
+// fuzz_checkpoint's finding: LibTorch's unpickler reserves a string of its declared length before
+// reading it (2.6 GB from a 1.3 KB file); the reader refuses such a pickle first.
+TEST(StateDict, AStringLongerThanThePickleIsRefusedBeforeUnpickling) {
+    const auto dir = test::scratch_dir();
+    const std::string huge = std::string("X") + "\xff\xff\xff\x7f" + "abc";
+    write_torch_save(dir / "long.pt", TorchSavePickle().dict().raw(huge).end_items().done(), {});
+    EXPECT_THAT(read_error(dir / "long.pt"),
+                HasSubstr("long.pt: data.pkl: a value at byte 6 declares 2147483647 bytes"));
+    EXPECT_EQ(detail::pickle_length_error(TorchSavePickle().dict().str("w").tensor("0", 3)
+                                              .end_items().done()),
+              "");
+    const auto corpus = std::filesystem::path(GMF_SOURCE_DIR) / "fuzz" / "corpus" / "checkpoint" /
+                        "string_longer_than_the_pickle.pt";
+    EXPECT_THAT(read_error(corpus), HasSubstr("string_longer_than_the_pickle.pt"));
+    // LibTorch's unpickler does not check its stack (fuzz_checkpoint: a read at address -8): a
+    // pickle that pops more than it pushed is refused before it runs.
+    write_torch_save(dir / "pops.pt", TorchSavePickle().raw("a").done(), {});
+    EXPECT_THAT(read_error(dir / "pops.pt"), HasSubstr("pops.pt: data.pkl is not a well-formed"));
+    EXPECT_THAT(read_error(corpus.parent_path() / "unpickler_stack_underflow.pt"),
+                HasSubstr("unpickler_stack_underflow.pt"));
+    // The unpickler's type-tag parser throws an exception that is no c10::Error.
+    EXPECT_THAT(read_error(corpus.parent_path() / "unknown_type_tag.pt"),
+                HasSubstr("unknown_type_tag.pt: "));
 }
 
 TEST(StateDict, NonFiniteWeightsAreAFormatErrorNamingTheTensor) {

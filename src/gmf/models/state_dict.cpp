@@ -84,13 +84,21 @@ using StorageRecords = std::unordered_map<const void*, std::size_t>;
 // a record shorter than declared makes every later read of the tensor run past the buffer
 // (issue 21: a heap out-of-bounds read from a crafted weights file). check_tensor_record compares
 // the two once the file is unpickled, before any tensor data is touched.
-torch::IValue unpickle_archive(std::string_view bytes, StorageRecords* records) {
+torch::IValue unpickle_archive(std::string_view bytes, const std::filesystem::path& path,
+                               StorageRecords* records) {
     caffe2::serialize::PyTorchStreamReader reader(
         std::make_shared<detail::BoundedReadAdapter>(bytes));
     // torch.save's layout (what pickle_load reads): the object in data.pkl, storages in data/KEY.
     auto record = reader.getRecord("data.pkl");
     const at::DataPtr pickle = std::move(std::get<0>(record));
     const std::size_t size = std::get<1>(record);
+    const std::string too_long =
+        detail::pickle_length_error({static_cast<const char*>(pickle.get()), size});
+    if (!too_long.empty()) throw FormatError(path.string() + ": data.pkl: " + too_long);
+    if (!detail::pickle_is_well_formed({static_cast<const char*>(pickle.get()), size})) {
+        throw FormatError(path.string() + ": data.pkl is not a well-formed pickle of the kind "
+                                          "torch.save writes (truncated, altered or hostile)");
+    }
     std::size_t at = 0;
     const auto read_pickle = [&](char* buffer, std::size_t n) {
         const std::size_t k = std::min(n, size - at);
@@ -184,10 +192,19 @@ TensorDict parse_tensor_dict(std::string_view bytes, const std::filesystem::path
     StorageRecords records;
     torch::IValue value;
     try {
-        value = unpickle_archive(bytes, &records);
+        value = unpickle_archive(bytes, path, &records);
+    } catch (const Error&) {
+        throw;  // our own checks name the file already
     } catch (const c10::Error& e) {
         // An OrderedDict with items: the unpickler builds it as None, then asserts on SETITEMS.
         throw_unreadable(path, bytes, first_line(e));
+    } catch (const std::exception& e) {
+        // The unpickler's type-tag parser throws torch::jit::ErrorReport, which is no c10::Error
+        // (fuzz_checkpoint: "Unknown type constructor" escaped as an uncaught exception).
+        const std::string what = e.what();
+        const auto start = what.find_first_not_of(" \n");
+        const std::string text = start == std::string::npos ? what : what.substr(start);
+        throw_unreadable(path, bytes, text.substr(0, text.find('\n')));
     }
     if (!value.isGenericDict()) {
         // An empty OrderedDict comes back as None.

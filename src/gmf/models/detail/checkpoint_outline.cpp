@@ -8,6 +8,7 @@
 #include <cstring>
 #include <memory>
 #include <set>
+#include <string>
 #include <unordered_map>
 #include <utility>
 
@@ -357,6 +358,71 @@ std::optional<WeightsLocation> locate_weights_in_pickle(std::string_view bytes, 
     }
     if (!best) return std::nullopt;
     return best->where;
+}
+
+bool pickle_is_well_formed(std::string_view pickle) {
+    OutlineMachine machine(pickle, 0);
+    return machine.run() != nullptr;
+}
+
+std::string pickle_length_error(std::string_view b) {
+    std::size_t pos = 0;
+    const auto le = [&](std::size_t n) {
+        uint64_t v = 0;
+        for (std::size_t i = 0; i < n; ++i) {
+            v |= static_cast<uint64_t>(static_cast<unsigned char>(b[pos + i])) << (8 * i);
+        }
+        return v;
+    };
+    // Skips `n` bytes; false (stop: LibTorch fails there too) when fewer are left.
+    const auto skip = [&](uint64_t n) {
+        if (n > b.size() - pos) return false;
+        pos += static_cast<std::size_t>(n);
+        return true;
+    };
+    const auto skip_line = [&] {
+        const auto nl = b.find('\n', pos);
+        if (nl == std::string_view::npos) return false;
+        pos = nl + 1;
+        return true;
+    };
+    while (pos < b.size()) {
+        const auto op = static_cast<unsigned char>(b[pos++]);
+        std::size_t len_bytes = 0;
+        switch (op) {
+            case 'X': case 'T': case 'B': len_bytes = 4; break;       // BIN{UNICODE,STRING,BYTES}
+            case 0x8c: case 'U': case 'C': len_bytes = 1; break;      // SHORT_* forms
+            case 0x8d: case 0x8e: case 0x96: len_bytes = 8; break;    // BINUNICODE8, BINBYTES8, ...
+            case 0x8a: len_bytes = 1; break;                          // LONG1
+            case 0x8b: len_bytes = 4; break;                          // LONG4
+            case 0x80: case 'K': case 'q': case 'h': if (!skip(1)) return ""; continue;
+            case 'M': if (!skip(2)) return ""; continue;
+            case 'J': case 'r': case 'j': if (!skip(4)) return ""; continue;
+            case 'G': case 0x95: if (!skip(8)) return ""; continue;
+            case 'c': if (!skip_line() || !skip_line()) return ""; continue;
+            case 'P': case 'I': case 'L': case 'F': case 'S': case 'V': case 'g': case 'p':
+                if (!skip_line()) return "";
+                continue;
+            case '.': return "";
+            case '(': case ')': case ']': case '}': case 't': case 'l': case 'd': case 'a':
+            case 'e': case 's': case 'u': case 'R': case 0x81: case 'b': case 'Q': case 'N':
+            case 0x88: case 0x89: case 0x85: case 0x86: case 0x87: case 0x93: case 0x94:
+            case '0': case '1': case '2':
+                continue;
+            default:
+                return "";  // unknown to this walk: LibTorch's unpickler stops here too
+        }
+        if (len_bytes > b.size() - pos) return "";
+        const uint64_t n = le(len_bytes);
+        pos += len_bytes;
+        if (n > b.size() - pos) {
+            return "a value at byte " + std::to_string(pos - len_bytes - 1) + " declares " +
+                   std::to_string(n) + " bytes, and " + std::to_string(b.size() - pos) +
+                   " follow it";
+        }
+        pos += static_cast<std::size_t>(n);
+    }
+    return "";
 }
 
 bool is_legacy_torch_save(std::string_view file_bytes) {

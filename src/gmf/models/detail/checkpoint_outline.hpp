@@ -28,6 +28,19 @@ std::optional<WeightsLocation> locate_weights_in_pickle(std::string_view bytes,
                                                         std::size_t offset = 0,
                                                         std::size_t* end = nullptr);
 
+// Walks the opcodes of a pickle and returns why a length-prefixed string or bytes value declares
+// more bytes than follow it ("" when none does). LibTorch 1.13's unpickler reserves a string of
+// the declared length before it reads (fuzz_checkpoint: 2.6 GB from a 1.3 KB file), so the reader
+// checks this first. The walk stops at an opcode it does not know: LibTorch rejects the pickle
+// there before reading anything after it.
+std::string pickle_length_error(std::string_view pickle);
+
+// True when the pickle runs to its STOP with one value left and no opcode ever pops an empty
+// stack, crosses a MARK or reads an absent memo entry (protocols 2-5, the opcodes torch.save
+// emits; any other opcode is false). LibTorch 1.13's unpickler does not check its stack: a
+// crafted data.pkl made it read at address -8 (fuzz_checkpoint), so the reader checks first.
+bool pickle_is_well_formed(std::string_view pickle);
+
 // locate_weights_in_pickle on a whole torch.save file: the zip format's data.pkl (PyTorch >= 1.6)
 // or the legacy format's object pickle (after its magic-number, version and sys-info pickles).
 std::optional<WeightsLocation> locate_weights(std::string_view file_bytes);
