@@ -166,6 +166,21 @@ TEST(ColorPng, OtherColourTypesBecomeRgb8) {
     EXPECT_EQ(rgb_of(make_png(pal)), (std::vector<int>{20, 21, 22, 10, 11, 12, 20, 21, 22}));
 }
 
+// Ancillary chunks that do not shape the pixels are skipped unread, whatever they hold: a
+// 6 MB text chunk, a corrupt ICC profile, a suggested palette with a broken entry size.
+TEST(ColorPng, AncillaryChunksAreSkippedUnread) {
+    PngSpec s;
+    s.width = 2;
+    s.rows = {std::string("\x01\x02\x03\x04\x05\x06", 6)};
+    s.after_ihdr = {{"tEXt", "Comment" + std::string(1, '\0') + std::string(6u << 20, 'x')},
+                    {"iCCP", std::string("p\0\0garbage-not-zlib", 20)},
+                    {"sPLT", std::string("s\0\x10\x01\x02", 5)},
+                    {"zTXt", std::string("k\0\0\xff\xff", 5)}};
+    const ColorImage img = decode_color_image(make_png(s), "anc.png");
+    EXPECT_EQ(std::vector<int>(img.data.begin(), img.data.end()),
+              (std::vector<int>{1, 2, 3, 4, 5, 6}));
+}
+
 TEST(ColorJpeg, SyntheticRgbAndGreyWithinJpegError) {
     const int w = 48, h = 32;
     const std::vector<std::uint8_t> px = smooth_rgb(w, h);
@@ -222,6 +237,20 @@ TEST(ColorJpeg, RealRedkitchenFramesDecode) {
                                           {"cut.color.jpg", "cannot decode image"})));
 }
 
+// The input fuzz_image found (fuzz/corpus/image/sixteen-bit-grey-huge-splt.png, its CRCs
+// recomputed as the fuzzer does): 9 x 5 16-bit grey, interlaced, then an sPLT chunk declaring
+// 0x714b6809 bytes of which the file holds 59.
+std::string sixteen_bit_grey_with_huge_splt() {
+    const char* hex =
+        "89504e470d0a1a0a0000000d494844520000000900000005100000000195af7562714b680973504c5445"
+        "68d5ff8b9cb32f3f653281fd1338714b68097368d5ff8b9cb32f3f65325b7de1ab145c0e0100bca12197"
+        "cfbbc7b30000000049454e44ae426082";
+    std::string bytes;
+    for (const char* p = hex; p[0] && p[1]; p += 2)
+        bytes.push_back(static_cast<char>(std::stoi(std::string(p, 2), nullptr, 16)));
+    return bytes;
+}
+
 TEST(ColorImageErrors, CorruptTruncatedAndHostileFilesNameTheFile) {
     const auto dir = gmf::test::scratch_dir();
     const std::string png = encode_png(noise_image(64, 64, 5));
@@ -245,6 +274,11 @@ TEST(ColorImageErrors, CorruptTruncatedAndHostileFilesNameTheFile) {
         {"empty.png", "", {"empty.png", "not a PNG or JPEG"}},
         // 3.6e9 pixels announced by a 100-byte file: refused before allocating.
         {"huge.png", huge, {"huge.png", "60000x60000", "more than the file can hold"}},
+        // fuzz_image's find: a 100-byte file whose sPLT chunk declares 1.9 GB. libpng
+        // allocated the declared length (2 GB of RSS) before finding the file too short.
+        {"splt.png", sixteen_bit_grey_with_huge_splt(),
+         {"splt.png",
+          "truncated: chunk 'sPLT' declares 1900767241 bytes, the file holds 59 after its header"}},
         // Beyond libpng's user limit of 2^20 per side.
         {"wide.png",
          gmf::test::png_signature() + gmf::test::png_ihdr(2000000, 1, 8, 2),

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace gmf::test {
@@ -67,6 +68,8 @@ struct PngSpec {
     std::vector<std::string> rows;  // packed scanlines without the filter byte
     std::string plte;               // PLTE payload (3 bytes per entry), if any
     std::string trns;               // tRNS payload, if any
+    // Chunks written right after IHDR as they are (type, payload): ancillary ones gmf skips.
+    std::vector<std::pair<std::string, std::string>> after_ihdr;
 };
 
 inline std::string png_ihdr(std::uint32_t w, std::uint32_t h, int depth, int type) {
@@ -88,6 +91,7 @@ inline std::string make_png(const PngSpec& s) {
     std::string raw;
     for (const std::string& row : s.rows) raw += '\0' + row;  // filter type 0 (none)
     std::string out = png_signature() + png_ihdr(s.width, s.height, s.bit_depth, s.color_type);
+    for (const auto& [type, data] : s.after_ihdr) out += png_chunk(type, data);
     if (!s.plte.empty()) out += png_chunk("PLTE", s.plte);
     if (!s.trns.empty()) out += png_chunk("tRNS", s.trns);
     out += png_chunk("IDAT", zlib_stored(raw));

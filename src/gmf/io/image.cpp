@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cctype>
 #include <csetjmp>
 #include <cstring>
 #include <vector>
@@ -90,8 +91,34 @@ const char* png_color_name(int t) {
     }
 }
 
+// Walks the chunk headers before libpng sees the file: a chunk that declares more bytes than the
+// file holds is refused here, so no chunk's buffer is ever larger than the file (libpng
+// allocates a chunk's declared length before reading it). Returns false with c->error set.
+bool png_chunks_fit(Codec* c) {
+    std::size_t pos = 8;  // after the signature
+    while (c->in_size - pos >= 8) {
+        const unsigned char* h = c->in + pos;
+        const std::uint64_t len = (std::uint64_t(h[0]) << 24) | (h[1] << 16) | (h[2] << 8) | h[3];
+        const std::size_t rest = c->in_size - pos - 8;
+        if (len + 4 > rest) {  // the data and its CRC
+            char type[5] = {};
+            for (int k = 0; k < 4; ++k)
+                type[k] = std::isalpha(h[4 + k]) ? char(h[4 + k]) : '?';
+            std::snprintf(c->error, sizeof c->error,
+                          "truncated: chunk '%s' declares %llu bytes, "
+                          "the file holds %zu after its header",
+                          type, static_cast<unsigned long long>(len), rest);
+            return false;
+        }
+        if (std::memcmp(h + 4, "IEND", 4) == 0) break;
+        pos += 12 + std::size_t(len);
+    }
+    return true;
+}
+
 // Returns false with c->error set.
 bool png_decode(Codec* c) {
+    if (!png_chunks_fit(c)) return false;
     png_structp png =
         png_create_read_struct(PNG_LIBPNG_VER_STRING, c, png_error_fn, png_warning_fn);
     if (!png) return set_error(c, "out of memory"), false;
@@ -105,6 +132,19 @@ bool png_decode(Codec* c) {
         return false;
     }
     png_set_user_limits(png, 1u << 20, 1u << 20);
+    // libpng allocates an ancillary chunk's declared length before reading it, and Debian's
+    // build sets no cap: a 100-byte file declaring a 1.9 GB sPLT took 2 GB of RSS (found by
+    // fuzz_image; docs/fuzzing.md). Besides png_chunks_fit: gmf needs only the chunks that
+    // shape the pixels, so the others are skipped as they stream past (no allocation), and
+    // what is kept is capped.
+    static constexpr png_byte kIgnored[] =
+        "bKGD\0cHRM\0eXIf\0gAMA\0hIST\0iCCP\0iTXt\0oFFs\0pCAL\0pHYs\0sBIT\0sCAL\0"
+        "sPLT\0sRGB\0tEXt\0tIME\0zTXt";
+    png_set_keep_unknown_chunks(png, PNG_HANDLE_CHUNK_NEVER, nullptr, 0);
+    png_set_keep_unknown_chunks(png, PNG_HANDLE_CHUNK_NEVER, kIgnored,
+                                int(sizeof(kIgnored) / 5));
+    png_set_chunk_cache_max(png, 64);
+    png_set_chunk_malloc_max(png, 8u << 20);  // libpng's own default, unset by Debian
     png_set_read_fn(png, c, png_read_fn);
     png_read_info(png, info);
     const png_uint_32 w = png_get_image_width(png, info);
