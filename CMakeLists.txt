@@ -14,6 +14,7 @@ option(GMF_BUILD_TESTS "Build the test suite" ON)
 option(GMF_BUILD_BENCH "Build the benchmarks" ON)
 option(GMF_BUILD_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 option(GMF_WITH_TORCH "Build the learned models (LibTorch)" ON)
+option(GMF_BUILD_PYTHON "Build the Python package (pybind11), when pybind11 and Python 3 are found" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nanoflann REQUIRED)
@@ -30,9 +31,10 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_library(GMF_TCMALLOC NAMES tcmalloc_minimal libtcmalloc_minimal.so.4
              PATHS /usr/lib/x86_64-linux-gnu)
 
+include(GNUInstallDirs)
 include(cmake/warnings.cmake)
 
-# gmf_core: everything that does not need LibTorch (docs/style.md): fast to build, used by the
+# gmf_core: everything that does not need LibTorch (docs/design.md): fast to build, used by the
 # fuzzers and the classical pipeline.
 file(GLOB_RECURSE GMF_CORE_SOURCES CONFIGURE_DEPENDS
      ${PROJECT_SOURCE_DIR}/src/gmf/core/*.cpp
@@ -45,7 +47,19 @@ file(GLOB_RECURSE GMF_CORE_SOURCES CONFIGURE_DEPENDS
      ${PROJECT_SOURCE_DIR}/src/gmf/pipeline/*.cpp)
 list(FILTER GMF_CORE_SOURCES EXCLUDE REGEX "_torch\\.cpp$")
 add_library(gmf_core STATIC ${GMF_CORE_SOURCES})
-target_include_directories(gmf_core PUBLIC ${PROJECT_SOURCE_DIR}/src)
+add_library(gmf::core ALIAS gmf_core)
+# PIC: the installed archive also links into users' shared libraries and the Python module.
+set_target_properties(gmf_core PROPERTIES EXPORT_NAME core POSITION_INDEPENDENT_CODE ON)
+if(GMF_WITH_TORCH)
+  set(GMF_WITH_TORCH_01 1)
+else()
+  set(GMF_WITH_TORCH_01 0)
+endif()
+configure_file(cmake/version.hpp.in ${PROJECT_BINARY_DIR}/generated/gmf/version.hpp @ONLY)
+target_include_directories(gmf_core PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
+  $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(gmf_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads OpenMP::OpenMP_CXX
   PRIVATE Open3D::Open3D nanoflann::nanoflann PNG::PNG JPEG::JPEG ZLIB::ZLIB OpenSSL::Crypto)
@@ -54,31 +68,47 @@ gmf_warnings(gmf_core)
 # (src/gmf/geometry/descriptor_scan.hpp) only if neither fuses a multiply-add, whatever -march is.
 set_source_files_properties(src/gmf/geometry/descriptor_scan.cpp src/gmf/geometry/kdtree.cpp
                             PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+# The models in the source tree are the last place a build-tree gmf looks for its shipped models
+# (pipeline/shipped_models.hpp).
+set_source_files_properties(src/gmf/pipeline/shipped_models.cpp PROPERTIES
+                            COMPILE_DEFINITIONS GMF_SOURCE_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 
 add_executable(gmf ${PROJECT_SOURCE_DIR}/apps/gmf/main.cpp)
 file(GLOB GMF_APP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/apps/gmf/*.cpp)
 list(FILTER GMF_APP_SOURCES EXCLUDE REGEX "(_torch|/main)\\.cpp$")  # *_torch: cmake/gmf_torch.cmake
 target_sources(gmf PRIVATE ${GMF_APP_SOURCES})
 target_link_libraries(gmf PRIVATE gmf_core CLI11::CLI11)
-# The models shipped in the repository are the defaults of a learned --method (shipped_models.hpp).
-target_compile_definitions(gmf PRIVATE GMF_SOURCE_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
-install(TARGETS gmf RUNTIME DESTINATION bin)
+install(TARGETS gmf RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # models/campaign/ holds unfinished training runs (scripts/campaign), not models to ship.
-install(DIRECTORY ${PROJECT_SOURCE_DIR}/models/ DESTINATION share/gmf/models
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/gmf/models
         FILES_MATCHING PATTERN "*.pt" PATTERN "README.md" PATTERN "campaign" EXCLUDE)
 if(GMF_TCMALLOC)
   target_link_libraries(gmf PRIVATE ${GMF_TCMALLOC})
 endif()
 gmf_warnings(gmf)
 
-# gmf_torch: models/, training/ and *_torch.cpp files (docs/style.md); see cmake/gmf_torch.cmake.
+# gmf_torch: models/, training/ and *_torch.cpp files (docs/design.md); see cmake/gmf_torch.cmake.
 if(GMF_WITH_TORCH)
   include(cmake/gmf_torch.cmake)
 endif()
 
+include(cmake/gmf_install.cmake)
+
+
 if(GMF_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(GMF_BUILD_PYTHON)
+  find_package(Python3 COMPONENTS Interpreter Development.Module)
+  if(Python3_FOUND)
+    find_package(pybind11 2.10 CONFIG)
+  endif()
+  if(Python3_FOUND AND pybind11_FOUND)
+    add_subdirectory(python)
+  else()
+    message(STATUS "gmf: no pybind11 / Python 3 development files: the Python package is not built")
+  endif()
 endif()
 if(GMF_BUILD_BENCH)
   add_subdirectory(bench)

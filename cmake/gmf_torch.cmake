@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-# gmf_torch: the LibTorch part of gmf (docs/style.md): src/gmf/models/**, src/gmf/training/** and
+# gmf_torch: the LibTorch part of gmf (docs/design.md): src/gmf/models/**, src/gmf/training/** and
 # any src/gmf/**/*_torch.cpp. A torch translation unit costs ~17 s and 1.1 GB to compile, so keep
 # them few; one precompiled <torch/torch.h> is built here and reused by the other torch targets.
 find_package(Torch REQUIRED)
@@ -11,7 +11,8 @@ file(GLOB_RECURSE GMF_TORCH_SOURCES CONFIGURE_DEPENDS
 list(REMOVE_DUPLICATES GMF_TORCH_SOURCES)
 
 add_library(gmf_torch STATIC ${GMF_TORCH_SOURCES})
-target_include_directories(gmf_torch PUBLIC ${PROJECT_SOURCE_DIR}/src)
+add_library(gmf::torch ALIAS gmf_torch)
+set_target_properties(gmf_torch PROPERTIES EXPORT_NAME torch POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(gmf_torch PUBLIC gmf_core ${TORCH_LIBRARIES})
 # PRIVATE + REUSE_FROM builds one .gch (a PUBLIC PCH is rebuilt for every consumer).
 target_precompile_headers(gmf_torch PRIVATE <torch/torch.h>)
@@ -29,6 +30,9 @@ function(gmf_link_torch target)
     target_link_libraries(${target} PRIVATE ${GMF_TCMALLOC})
   endif()
   target_precompile_headers(${target} REUSE_FROM gmf_torch)
+  # The PCH was made for position-independent gmf_torch: GCC ignores it under another -fpie/-fpic
+  # setting (-Winvalid-pch) and every unity batch then parses <torch/torch.h> again.
+  target_compile_options(${target} PRIVATE -fPIC)
 endfunction()
 
 # The gmf command's learned-model subcommands live in apps/gmf/*_torch.cpp; when there are any, the

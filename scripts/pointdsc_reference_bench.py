@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: MIT
 """Reference-style dense PointDSC inference in PyTorch, timed next to gmf's C++ port.
 
-This is gmf's own code, written from docs/gmf-spec.md §4 in the reference's dense form: every
+This is gmf's own code, written from docs/paper.md §4 in the reference's dense form: every
 N×N quantity is materialised as the original does it (β from the norms of all pairwise
 differences, the 12 attention layers as einsum → softmax → einsum over N×N, the NMS relation,
 the full N×N feature distance matrix for the seeds' kNN, the [S, N, 3] hypothesis residuals).

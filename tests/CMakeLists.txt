@@ -21,3 +21,11 @@ gtest_discover_tests(gmf_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 if(GMF_WITH_TORCH)
   include(${PROJECT_SOURCE_DIR}/cmake/gmf_torch_tests.cmake)
 endif()
+
+# The installed package (issue 18 item 1): cmake --install into a temporary prefix, examples/
+# built against it with find_package(gmf), run on the real and a synthetic pair, and compared
+# with the installed gmf command's transforms.
+add_test(NAME Install.PackageBuildsAndRunsTheExamples
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh
+                 ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/../shared)
+set_tests_properties(Install.PackageBuildsAndRunsTheExamples PROPERTIES TIMEOUT 900)

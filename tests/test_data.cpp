@@ -10,6 +10,8 @@
 #include <cstdio>
 
 #include <cstdlib>
+#include <fstream>
+#include <iterator>
 
 #include "gmf/geometry/kdtree.hpp"
 #include "gmf/io/point_cloud_io.hpp"
@@ -77,6 +79,20 @@ std::filesystem::path scratch_dir() {
 }
 
 std::string gmf_binary() { return GMF_BINARY; }
+
+RegisterRun run_register(const std::string& args) {
+    static int counter = 0;
+    const auto file = std::filesystem::temp_directory_path() /
+                      ("gmf_register_" + std::to_string(::getpid()) + "_" +
+                       std::to_string(counter++) + ".json");
+    std::filesystem::remove(file);
+    RegisterRun r;
+    static_cast<CliRun&>(r) = run_gmf("register", args + " --json '" + file.string() + "'");
+    std::ifstream in(file);
+    r.json.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    std::filesystem::remove(file);
+    return r;
+}
 
 CliRun run_gmf(const std::string& verb, const std::string& args) {
     CliRun r;

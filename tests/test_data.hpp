@@ -51,6 +51,13 @@ struct CliRun {
 };
 CliRun run_gmf(const std::string& verb, const std::string& args);
 
+// `gmf register ARGS --json FILE` (FILE a fresh temporary): stdout + stderr, and the JSON file's
+// text in `json` ("" when the command wrote none, e.g. on an error).
+struct RegisterRun : CliRun {
+    std::string json;
+};
+RegisterRun run_register(const std::string& args);
+
 }  // namespace gmf::test
 
 // Skips the test with a message naming the missing path.

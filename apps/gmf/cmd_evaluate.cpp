@@ -78,7 +78,9 @@ void add_evaluate(CLI::App& app) {
     cmd->add_flag("--keep-going", args->keep_going,
                   "a pair whose files cannot be read or processed counts as a failure (its "
                   "error on stderr and in --json) and the others still run; default: stop at it");
-    add_descriptor_flags(cmd, args->options);
+    add_descriptor_flags(cmd, args->options,
+                         "on a KITTI benchmark: 0.3, radii 0.6 and 1.5, RANSAC τ 0.6, unless "
+                         "given");
     add_estimator_flags(cmd, args->options, args->learned);
     cmd->callback([args, cmd] {
         bind_learned_method(args->options, args->learned);

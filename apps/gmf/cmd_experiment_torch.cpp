@@ -17,6 +17,7 @@
 // scored on the pairs whose two fragments have images, so W and Wo see the same pairs; the
 // descriptors of a fragment are computed once for all rows.
 #include <CLI/CLI.hpp>
+#include <thread>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -69,7 +70,7 @@ struct ExperimentArgs {
     // density-dependent model's training density (DGR); 0 = all.
     std::size_t max_correspondences = 0;
     int ransac_iterations = 50000;
-    int threads = 2;
+    int threads = 0;  // 0 = all cores
     bool quiet = false;
     // Texture-missing mode: pairs without images are scored too, with views rendered from their
     // clouds (pipeline::EvaluateOptions::render_missing_views).
@@ -762,9 +763,10 @@ void add_experiment(CLI::App& app) {
                     "sample every pair's putative correspondences to this many, in every row "
                     "(seeded; 0 = all)")
         ->capture_default_str();
-    cmd->add_option("--ransac-iterations", a->ransac_iterations, "the RANSAC baseline's iterations")
+    cmd->add_option("--iterations,--ransac-iterations", a->ransac_iterations, "the RANSAC baseline's iterations")
         ->capture_default_str();
-    cmd->add_option("--threads", a->threads, "LibTorch threads")->capture_default_str();
+    cmd->add_option("--threads", a->threads, "LibTorch threads (0 = all cores)")
+        ->capture_default_str();
     cmd->add_flag("--train", a->train,
                   "train the models the study needs and --models lacks, into OUT/models/<name>/");
     cmd->add_option("--train-data", a->train_data,
@@ -812,6 +814,8 @@ void add_experiment(CLI::App& app) {
         ->capture_default_str();
     cmd->add_flag("--quiet", a->quiet, "no progress output");
     cmd->callback([a] {
+        if (a->threads == 0)
+            a->threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
         if (a->name == "generalization") {
             run_generalization(*a);
         } else if (a->name == "losses") {

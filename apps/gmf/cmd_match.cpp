@@ -14,6 +14,7 @@ namespace gmf::app {
 void add_match(CLI::App& app) {
     struct Args {
         std::string src, tgt, out;
+        bool quiet = false;
         pipeline::RegisterOptions options;
     };
     auto args = std::make_shared<Args>();
@@ -23,6 +24,7 @@ void add_match(CLI::App& app) {
     cmd->add_option("SRC", args->src, "source cloud (.ply, .pcd, .bin)")->required();
     cmd->add_option("TGT", args->tgt, "target cloud (.ply, .pcd, .bin)")->required();
     cmd->add_option("--out", args->out, "output correspondence file")->required();
+    cmd->add_flag("--quiet", args->quiet, "print nothing on success");
     add_descriptor_flags(cmd, args->options);
     cmd->callback([args] {
         const auto t0 = std::chrono::steady_clock::now();
@@ -38,6 +40,7 @@ void add_match(CLI::App& app) {
         const double ms = std::chrono::duration<double, std::milli>(
                               std::chrono::steady_clock::now() - t0)
                               .count();
+        if (args->quiet) return;
         std::printf("%zu correspondences (%zu source and %zu target keypoints) -> %s in %.0f ms\n",
                     c.size(), src.cloud.size(), tgt.cloud.size(), args->out.c_str(), ms);
     });

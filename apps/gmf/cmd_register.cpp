@@ -1,4 +1,7 @@
 // SPDX-License-Identifier: MIT
+// `gmf register SRC TGT`: one pair. Stdout is one line for a person (method, whether images were
+// fused, correspondences, inliers, RE/TE with --gt, time); --json has everything, with units in
+// its key names; --out writes the aligned source, --out-corr the scored correspondences.
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
@@ -6,6 +9,7 @@
 #include <memory>
 #include <optional>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "commands.hpp"
 #include "gmf/core/error.hpp"
@@ -14,19 +18,80 @@
 #include "gmf/io/atomic_file.hpp"
 #include "gmf/io/correspondence_file.hpp"
 #include "gmf/io/image.hpp"
+#include "gmf/io/mapped_file.hpp"
 #include "gmf/io/point_cloud_io.hpp"
 #include "gmf/io/rgbd.hpp"
+#include "gmf/io/sha256.hpp"
 #include "registration_flags.hpp"
 
 namespace gmf::app {
 
+namespace {
+
+struct Args {
+    std::string src, tgt, src_image, tgt_image, src_intrinsics, tgt_intrinsics, json, corr, gt,
+        out, out_corr, protocol = "3DMatch", preset = "auto";
+    bool quiet = false;
+    pipeline::RegisterOptions options;
+    LearnedFlags learned;
+};
+
+bool is_kitti_scan(const std::string& path) {
+    return path.size() > 4 && path.compare(path.size() - 4, 4, ".bin") == 0;
+}
+
+// --preset: the sensor's descriptor radii and thresholds together, in place of the flags left at
+// their defaults. auto = kitti for KITTI .bin scans, else 3dmatch (RGB-D fragments).
+std::string apply_preset(const CLI::App& cmd, Args& a) {
+    std::string preset = a.preset;
+    if (preset == "auto") preset = is_kitti_scan(a.src) || is_kitti_scan(a.tgt) ? "kitti" : "3dmatch";
+    const std::string dataset = preset == "kitti" ? "KITTI" : "3DMatch";
+    a.options = with_dataset_defaults(cmd, a.options, dataset);
+    a.options.sc2pcr = pipeline::RegisterOptions::for_dataset(dataset).sc2pcr;
+    if (cmd.count("--protocol") == 0) a.protocol = dataset;
+    return preset;
+}
+
+ColorImage read_view(const std::string& path, const char* flag) {
+    if (io::is_depth_png(path)) {
+        throw InvalidArgument(std::string(flag) + " " + path +
+                              ": a 16-bit single-channel PNG, i.e. a depth image; give the "
+                              "camera's colour view (e.g. cloud_bin_0.color.png)");
+    }
+    return io::read_color_image(path);
+}
+
+std::string fixed(double v, int digits) {
+    std::ostringstream s;
+    s.setf(std::ios::fixed);
+    s.precision(digits);
+    s << v;
+    return s.str();
+}
+
+// 10 columns: the correspondence (8, as write_correspondences), its 0/1 inlier flag under the
+// result, and a learned method's inlier probability (the flag again for a classical method).
+void write_scored_correspondences(const std::string& path, const Correspondences& c,
+                                  const estimators::RegistrationResult& r) {
+    std::string text =
+        "# xs ys zs xt yt zt src_index tgt_index inlier probability (gmf register --out-corr)\n";
+    char line[256];
+    for (std::size_t i = 0; i < c.size(); ++i) {
+        const bool inlier = i < r.inlier_mask.size() && r.inlier_mask[i];
+        const double p = i < r.inlier_probability.size() ? r.inlier_probability[i] : inlier;
+        std::snprintf(line, sizeof line, "%.9g %.9g %.9g %.9g %.9g %.9g %lld %lld %d %.6g\n",
+                      c.src[i].x(), c.src[i].y(), c.src[i].z(), c.tgt[i].x(), c.tgt[i].y(),
+                      c.tgt[i].z(), static_cast<long long>(i < c.src_index.size() ? c.src_index[i] : -1),
+                      static_cast<long long>(i < c.tgt_index.size() ? c.tgt_index[i] : -1),
+                      int(inlier), p);
+        text += line;
+    }
+    io::write_file_atomic(path, text);
+}
+
+}  // namespace
+
 void add_register(CLI::App& app) {
-    struct Args {
-        std::string src, tgt, src_image, tgt_image, src_intrinsics, tgt_intrinsics, json, corr, gt,
-            protocol = "3DMatch";
-        pipeline::RegisterOptions options;
-        LearnedFlags learned;
-    };
     auto args = std::make_shared<Args>();
     // A user registering one pair wants the best answer: the safeguarded form (--selection).
     args->learned.safeguard_by_default = true;
@@ -34,36 +99,58 @@ void add_register(CLI::App& app) {
     args->options.method = "auto";
     auto* cmd = app.add_subcommand(
         "register",
-        "register SRC onto TGT; prints {\"transform\", \"inliers\", \"num_correspondences\", "
-        "\"time_ms\"} where the 4x4 transform maps SRC points into TGT's frame (q = R p + t)");
-    cmd->add_option("SRC", args->src, "source cloud (.ply, .pcd, .bin)")->required();
-    cmd->add_option("TGT", args->tgt, "target cloud (.ply, .pcd, .bin)")->required();
+        "register SRC onto TGT: prints one line (method, correspondences, inliers, RE/TE with "
+        "--gt, time); --json FILE gets the 4x4 transform mapping SRC into TGT's frame "
+        "(q = R p + t), the inliers and the settings");
+    cmd->add_option("SRC", args->src, "source cloud (.ply, .pcd, KITTI .bin)")->required();
+    cmd->add_option("TGT", args->tgt, "target cloud (.ply, .pcd, KITTI .bin)")->required();
     cmd->add_option("--src-image", args->src_image,
                     "source colour image: the view a GMF model fuses (read and checked for "
-                    "every method)");
+                    "every method; a 16-bit depth PNG is refused)");
     cmd->add_option("--tgt-image", args->tgt_image, "target colour image");
     cmd->add_option("--src-intrinsics", args->src_intrinsics,
                     "the source image's camera-intrinsics.txt (3×3 K; the cloud in that camera's "
                     "frame, as 3DMatch fragments are): for models that read each "
                     "correspondence's pixel (--texture-concat, --gmf-pixel-pe)");
     cmd->add_option("--tgt-intrinsics", args->tgt_intrinsics, "the target image's intrinsics");
-    cmd->add_option("--json", args->json, "also write the result to this JSON file");
+    cmd->add_option("--json", args->json,
+                    "write the result to this JSON file: transform, inliers, method, weights "
+                    "and their SHA-256, the settings, re_deg / te_cm with --gt, time_ms");
+    cmd->add_option("--out", args->out,
+                    "write SRC mapped into TGT's frame to this .ply or .pcd (colours and normals "
+                    "kept)");
+    cmd->add_option("--out-corr", args->out_corr,
+                    "write the correspondences to this text file: xs ys zs xt yt zt src_index "
+                    "tgt_index inlier probability (a learned method's inlier probability; 0/1 "
+                    "for a classical one)");
     cmd->add_option("--corr", args->corr,
                     "use these putative correspondences (gmf match output, or 6-column "
                     "'xs ys zs xt yt zt' text) instead of computing FPFH matches");
     cmd->add_option("--gt", args->gt,
                     "ground-truth 4x4 T_tgt_src (text); adds RE/TE and success to the output");
-    cmd->add_option("--protocol", args->protocol,
-                    "success thresholds for --gt: 3DMatch (15°, 30 cm) or KITTI (5°, 60 cm)")
+    cmd->add_option("--preset", args->preset,
+                    "sensor settings, for the flags not given: 3dmatch (RGB-D fragments: 5 cm "
+                    "voxel, radii 10 / 25 cm, τ 10 cm, 3DMatch thresholds), kitti (LiDAR: 30 cm "
+                    "voxel, radii 60 cm / 1.5 m, τ 60 cm, KITTI thresholds), auto = kitti for "
+                    ".bin inputs, else 3dmatch")
+        ->check(CLI::IsMember({"auto", "3dmatch", "kitti"}))
         ->capture_default_str();
-    add_descriptor_flags(cmd, args->options);
+    cmd->add_option("--protocol", args->protocol,
+                    "success thresholds for --gt: 3DMatch (15°, 30 cm) or KITTI (5°, 60 cm); "
+                    "default: the preset's")
+        ->check(CLI::IsMember({"3DMatch", "3DLoMatch", "KITTI"}));
+    cmd->add_flag("--quiet", args->quiet, "print nothing on success (errors still go to stderr)");
+    add_descriptor_flags(cmd, args->options,
+                         "these are the 3dmatch preset's; --preset kitti or a .bin input: 0.3, "
+                         "radii 0.6 and 1.5, τ 0.6, unless given");
     add_estimator_flags(cmd, args->options, args->learned);
-    cmd->callback([args] {
+    cmd->callback([args, cmd] {
+        const std::string preset = apply_preset(*cmd, *args);
         const auto protocol = evaluation::Protocol::for_dataset(args->protocol);
         std::string method_choice;
+        const bool images_given = !args->src_image.empty() && !args->tgt_image.empty();
         if (args->options.method == "auto") {
-            const AutoMethod chosen =
-                auto_method(!args->src_image.empty() && !args->tgt_image.empty());
+            const AutoMethod chosen = auto_method(images_given);
             args->options.method = chosen.method;
             method_choice = chosen.reason;
         }
@@ -73,11 +160,11 @@ void add_register(CLI::App& app) {
         // not in a later learned run.
         PairViews views;
         if (!args->src_image.empty()) {
-            views.src_image = io::read_color_image(args->src_image);
+            views.src_image = read_view(args->src_image, "--src-image");
             views.src_name = args->src_image;
         }
         if (!args->tgt_image.empty()) {
-            views.tgt_image = io::read_color_image(args->tgt_image);
+            views.tgt_image = read_view(args->tgt_image, "--tgt-image");
             views.tgt_name = args->tgt_image;
         }
         const auto camera = [](const std::string& intrinsics, const std::string& image,
@@ -94,8 +181,8 @@ void add_register(CLI::App& app) {
         if (!args->tgt_intrinsics.empty()) {
             views.tgt_camera = camera(args->tgt_intrinsics, args->tgt_image, views.tgt_image, "tgt");
         }
-        if ((!args->src_image.empty() || !args->tgt_image.empty()) &&
-            !args->options.estimator.needs_images) {
+        const bool fused = args->options.estimator.needs_images;
+        if ((!args->src_image.empty() || !args->tgt_image.empty()) && !fused) {
             // Never a silent no-op: the user asked for images to matter.
             std::cerr << "gmf register: warning: --method " << args->options.method
                       << (method_choice.empty() ? "" : " (auto)")
@@ -103,7 +190,7 @@ void add_register(CLI::App& app) {
                                                   : "")
                       << " does not read images; --src-image/--tgt-image only checked\n";
         }
-        if (args->options.estimator.needs_images && !views.has_images()) {
+        if (fused && !views.has_images()) {
             throw InvalidArgument("--method " + args->options.method +
                                   ": this model was trained with GMF and fuses the two views; "
                                   "give --src-image and --tgt-image");
@@ -111,6 +198,10 @@ void add_register(CLI::App& app) {
         // Read before the registration runs: a bad --gt file should not cost one.
         std::optional<Eigen::Matrix4d> gt;
         if (!args->gt.empty()) gt = io::read_pose(args->gt);
+        const std::string weights_sha256 =
+            args->learned.weights_used.empty()
+                ? std::string()
+                : io::sha256_hex(io::MappedFile(args->learned.weights_used).bytes());
         const auto t0 = std::chrono::steady_clock::now();
         const PointCloud src = read_registration_cloud(args->src);
         const PointCloud tgt = read_registration_cloud(args->tgt);
@@ -123,9 +214,13 @@ void add_register(CLI::App& app) {
                                       std::to_string(reg.correspondences.size()) +
                                       " correspondences; a rigid transform needs at least 3");
             }
+            const auto e0 = std::chrono::steady_clock::now();
             reg.result = with_cloud_name(args->corr, [&] {
                 return pipeline::estimate_transform(reg.correspondences, args->options, views);
             });
+            reg.estimation_ms = std::chrono::duration<double, std::milli>(
+                                    std::chrono::steady_clock::now() - e0)
+                                    .count();
         } else {
             reg = with_cloud_name(args->src + " -> " + args->tgt, [&] {
                 return pipeline::register_clouds(src, tgt, args->options, views);
@@ -135,44 +230,85 @@ void add_register(CLI::App& app) {
                               std::chrono::steady_clock::now() - t0)
                               .count();
         const auto& r = reg.result;
+        if (!args->out.empty()) io::write_point_cloud(args->out, transformed(src, r.T_tgt_src));
+        if (!args->out_corr.empty()) {
+            write_scored_correspondences(args->out_corr, reg.correspondences, r);
+        }
+
+        const auto& o = args->options;
         nlohmann::json j;
+        j["method"] = o.method;
+        if (!method_choice.empty()) j["method_choice"] = method_choice;
+        if (o.estimator) {
+            j["weights"] = args->learned.weights_used;
+            j["weights_file_sha256"] = weights_sha256;
+            // Whether the final selection ran, and which hypothesis it kept.
+            j["safeguard"] = args->learned.safeguard();
+            if (!r.selected.empty()) j["selected"] = r.selected;
+        }
+        j["gmf"] = fused;  // the images were fused into the decision
+        j["images"] = images_given;
+        j["preset"] = preset;
+        j["options"] = {{"voxel_m", o.fpfh.voxel_size},
+                        {"normal_radius_m", o.fpfh.normal_radius},
+                        {"feature_radius_m", o.fpfh.feature_radius},
+                        {"mutual", o.match.mutual},
+                        {"max_correspondences", o.max_correspondences},
+                        {"seed", o.seed},
+                        {"iterations", o.ransac.max_iterations},
+                        {"confidence", o.ransac.confidence},
+                        {"inlier_threshold_m", o.ransac.inlier_threshold},
+                        {"icp", o.icp},
+                        {"correspondences_file", args->corr}};
         nlohmann::json T = nlohmann::json::array();
         for (int row = 0; row < 4; ++row) {
             T.push_back({r.T_tgt_src(row, 0), r.T_tgt_src(row, 1), r.T_tgt_src(row, 2),
                          r.T_tgt_src(row, 3)});
         }
         j["transform"] = T;
+        j["valid"] = r.valid;
+        if (!r.valid) j["reason"] = r.reason;
         std::vector<std::size_t> inliers;
         for (std::size_t i = 0; i < r.inlier_mask.size(); ++i) {
             if (r.inlier_mask[i]) inliers.push_back(i);
         }
-        j["inliers"] = inliers;
         j["num_correspondences"] = reg.correspondences.size();
-        j["time_ms"] = ms;
-        j["method"] = args->options.method;
-        if (!method_choice.empty()) j["method_choice"] = method_choice;
-        j["valid"] = r.valid;
-        if (!r.valid) j["reason"] = r.reason;
-        if (args->options.estimator) {
-            // Whether the final selection ran, and which hypothesis it kept (learned, ransac).
-            j["safeguard"] = args->learned.safeguard();
-            if (!r.selected.empty()) j["selected"] = r.selected;
-        }
+        j["num_inliers"] = inliers.size();
+        j["inliers"] = inliers;
+        std::string errors;
         if (gt) {
             const double re = evaluation::rotation_error_deg(r.T_tgt_src.topLeftCorner<3, 3>(),
                                                              gt->topLeftCorner<3, 3>());
             const double te = evaluation::translation_error_m(r.T_tgt_src.topRightCorner<3, 1>(),
                                                               gt->topRightCorner<3, 1>());
-            j["RE"] = re;
-            j["TE"] = te * 100.0;
-            j["success"] = r.valid && re < protocol.max_rotation_deg && te < protocol.max_translation_m;
+            const bool success =
+                r.valid && re < protocol.max_rotation_deg && te < protocol.max_translation_m;
+            j["protocol"] = protocol.name;
+            j["re_deg"] = re;
+            j["te_cm"] = te * 100.0;
+            j["success"] = success;
+            errors = " | RE " + fixed(re, 2) + "° TE " + fixed(te * 100.0, 1) + " cm: " +
+                     (success ? "success" : "failure") + " (" + protocol.name + ")";
         }
-        const std::string text = j.dump(2);
-        std::printf("%s\n", text.c_str());
-        if (!args->json.empty()) io::write_file_atomic(args->json, text + "\n");
+        j["time_ms"] = ms;
+        j["time_breakdown_ms"] = {{"descriptors", reg.descriptor_ms},
+                                  {"matching", reg.matching_ms},
+                                  {"estimation", reg.estimation_ms}};
+        if (!args->json.empty()) io::write_file_atomic(args->json, j.dump(2) + "\n");
         if (!r.valid) {
             std::fprintf(stderr, "gmf register: no valid transform: %s\n", r.reason.c_str());
             throw Exit{1};
+        }
+        if (!args->quiet) {
+            std::string what = o.method + (method_choice.empty() ? "" : " (auto)");
+            if (o.estimator) {
+                what += " [" + std::filesystem::path(args->learned.weights_used).filename().string() +
+                        (fused ? ", images fused" : ", no images") +
+                        (r.selected.empty() ? "" : ", kept " + r.selected) + "]";
+            }
+            std::printf("%s | %zu correspondences, %zu inliers%s | %s ms\n", what.c_str(),
+                        reg.correspondences.size(), inliers.size(), errors.c_str(),
+                        fixed(ms, 0).c_str());
         }
     });
 }

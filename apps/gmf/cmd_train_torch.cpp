@@ -2,6 +2,8 @@
 // `gmf train`: flags bind to training::TrainOptions (training/trainer.hpp); the optimizer and
 // loss defaults are the model's own (spec §5) unless a flag sets them.
 #include <CLI/CLI.hpp>
+#include <algorithm>
+#include <thread>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -90,7 +92,7 @@ void add_train(CLI::App& app) {
     cmd->add_option("--epochs", o.epochs, "epochs to train in all")->capture_default_str();
     cmd->add_option("--batch-size", o.batch_size, "pairs per step")->capture_default_str();
     a->correspondences =
-        cmd->add_option("--correspondences", o.num_correspondences,
+        cmd->add_option("--correspondences,--max-correspondences", o.num_correspondences,
                         "correspondences sampled per pair (default 1000; dgr 10000, as its "
                         "features depend on the density)");
     cmd->add_option("--min-inlier-ratio", o.min_inlier_ratio,
@@ -200,7 +202,8 @@ void add_train(CLI::App& app) {
     cmd->add_flag("--mutual", o.match.mutual, "keep only mutual nearest neighbours");
     cmd->add_option("--seed", o.seed, "seed of initial weights, batches and augmentation")
         ->capture_default_str();
-    cmd->add_option("--threads", o.threads, "LibTorch threads (0 = leave as is)")
+    o.threads = 0;  // every command: 0 = all cores
+    cmd->add_option("--threads", o.threads, "LibTorch threads (0 = all cores)")
         ->capture_default_str();
     cmd->add_flag("--quiet", a->quiet, "no progress bar or epoch lines");
     // Scenes made while training (src/gmf/training/synth_stream.hpp); --dataset then gives only
@@ -237,6 +240,8 @@ void add_train(CLI::App& app) {
 
     cmd->callback([a] {
         training::TrainOptions r = a->o;
+        if (r.threads == 0)
+            r.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
         r.dataset = a->dataset;
         r.out = a->out;
         r.cache_dir = a->cache;

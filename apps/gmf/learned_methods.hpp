@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "gmf/pipeline/method_choice.hpp"
 #include "gmf/pipeline/register_pair.hpp"
 
 namespace gmf::app {
@@ -27,6 +28,9 @@ struct LearnedFlags {
     // whose learned rows are the paper's.
     std::string selection = "auto";
     bool safeguard_by_default = false;
+    // Set by bind_learned_method: the weights file a learned method loaded (--weights or the
+    // shipped model); empty for a classical method.
+    std::string weights_used;
     bool safeguard() const {
         if (selection != "auto") return selection == "safeguard";
         return safeguard_by_default && !no_safeguard;
@@ -39,18 +43,15 @@ std::vector<std::string> learned_method_names();
 // Every name `--method` accepts: the classical estimators, then the learned ones.
 std::vector<std::string> all_method_names();
 
-// `--method auto`, register's default (issue 16 item 7): the shipped method that scores best on
-// the project's benchmarks for the inputs given, and why, for the JSON.
-struct AutoMethod {
-    std::string method;
-    std::string reason;
-};
-AutoMethod auto_method(bool with_images);
-std::string auto_method_help();
+// `--method auto`, register's default: pipeline/method_choice.hpp.
+using pipeline::auto_method;
+using pipeline::auto_method_help;
+using pipeline::AutoMethod;
 
 // For a learned options.method, loads its weights and sets options.estimator; without --weights
 // it takes the model shipped with gmf (shipped_models.hpp) and is a usage error naming the flag
-// when there is none. A classical method with --weights is a usage error.
-void bind_learned_method(pipeline::RegisterOptions& options, const LearnedFlags& flags);
+// when there is none; flags.weights_used records the file. A classical method with --weights is
+// a usage error.
+void bind_learned_method(pipeline::RegisterOptions& options, LearnedFlags& flags);
 
 }  // namespace gmf::app

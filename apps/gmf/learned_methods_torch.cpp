@@ -11,7 +11,7 @@ namespace gmf::app {
 
 std::vector<std::string> learned_method_names() { return training::learned_method_names(); }
 
-void bind_learned_method(pipeline::RegisterOptions& options, const LearnedFlags& flags) {
+void bind_learned_method(pipeline::RegisterOptions& options, LearnedFlags& flags) {
     const auto learned = learned_method_names();
     const bool is_learned =
         std::find(learned.begin(), learned.end(), options.method) != learned.end();
@@ -80,6 +80,7 @@ void bind_learned_method(pipeline::RegisterOptions& options, const LearnedFlags&
     // Only plain state dicts use this; a checkpoint brings the τ it was trained with.
     lo.inlier_threshold = options.ransac.inlier_threshold;
     options.estimator = training::make_learned_estimator(lo);
+    flags.weights_used = weights;
 }
 
 }  // namespace gmf::app

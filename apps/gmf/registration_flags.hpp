@@ -14,10 +14,14 @@
 
 namespace gmf::app {
 
-inline void add_descriptor_flags(CLI::App* cmd, pipeline::RegisterOptions& o) {
+// `defaults_note` says where this subcommand's defaults come from when not the ones printed
+// (register: its --preset; evaluate: the benchmark), so that each --help describes its own
+// subcommand.
+inline void add_descriptor_flags(CLI::App* cmd, pipeline::RegisterOptions& o,
+                                 const std::string& defaults_note = "") {
     cmd->add_option("--voxel", o.fpfh.voxel_size,
-                    "voxel size for down-sampling [m] (evaluate on a KITTI benchmark: 0.3, radii "
-                    "0.6 and 1.5, RANSAC τ 0.6, unless given)")
+                    "voxel size for down-sampling [m]" +
+                        (defaults_note.empty() ? std::string() : " (" + defaults_note + ")"))
         ->capture_default_str();
     cmd->add_option("--normal-radius", o.fpfh.normal_radius, "normal estimation radius [m]")
         ->capture_default_str();
@@ -48,6 +52,9 @@ inline void add_estimator_flags(CLI::App* cmd, pipeline::RegisterOptions& o, Lea
     cmd->add_option("--weights", learned.weights,
                     "weights of a learned --method: a `gmf train` checkpoint or a plain state "
                     "dict (default: the model shipped with gmf, see `gmf models`)");
+    cmd->add_option("--threads", learned.threads,
+                    "a learned method's LibTorch threads (0 = all cores)")
+        ->capture_default_str();
     cmd->add_option("--device", learned.device, "torch device of a learned method (cpu, cuda:0)")
         ->capture_default_str();
     cmd->add_option("--gmf", learned.gmf,
@@ -73,7 +80,7 @@ inline void add_estimator_flags(CLI::App* cmd, pipeline::RegisterOptions& o, Lea
                     "original's) or svd (weighted Procrustes with its classifier's weights)")
         ->check(CLI::IsMember({"regression", "svd"}))
         ->capture_default_str();
-    cmd->add_option("--iterations", o.ransac.max_iterations, "RANSAC iterations")
+    cmd->add_option("--iterations,--ransac-iterations", o.ransac.max_iterations, "RANSAC iterations")
         ->capture_default_str();
     cmd->add_option("--confidence", o.ransac.confidence, "RANSAC stopping confidence")
         ->capture_default_str();

@@ -1,7 +1,6 @@
 // SPDX-License-Identifier: MIT
-// The models that ship with gmf (the repository's models/ folder: trained by us on the built-in
-// synthetic data, float16; models/README.md says how). They are the defaults of a learned
-// --method given without --weights, and what `gmf experiment` uses without --models.
+// The shipped models (gmf/pipeline/shipped_models.hpp) as the gmf command finds them: the defaults
+// of a learned --method given without --weights, and what `gmf experiment` uses without --models.
 #pragma once
 
 #include <filesystem>

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdlib>
 #include <cstdio>
@@ -12,6 +13,8 @@
 #include "gmf/correspondence/labels.hpp"
 #include "gmf/evaluation/metrics.hpp"
 #include "gmf/io/correspondence_file.hpp"
+#include "gmf/io/image.hpp"
+#include "gmf/io/point_cloud_io.hpp"
 #include "gmf/io/rgbd.hpp"
 #include "test_data.hpp"
 
@@ -115,15 +118,125 @@ TEST(Cli, RegisterFromCorrespondenceFileWithGroundTruth) {
     const auto dir = gmf::test::real_data("3dmatch_fragments_redkitchen/mac_fpfh_correspondences_24_59");
     GMF_REQUIRE_DATA(dir);
     // The correspondences need no clouds; any readable cloud satisfies the positional arguments.
-    const auto r = run("register " + q(dir / "cloud_bin_59.ply") + " " + q(dir / "cloud_bin_59.ply") +
-                       " --corr " + q(dir / "corr_data.txt") + " --gt " + q(dir / "GTmat.txt"));
-    ASSERT_EQ(r.code, 0) << r.output;
-    const auto j = nlohmann::json::parse(r.output.substr(r.output.find('{')));
+    const auto r = gmf::test::run_register(q(dir / "cloud_bin_59.ply") + " " +
+                                           q(dir / "cloud_bin_59.ply") + " --corr " +
+                                           q(dir / "corr_data.txt") + " --gt " + q(dir / "GTmat.txt"));
+    ASSERT_EQ(r.code, 0) << r.out;
+    const auto j = nlohmann::json::parse(r.json);
     EXPECT_EQ(j["num_correspondences"].get<int>(), 5678);
-    EXPECT_TRUE(j["success"].get<bool>()) << r.output;
+    EXPECT_TRUE(j["success"].get<bool>()) << r.json;
+    EXPECT_LT(j["re_deg"].get<double>(), 15.0);
+    EXPECT_LT(j["te_cm"].get<double>(), 30.0);
+    EXPECT_EQ(j["protocol"], "3DMatch");
+    EXPECT_EQ(j["options"]["correspondences_file"], (dir / "corr_data.txt").string());
+    // Stdout: the one line a person reads, with the errors against --gt.
+    EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
+    EXPECT_NE(r.out.find("sc2pcr (auto) | 5678 correspondences, "), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find(": success (3DMatch) | "), std::string::npos) << r.out;
     // No --method: the automatic choice runs, and the JSON says which and why (issue 16 item 7).
     EXPECT_EQ(j["method"], "sc2pcr");
-    EXPECT_EQ(j["method_choice"].get<std::string>().rfind("auto: sc2pcr", 0), 0u) << r.output;
+    EXPECT_EQ(j["method_choice"].get<std::string>().rfind("auto: sc2pcr", 0), 0u) << r.json;
+}
+
+// --out writes the source in the target's frame, colours kept; --quiet prints nothing.
+TEST(Cli, RegisterWritesTheAlignedSource) {
+    const auto dir = gmf::test::real_data("3dmatch_fragments_redkitchen/geotransformer_demo_pair_0_6");
+    GMF_REQUIRE_DATA(dir);
+    const auto out = gmf::test::scratch_dir() / "aligned.ply";
+    const auto r = gmf::test::run_register(q(dir / "cloud_bin_6.ply") + " " +
+                                           q(dir / "cloud_bin_0.ply") + " --method ransac --out " +
+                                           q(out) + " --quiet");
+    ASSERT_EQ(r.code, 0) << r.out;
+    EXPECT_EQ(r.out, "");
+    const auto j = nlohmann::json::parse(r.json);
+    Eigen::Matrix4d T;
+    for (int a = 0; a < 4; ++a)
+        for (int b = 0; b < 4; ++b) T(a, b) = j["transform"][a][b].get<double>();
+    const gmf::PointCloud src = gmf::io::read_point_cloud(dir / "cloud_bin_6.ply");
+    const gmf::PointCloud aligned = gmf::io::read_point_cloud(out);
+    ASSERT_EQ(aligned.size(), src.size());
+    EXPECT_EQ(aligned.has_colors(), src.has_colors());
+    double worst = 0;
+    for (std::size_t i = 0; i < src.size(); i += 97) {
+        const Eigen::Vector3d p = T.topLeftCorner<3, 3>() * src.points[i] + T.topRightCorner<3, 1>();
+        worst = std::max(worst, (p - aligned.points[i]).norm());
+    }
+    EXPECT_LT(worst, 1e-5);  // float32 in the PLY
+    // Where the ground truth puts the source: within a few centimetres on average.
+    const Eigen::Matrix4d gt = gmf::io::read_pose(dir / "gt_T_0_6.txt");
+    double sum = 0;
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < src.size(); i += 50, ++n) {
+        const Eigen::Vector3d p = gt.topLeftCorner<3, 3>() * src.points[i] + gt.topRightCorner<3, 1>();
+        sum += (p - aligned.points[i]).norm();
+    }
+    EXPECT_LT(sum / double(n), 0.10);
+    EXPECT_GT(j["num_inliers"].get<std::size_t>(), 10u);
+    EXPECT_EQ(j["preset"], "3dmatch");
+    EXPECT_DOUBLE_EQ(j["options"]["voxel_m"].get<double>(), 0.05);
+    EXPECT_EQ(j["time_breakdown_ms"].size(), 3u);
+}
+
+// A KITTI scan pair takes the LiDAR settings by itself (--preset auto): 30 cm voxel, radii
+// 60 cm / 1.5 m, τ 60 cm, KITTI thresholds. With the RGB-D ones it returned t ~ 0 as valid.
+TEST(Cli, RegisterKittiScansTakeTheLidarPreset) {
+    const auto dir = gmf::test::real_data("kitti_format_samples/velodyne_patchworkpp");
+    GMF_REQUIRE_DATA(dir);
+    const auto r = gmf::test::run_register(q(dir / "000005.bin") + " " + q(dir / "000000.bin") +
+                                           " --method ransac");
+    ASSERT_EQ(r.code, 0) << r.out;
+    const auto j = nlohmann::json::parse(r.json);
+    EXPECT_EQ(j["preset"], "kitti");
+    EXPECT_DOUBLE_EQ(j["options"]["voxel_m"].get<double>(), 0.3);
+    EXPECT_DOUBLE_EQ(j["options"]["feature_radius_m"].get<double>(), 1.5);
+    EXPECT_DOUBLE_EQ(j["options"]["inlier_threshold_m"].get<double>(), 0.6);
+    // Five frames apart the car has driven ~3.6 m forward (x in the LiDAR frame).
+    const double tx = j["transform"][0][3].get<double>();
+    EXPECT_GT(tx, 2.0) << r.json;
+    EXPECT_LT(tx, 6.0) << r.json;
+    // An explicit flag still wins over the preset.
+    const auto fine = gmf::test::run_register(q(dir / "000005.bin") + " " + q(dir / "000000.bin") +
+                                              " --method ransac --voxel 0.5 --iterations 2000");
+    ASSERT_EQ(fine.code, 0) << fine.out;
+    EXPECT_DOUBLE_EQ(nlohmann::json::parse(fine.json)["options"]["voxel_m"].get<double>(), 0.5);
+}
+
+// Usage errors exit 2 (CLI11's own codes are 105-109); a mistyped command names the closest;
+// a depth PNG is refused as a colour view; --device cuda without CUDA is one line.
+TEST(Cli, UsageErrorsExitTwoWithOneLine) {
+    const auto dir = gmf::test::scratch_dir();
+    {
+        std::ofstream(dir / "ok.ply") << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+                                         "property float y\nproperty float z\nend_header\n0 0 0\n"
+                                         "1 0 0\n0 1 0\n";
+    }
+    gmf::DepthImage depth;
+    depth.width = 4;
+    depth.height = 3;
+    depth.data.assign(12, 1.5f);
+    gmf::io::write_depth_png(dir / "d.png", depth);
+    struct Case {
+        std::string args, expect;
+    };
+    const std::string ok = q(dir / "ok.ply");
+    const std::vector<Case> cases = {
+        {"regster " + ok + " " + ok, "unknown command 'regster'; did you mean 'register'?"},
+        {"evalute", "did you mean 'evaluate'?"},
+        {"register", "SRC is required"},
+        {"register " + ok + " " + ok + " --bogus", "--bogus"},
+        {"register " + ok + " " + ok + " --method nosuch", "nosuch"},
+        {"register " + ok + " " + ok + " --src-image " + q(dir / "d.png") + " --tgt-image " +
+             q(dir / "d.png"),
+         "a 16-bit single-channel PNG, i.e. a depth image"},
+    };
+    for (const auto& c : cases) {
+        const auto r = run(c.args);
+        EXPECT_EQ(r.code, 2) << c.args << "\n" << r.output;
+        EXPECT_NE(r.output.find(c.expect), std::string::npos) << c.args << "\n" << r.output;
+        EXPECT_LE(std::count(r.output.begin(), r.output.end(), '\n'), 2) << r.output;
+    }
+    EXPECT_EQ(run("register --help").code, 0);
+    EXPECT_EQ(run("--version").code, 0);
 }
 
 TEST(Cli, BadInputsGiveOneLineAndNonZeroExit) {

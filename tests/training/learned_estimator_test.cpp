@@ -6,8 +6,12 @@
 
 #include <Eigen/SVD>
 #include <filesystem>
+#include <algorithm>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
+#include <sstream>
+#include <vector>
 
 #include "gmf/core/error.hpp"
 #include "gmf/correspondence/labels.hpp"
@@ -307,17 +311,43 @@ TEST(LearnedEstimator, RegisterStatesTheSelection) {
     const std::string clouds = (test::real_pair06_dir() / "cloud_bin_6.ply").string() + " " +
                                (test::real_pair06_dir() / "cloud_bin_0.ply").string() +
                                " --corr " + corr.string() + " --method pointdsc";
-    const auto json = [](const test::CliRun& run) {
-        return nlohmann::json::parse(run.out.substr(0, run.out.rfind('}') + 1));
-    };
-    const test::CliRun guarded = test::run_gmf("register", clouds);
+    const auto json = [](const test::RegisterRun& run) { return nlohmann::json::parse(run.json); };
+    const auto scored = dir / "scored.txt";
+    const test::RegisterRun guarded =
+        test::run_register(clouds + " --out-corr " + scored.string());
     ASSERT_EQ(guarded.code, 0) << guarded.out;
     const auto g = json(guarded);
+    // --out-corr: every correspondence with its inlier flag and the model's probability.
+    {
+        std::ifstream in(scored);
+        std::string line;
+        std::getline(in, line);
+        EXPECT_EQ(line.rfind("# xs ys zs", 0), 0u) << line;
+        std::size_t rows = 0, flagged = 0, fractional = 0;
+        double low = 1, high = 0;
+        while (std::getline(in, line)) {
+            std::istringstream fields(line);
+            std::vector<double> v{std::istream_iterator<double>(fields), {}};
+            ASSERT_EQ(v.size(), 10u) << line;
+            flagged += v[8] == 1.0;
+            fractional += v[9] > 1e-3 && v[9] < 1 - 1e-3;
+            low = std::min(low, v[9]);
+            high = std::max(high, v[9]);
+            ++rows;
+        }
+        EXPECT_EQ(rows, c.size());
+        EXPECT_EQ(flagged, g["num_inliers"].get<std::size_t>());
+        // Probabilities, not 0/1 flags, and not one value for all.
+        EXPECT_GE(low, 0.0);
+        EXPECT_LE(high, 1.0);
+        EXPECT_GT(fractional, rows / 2);
+        EXPECT_GT(high - low, 0.1) << low << " .. " << high;
+    }
     EXPECT_EQ(g["safeguard"], true);
     EXPECT_TRUE(g["selected"] == "learned" || g["selected"] == "ransac" ||
                 g["selected"] == "sc2pcr")
         << g.dump();
-    const test::CliRun pure = test::run_gmf("register", clouds + " --selection pure");
+    const test::RegisterRun pure = test::run_register(clouds + " --selection pure");
     ASSERT_EQ(pure.code, 0) << pure.out;
     const auto p = json(pure);
     EXPECT_EQ(p["safeguard"], false);

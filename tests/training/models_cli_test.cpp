@@ -59,14 +59,17 @@ TEST(ModelsCli, ExportedModelIsTheDefaultOfItsMethod) {
 
     const fs::path frag = dir / "data" / "train" / "fragments" / "tiny-0";
     const std::string clouds = (frag / "cloud_bin_1.ply").string() + " " + (frag / "cloud_bin_0.ply").string();
-    const test::CliRun shipped = test::run_gmf("register", clouds + " --method pointdsc");
+    const test::RegisterRun shipped = test::run_register(clouds + " --method pointdsc");
     ASSERT_EQ(shipped.code == 0 || shipped.code == 1, true) << shipped.out;
-    const test::CliRun explicit_weights = test::run_gmf(
-        "register", clouds + " --method pointdsc --weights " + (dir / "models" / "pointdsc.pt").string());
-    const auto transform = [](const std::string& out) {
-        return nlohmann::json::parse(out.substr(0, out.rfind('}') + 1))["transform"];
+    const test::RegisterRun explicit_weights = test::run_register(
+        clouds + " --method pointdsc --weights " + (dir / "models" / "pointdsc.pt").string());
+    const auto transform = [](const std::string& json) {
+        return nlohmann::json::parse(json)["transform"];
     };
-    EXPECT_EQ(transform(shipped.out), transform(explicit_weights.out));
+    EXPECT_EQ(transform(shipped.json), transform(explicit_weights.json));
+    // The JSON names the shipped file it took.
+    EXPECT_EQ(nlohmann::json::parse(shipped.json)["weights"],
+              (dir / "models" / "pointdsc.pt").string());
 
     // No GMF model ships in this folder: the error says so and how to give weights.
     const test::CliRun gmf = test::run_gmf("register", clouds + " --method pointdsc --gmf on");
@@ -126,10 +129,10 @@ TEST(ModelsCli, RegisterGivesPixelModelsTheirCameras) {
     EXPECT_EQ(without.code, 2);
     EXPECT_THAT(without.out, HasSubstr("has no camera"));
     const std::string intr = (frag / "camera-intrinsics.txt").string();
-    const test::CliRun with = test::run_gmf(
-        "register", args + " --src-intrinsics " + intr + " --tgt-intrinsics " + intr);
+    const test::RegisterRun with =
+        test::run_register(args + " --src-intrinsics " + intr + " --tgt-intrinsics " + intr);
     EXPECT_TRUE(with.code == 0 || with.code == 1) << with.out;
-    EXPECT_THAT(with.out, HasSubstr("\"transform\""));
+    EXPECT_THAT(with.json, HasSubstr("\"transform\""));
     const test::CliRun no_image = test::run_gmf(
         "register", (frag / "cloud_bin_1.ply").string() + " " + (frag / "cloud_bin_0.ply").string() +
                         " --src-intrinsics " + intr);

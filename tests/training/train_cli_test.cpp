@@ -115,12 +115,12 @@ TEST(TrainCli, EvaluateAndRegisterUseTheTrainedWeights) {
         f << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
              "property float z\nend_header\n0 0 0\n1 0 0\n0 1 0\n";
     }
-    const TrainCliRun r = gmf_cli_run("register", ply.string() + " " + ply.string() +
-                                                      " --corr " + corr.string() +
-                                                      " --method pointcn --weights " + weights);
+    const test::RegisterRun r = test::run_register(ply.string() + " " + ply.string() + " --corr " +
+                                                   corr.string() + " --method pointcn --weights " +
+                                                   weights);
     if (expected.valid) {
         ASSERT_EQ(r.code, 0) << r.out;
-        const auto rj = nlohmann::json::parse(r.out);
+        const auto rj = nlohmann::json::parse(r.json);
         for (int row = 0; row < 4; ++row) {
             for (int col = 0; col < 4; ++col) {
                 EXPECT_NEAR(rj["transform"][row][col].get<double>(),
@@ -128,6 +128,14 @@ TEST(TrainCli, EvaluateAndRegisterUseTheTrainedWeights) {
             }
         }
         EXPECT_EQ(rj["inliers"].size(), expected.num_inliers);
+        EXPECT_EQ(rj["num_inliers"].get<std::size_t>(), expected.num_inliers);
+        EXPECT_EQ(rj["weights"], weights);
+        EXPECT_EQ(rj["weights_file_sha256"].get<std::string>().size(), 64u);
+        EXPECT_FALSE(rj["gmf"].get<bool>());
+        // Stdout is one line for a person, no JSON.
+        EXPECT_THAT(r.out, HasSubstr("pointcn [" + fs::path(weights).filename().string()));
+        EXPECT_THAT(r.out, HasSubstr(" correspondences, "));
+        EXPECT_EQ(r.out.find('{'), std::string::npos) << r.out;
     } else {
         EXPECT_EQ(r.code, 1) << r.out;
     }
@@ -194,10 +202,12 @@ TEST(TrainCli, GMFTrainsEvaluatesAndRegistersWithTheViews) {
     const std::string cloud = (frag / "cloud_bin_0.ply").string();
     const std::string reg = cloud + " " + cloud + " --corr " + corr.string() +
                             " --method pointcn --weights " + weights;
-    const TrainCliRun r = gmf_cli_run("register", reg + " --src-image " + a + " --tgt-image " + b);
+    const test::RegisterRun r = test::run_register(reg + " --src-image " + a + " --tgt-image " + b);
     if (expected.valid) {
         ASSERT_EQ(r.code, 0) << r.out;
-        const auto rj = nlohmann::json::parse(r.out);
+        const auto rj = nlohmann::json::parse(r.json);
+        EXPECT_TRUE(rj["gmf"].get<bool>());
+        EXPECT_THAT(r.out, HasSubstr("images fused"));
         for (int row = 0; row < 4; ++row) {
             for (int col = 0; col < 4; ++col) {
                 EXPECT_NEAR(rj["transform"][row][col].get<double>(),

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
-// Errors are exceptions at boundaries (docs/style.md): readers, validate() and loaders throw one of
-// these with a message that names the file and place, or the field and its value. Expected failures
-// of an algorithm (no hypothesis, degenerate input) are not errors: they come back as valid=false.
+// Errors are exceptions at boundaries (docs/design.md): readers, validate() and loaders throw
+// one of these with a message that names the file and place, or the field and its value. Expected
+// failures of an algorithm (no hypothesis, degenerate input) are not errors: they come back as
+// valid=false.
 #pragma once
 
 #include <stdexcept>

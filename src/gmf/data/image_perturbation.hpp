@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: MIT
-// Seeded photometric perturbations of a colour image, for image augmentation and for the paper's
-// robustness study (paper §4, "Robustness to lighting condition" and "Robustness to noise",
-// Tables 5 and 6; spec §7): an even or uneven brightness map, or random, salt or Gaussian noise,
-// applied to ONE image of each pair. Torch-free, and the same seed gives the same image.
+// Seeded photometric perturbations of a colour image, for image augmentation and for the
+// robustness study in the paper's Section IV ("Robustness to lighting condition" and "Robustness
+// to noise", Tables 5 and 6; spec §7): an even or uneven brightness map, or random, salt or
+// Gaussian noise, applied to ONE image of each pair. Torch-free, and the same seed gives the same
+// image.
 #pragma once
 
 #include <string>

@@ -10,7 +10,8 @@
 
 namespace gmf::estimators {
 
-// Defaults are Open3D's FastGlobalRegistrationOption (the reference setting of toolchain.md §4).
+// Defaults are Open3D's FastGlobalRegistrationOption (the reference setting of
+// docs/toolchain.md §4).
 struct FGROptions {
     double division_factor = 1.4;     // graduated non-convexity: mu /= this every 4 iterations
     bool use_absolute_scale = false;  // false: distances relative to the clouds' radius

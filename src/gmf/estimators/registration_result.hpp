@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The one result type of every estimator (docs/style.md "Exposing an algorithm").
+// The one result type of every estimator (docs/design.md "Exposing an algorithm").
 #pragma once
 
 #include <Eigen/Core>
@@ -25,6 +25,9 @@ struct RegistrationResult {
     // "none" when neither was valid. Empty where no selection ran (the classical estimators, a
     // learned method in its pure form).
     std::string selected;
+    // A learned method's inlier probability of each input correspondence (the sigmoid of its
+    // logit); empty for the classical estimators, whose answer is the 0/1 inlier_mask alone.
+    std::vector<double> inlier_probability;
 };
 
 }  // namespace gmf::estimators

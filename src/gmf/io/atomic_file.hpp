@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // Crash-safe writes: data goes to "<path>.tmp.<pid>" in the same directory, is fsync'ed, then
-// renamed over the final name, so a reader never sees a half-written file (docs/style.md: every
+// renamed over the final name, so a reader never sees a half-written file (docs/design.md: every
 // write goes through here). Also the one place that reads whole files, with errors naming the path.
 #pragma once
 

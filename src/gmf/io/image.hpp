@@ -18,6 +18,11 @@ namespace gmf::io {
 ColorImage read_color_image(const std::filesystem::path& path);
 ColorImage decode_color_image(std::string_view bytes, const std::string& name);
 
+// True when the file is a 16-bit single-channel PNG: a depth map (3DMatch's *.depth.png, gmf
+// synth's), which read_color_image would turn into a grey picture of the depth. The commands
+// that take a camera's colour view refuse it with this. Reads the first 26 bytes only.
+bool is_depth_png(const std::filesystem::path& path);
+
 // Atomic 8-bit RGB PNG. InvalidArgument when the buffer size differs from width * height * 3.
 void write_png(const std::filesystem::path& path, const ColorImage& image);
 std::string encode_png(const ColorImage& image, const std::string& name = "png");

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// A trained backbone as an estimator (docs/style.md "Exposing an algorithm"): correspondences in,
+// A trained backbone as an estimator (docs/design.md "Exposing an algorithm"): correspondences in,
 // estimators::RegistrationResult out, so that validation, `gmf evaluate` and `gmf register` treat
 // learned and classical methods alike.
 #pragma once

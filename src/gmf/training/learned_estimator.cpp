@@ -98,6 +98,18 @@ CorrespondenceEstimator make_learned_estimator(const LearnedEstimatorOptions& op
         throw InvalidArgument("LearnedEstimatorOptions.device = '" + options.device +
                               "': not a device (cpu, cuda:0, ...)");
     }
+    // Before any weights move: LibTorch's own error here is a multi-line stack trace.
+    if (device.is_cuda() && !torch::cuda::is_available()) {
+        throw InvalidArgument("device '" + options.device +
+                              "': no CUDA here: this gmf's LibTorch has no CUDA support (Debian's "
+                              "libtorch-dev is CPU-only) or no GPU is visible; use cpu");
+    }
+    if (device.is_cuda() && device.has_index() &&
+        device.index() >= static_cast<int>(torch::cuda::device_count())) {
+        throw InvalidArgument("device '" + options.device + "': only " +
+                              std::to_string(torch::cuda::device_count()) +
+                              " CUDA device(s) are visible");
+    }
     // LibTorch starts with 1 intra-op thread on these machines (docs/toolchain.md §1); each call
     // runs on `threads` and restores the caller's setting.
     const int threads = options.threads > 0
@@ -144,7 +156,13 @@ CorrespondenceEstimator make_learned_estimator(const LearnedEstimatorOptions& op
                             const torch::Tensor& logits) {
         if (!logits.defined()) return r;  // too few correspondences: the solver did not run
         const std::vector<double> p = inlier_probabilities(logits);
-        if (safeguard) return estimators::safeguard(c, r, p, selection).registration;
+        if (safeguard) {
+            estimators::RegistrationResult chosen =
+                estimators::safeguard(c, r, p, selection).registration;
+            chosen.inlier_probability = p;
+            return chosen;
+        }
+        r.inlier_probability = p;
         if (r.valid) {
             const std::string d = estimators::learned_selection_degeneracy(c, r.inlier_mask, p);
             if (!d.empty()) {
