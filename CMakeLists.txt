@@ -100,6 +100,12 @@ if(GMF_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 if(GMF_BUILD_PYTHON)
+  # Debian's interpreter by default: pybind11, numpy and pytest come as its packages
+  # (scripts/install-deps); a pyenv or conda python3 earlier in PATH lacks them.
+  # -DPython3_EXECUTABLE=... builds for another one.
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
   find_package(Python3 COMPONENTS Interpreter Development.Module)
   if(Python3_FOUND)
     find_package(pybind11 2.10 CONFIG)
