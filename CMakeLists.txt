@@ -104,7 +104,8 @@ if(GMF_BUILD_PYTHON)
   # (scripts/install-deps); a pyenv or conda python3 earlier in PATH lacks them.
   # -DPython3_EXECUTABLE=... builds for another one.
   if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
-    set(Python3_EXECUTABLE /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH
+        "the Python interpreter the gmf package is built for")
   endif()
   find_package(Python3 COMPONENTS Interpreter Development.Module)
   if(Python3_FOUND)
