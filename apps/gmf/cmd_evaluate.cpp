@@ -7,8 +7,10 @@
 
 #include "commands.hpp"
 #include "gmf/data/datasets/fragment_dataset.hpp"
+#include "gmf/evaluation/merge.hpp"
 #include "gmf/evaluation/report.hpp"
 #include "gmf/io/atomic_file.hpp"
+#include "gmf/io/mapped_file.hpp"
 #include "gmf/pipeline/evaluate_dataset.hpp"
 #include "registration_flags.hpp"
 
@@ -16,21 +18,59 @@ namespace gmf::app {
 
 namespace {
 
-// Rows for the repeated-structure split, when the dataset marks such pairs (synthetic data).
-void add_repeated_rows(const std::string& label, const pipeline::EvaluateResult& r,
-                       std::vector<evaluation::ReportRow>* rows) {
-    std::vector<evaluation::PairResult> rep, other;
-    for (const auto& p : r.pairs) (p.repeated ? rep : other).push_back(p);
-    if (rep.empty()) return;
-    rows->push_back({label + " (repeated structure)", evaluation::summarize(rep)});
-    rows->push_back({label + " (other)", evaluation::summarize(other)});
+// "I/N" of --shard.
+void parse_shard(const std::string& text, std::size_t* index, std::size_t* count) {
+    const auto slash = text.find('/');
+    try {
+        std::size_t used = 0, used2 = 0;
+        if (slash == std::string::npos) throw std::invalid_argument("no slash");
+        *index = std::stoul(text.substr(0, slash), &used);
+        *count = std::stoul(text.substr(slash + 1), &used2);
+        if (used != slash || used2 != text.size() - slash - 1) throw std::invalid_argument("junk");
+    } catch (const std::exception&) {
+        throw InvalidArgument("--shard " + text + ": expected I/N, e.g. 0/4");
+    }
+    if (*count == 0 || *index >= *count) {
+        throw InvalidArgument("--shard " + text + ": needs 0 <= I < N");
+    }
+}
+
+void add_merge(CLI::App* evaluate) {
+    struct Args {
+        std::vector<std::string> files;
+        std::string json, markdown;
+    };
+    auto args = std::make_shared<Args>();
+    auto* cmd = evaluate->add_subcommand(
+        "merge",
+        "merge the --json files of `gmf evaluate --shard I/N` runs into the report of the "
+        "unsharded run (same records, same RR/RE/TE/IP/IR/F1; times are the shards' own)");
+    cmd->add_option("FILES", args->files, "the N shards' JSON files, in any order")->required();
+    cmd->add_option("--json", args->json, "write the merged JSON to this file");
+    cmd->add_option("--markdown", args->markdown, "also write the table to this file");
+    cmd->callback([args] {
+        std::vector<nlohmann::json> shards;
+        for (const auto& f : args->files) {
+            try {
+                shards.push_back(nlohmann::json::parse(io::MappedFile(f).bytes()));
+            } catch (const nlohmann::json::exception& e) {
+                throw FormatError(f + ": not JSON (" + e.what() + ")");
+            }
+        }
+        const auto merged = evaluation::merge_shards(shards, args->files);
+        const std::string table = evaluation::markdown_table(merged.rows);
+        std::printf("%s", table.c_str());
+        if (!args->markdown.empty()) io::write_file_atomic(args->markdown, table);
+        if (!args->json.empty()) io::write_file_atomic(args->json, merged.json.dump(2) + "\n");
+    });
 }
 
 }  // namespace
 
 void add_evaluate(CLI::App& app) {
     struct Args {
-        std::string dataset, split = "test", benchmark = "3DMatch", json, markdown, protocol;
+        std::string dataset, split = "test", benchmark = "3DMatch", json, markdown, protocol,
+            shard = "0/1";
         std::size_t max_pairs = 0;
         bool quiet = false, with_images_only = false, keep_going = false;
         std::string perturb = "none", perturb_view = "tgt", texture_missing = "error";
@@ -44,8 +84,7 @@ void add_evaluate(CLI::App& app) {
         "IP, IR, F1 (spec §6)");
     cmd->add_option("--dataset", args->dataset,
                     "dataset root: a `gmf synth` output, or a folder with fragments/ and "
-                    "benchmarks/")
-        ->required();
+                    "benchmarks/ (required unless `merge`)");
     cmd->add_option("--split", args->split, "split of a `gmf synth` dataset")
         ->capture_default_str();
     cmd->add_option("--benchmark", args->benchmark,
@@ -54,6 +93,10 @@ void add_evaluate(CLI::App& app) {
     cmd->add_option("--protocol", args->protocol,
                     "thresholds: 3DMatch or KITTI (default: from the benchmark name)");
     cmd->add_option("--max-pairs", args->max_pairs, "evaluate at most this many pairs (0 = all)")
+        ->capture_default_str();
+    cmd->add_option("--shard", args->shard,
+                    "evaluate the I-th of N contiguous blocks of each benchmark's pairs (I/N, "
+                    "from 0); `gmf evaluate merge` joins the N --json files")
         ->capture_default_str();
     cmd->add_option("--json", args->json,
                     "write {RR, RE, TE, IP, IR, F1, pairs, ...} and every pair to this file");
@@ -82,7 +125,12 @@ void add_evaluate(CLI::App& app) {
                          "on a KITTI benchmark: 0.3, radii 0.6 and 1.5, RANSAC τ 0.6, unless "
                          "given");
     add_estimator_flags(cmd, args->options, args->learned);
+    add_merge(cmd);
     cmd->callback([args, cmd] {
+        if (cmd->get_subcommands().size() > 0) return;  // `merge` ran
+        if (args->dataset.empty()) throw InvalidArgument("--dataset is required");
+        std::size_t shard_index = 0, shard_count = 1;
+        parse_shard(args->shard, &shard_index, &shard_count);
         bind_learned_method(args->options, args->learned);
         // The final selection's winner of each call, in call order (evaluate_dataset estimates the
         // pairs one after another), for the JSON: which hypothesis each pair kept.
@@ -112,6 +160,7 @@ void add_evaluate(CLI::App& app) {
         }
         std::vector<evaluation::ReportRow> rows;
         std::vector<evaluation::PairResult> all_pairs;
+        std::vector<std::string> all_benchmarks;  // parallel to all_pairs
         std::vector<double> all_rss;  // MiB after each pair, parallel to all_pairs
         std::size_t errors = 0;
         std::vector<std::string> all_selected;  // parallel to all_pairs when the counts agree
@@ -122,6 +171,8 @@ void add_evaluate(CLI::App& app) {
             dopt.benchmark = b;
             dopt.max_pairs = args->max_pairs;
             dopt.with_images_only = args->with_images_only;
+            dopt.shard_index = shard_index;
+            dopt.shard_count = shard_count;
             const data::FragmentDataset ds(root, dopt);
             if (ds.pairs().empty() && args->with_images_only) {
                 std::fprintf(stderr, "gmf evaluate: %s: no pair with two images; skipped\n",
@@ -151,8 +202,10 @@ void add_evaluate(CLI::App& app) {
             }
             label += " / " + b;
             rows.push_back({label, result.summary});
-            add_repeated_rows(label, result, &rows);
+            evaluation::add_repeated_rows(label, result.pairs, &rows);
             nlohmann::json bj = evaluation::summary_json(result.summary);
+            bj["label"] = label;
+            bj["protocol"] = eopt.protocol.name;
             bj["seconds"] = result.seconds;
             bj["rendered_views"] = result.rendered_views;
             bj["errors"] = result.errors;
@@ -169,6 +222,7 @@ void add_evaluate(CLI::App& app) {
             }
             per_bench[b] = bj;
             all_pairs.insert(all_pairs.end(), result.pairs.begin(), result.pairs.end());
+            all_benchmarks.insert(all_benchmarks.end(), result.pairs.size(), b);
             all_rss.insert(all_rss.end(), result.rss_mib.begin(), result.rss_mib.end());
             if (selected->size() == result.pairs.size()) {
                 all_selected.insert(all_selected.end(), selected->begin(), selected->end());
@@ -190,11 +244,34 @@ void add_evaluate(CLI::App& app) {
             j["method"] = args->options.method;
             if (args->options.estimator) j["selection"] = safeguard ? "safeguard" : "pure";
             j["dataset"] = root.string();
+            // What makes two runs shards of one (evaluate merge checks it).
+            const auto& o = args->options;
+            j["options"] = {{"split", args->split},
+                            {"benchmark", args->benchmark},
+                            {"protocol", args->protocol},
+                            {"max_pairs", args->max_pairs},
+                            {"with_images_only", args->with_images_only},
+                            {"perturb_image", args->perturb},
+                            {"perturb_view", args->perturb_view},
+                            {"texture_missing", args->texture_missing},
+                            {"weights", args->learned.weights_used},
+                            {"voxel_m", o.fpfh.voxel_size},
+                            {"normal_radius_m", o.fpfh.normal_radius},
+                            {"feature_radius_m", o.fpfh.feature_radius},
+                            {"mutual", o.match.mutual},
+                            {"max_correspondences", o.max_correspondences},
+                            {"seed", o.seed},
+                            {"iterations", o.ransac.max_iterations},
+                            {"confidence", o.ransac.confidence},
+                            {"inlier_threshold_m", o.ransac.inlier_threshold},
+                            {"icp", o.icp}};
+            j["shard"] = {{"index", shard_index}, {"count", shard_count}};
             j["benchmarks"] = per_bench;
             j["errors"] = errors;
             nlohmann::json pj = nlohmann::json::array();
             for (std::size_t k = 0; k < all_pairs.size(); ++k) {
                 nlohmann::json p = evaluation::pair_json(all_pairs[k]);
+                p["benchmark"] = all_benchmarks[k];
                 if (safeguard && selected_per_pair) p["selected"] = all_selected[k];
                 if (k < all_rss.size()) p["rss_mib"] = all_rss[k];
                 pj.push_back(p);

@@ -114,6 +114,75 @@ TEST(Cli, SynthThenEvaluatePrintsTableAndJson) {
     EXPECT_LE(j["RR"].get<double>(), 100.0);
 }
 
+// Four shards of an evaluation merge into exactly the unsharded run's metrics and records
+// (issue 19 item 2); times are left out of the comparison, being measured per run.
+TEST(Cli, ShardedEvaluationMergesToTheUnshardedMetrics) {
+    const auto dir = gmf::test::scratch_dir();
+    auto r = run("synth --out " + q(dir / "d") +
+                 " --scenes 2 --fragments 8 --frames 2 --width 160 --height 120 --seed 7 "
+                 "--train-fraction 1 --val-fraction 0 --quiet");
+    ASSERT_EQ(r.code, 0) << r.output;
+    const std::string eval = "evaluate --dataset " + q(dir / "d") +
+                             " --split train --benchmark all --method ransac --iterations 5000 "
+                             "--quiet --json ";
+    r = run(eval + q(dir / "full.json"));
+    ASSERT_EQ(r.code, 0) << r.output;
+    std::string shards;
+    for (int i = 0; i < 4; ++i) {
+        const auto file = dir / ("shard" + std::to_string(i) + ".json");
+        r = run(eval + q(file) + " --shard " + std::to_string(i) + "/4");
+        ASSERT_EQ(r.code, 0) << r.output;
+        shards = q(file) + " " + shards;  // any order
+    }
+    r = run("evaluate merge " + shards + " --json " + q(dir / "merged.json"));
+    ASSERT_EQ(r.code, 0) << r.output;
+    EXPECT_NE(r.output.find("| ransac-5k / 3DMatch |"), std::string::npos) << r.output;
+    const auto read = [](const std::filesystem::path& p) {
+        std::ifstream in(p);
+        return nlohmann::json::parse(in);
+    };
+    nlohmann::json full = read(dir / "full.json"), merged = read(dir / "merged.json");
+    ASSERT_GT(full["pairs"].get<int>(), 4);
+    const auto strip_times = [](nlohmann::json& j) {
+        j.erase("mean_time_ms");
+        j.erase("seconds");
+    };
+    for (auto* j : {&full, &merged}) {
+        strip_times(*j);
+        for (auto& [b, bj] : (*j)["benchmarks"].items()) strip_times(bj);
+        for (auto& p : (*j)["per_pair"]) {
+            p.erase("time_ms");
+            p.erase("rss_mib");
+        }
+        j->erase("shard");
+    }
+    EXPECT_EQ(merged["merged_shards"].get<int>(), 4);
+    merged.erase("merged_shards");
+    for (const char* key : {"RR", "RE", "TE", "IP", "IR", "F1", "scene_RR", "successes",
+                            "input_inlier_ratio", "pairs"}) {
+        EXPECT_EQ(full[key], merged[key]) << key;  // bit for bit
+    }
+    EXPECT_EQ(full["benchmarks"], merged["benchmarks"]);
+    EXPECT_EQ(full["per_pair"], merged["per_pair"]);
+    EXPECT_EQ(full, merged);
+
+    // Not the shards of one run: a missing shard, and a shard of another method.
+    r = run("evaluate merge " + q(dir / "shard0.json") + " " + q(dir / "shard1.json"));
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.output.find("shards 2, 3 of 4 are missing"), std::string::npos) << r.output;
+    r = run("evaluate --dataset " + q(dir / "d") +
+            " --split train --benchmark all --method ransac --iterations 4000 --quiet --shard 3/4"
+            " --json " + q(dir / "other.json"));
+    ASSERT_EQ(r.code, 0) << r.output;
+    r = run("evaluate merge " + q(dir / "shard0.json") + " " + q(dir / "shard1.json") + " " +
+            q(dir / "shard2.json") + " " + q(dir / "other.json"));
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.output.find("\"options\" differs"), std::string::npos) << r.output;
+    r = run("evaluate --dataset " + q(dir / "d") + " --shard 4/4");
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.output.find("--shard 4/4: needs 0 <= I < N"), std::string::npos) << r.output;
+}
+
 TEST(Cli, RegisterFromCorrespondenceFileWithGroundTruth) {
     const auto dir = gmf::test::real_data("3dmatch_fragments_redkitchen/mac_fpfh_correspondences_24_59");
     GMF_REQUIRE_DATA(dir);

@@ -24,13 +24,27 @@ InlierScores inlier_scores(const std::vector<std::uint8_t>& predicted,
         throw InvalidArgument("inlier_scores: " + std::to_string(predicted.size()) +
                               " predictions for " + std::to_string(labels.size()) + " labels");
     }
-    InlierScores s;
+    std::size_t n_predicted = 0, n_true = 0, n_both = 0;
     for (std::size_t i = 0; i < labels.size(); ++i) {
         const bool p = predicted[i] != 0, l = labels[i] != 0;
-        s.predicted += p;
-        s.true_inliers += l;
-        s.true_positives += p && l;
+        n_predicted += p;
+        n_true += l;
+        n_both += p && l;
     }
+    return inlier_scores_from_counts(n_predicted, n_true, n_both);
+}
+
+InlierScores inlier_scores_from_counts(std::size_t predicted, std::size_t true_inliers,
+                                       std::size_t true_positives) {
+    if (true_positives > predicted || true_positives > true_inliers) {
+        throw InvalidArgument("inlier_scores: " + std::to_string(true_positives) +
+                              " true positives of " + std::to_string(predicted) +
+                              " predicted and " + std::to_string(true_inliers) + " true inliers");
+    }
+    InlierScores s;
+    s.predicted = predicted;
+    s.true_inliers = true_inliers;
+    s.true_positives = true_positives;
     s.precision = s.predicted ? double(s.true_positives) / double(s.predicted) : 0.0;
     s.recall = s.true_inliers ? double(s.true_positives) / double(s.true_inliers) : 0.0;
     s.f1 = s.precision + s.recall > 0 ? 2 * s.precision * s.recall / (s.precision + s.recall) : 0.0;

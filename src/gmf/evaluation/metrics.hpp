@@ -30,4 +30,9 @@ struct InlierScores {
 InlierScores inlier_scores(const std::vector<std::uint8_t>& predicted,
                            const std::vector<std::uint8_t>& labels);
 
+// The same scores from the three counts (what an evaluation's per-pair record keeps, so that a
+// merge of sharded runs recomputes them bit for bit).
+InlierScores inlier_scores_from_counts(std::size_t predicted, std::size_t true_inliers,
+                                       std::size_t true_positives);
+
 }  // namespace gmf::evaluation

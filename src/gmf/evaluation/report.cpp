@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "gmf/evaluation/report.hpp"
 
+#include <cmath>
 #include <cstdio>
 
 namespace gmf::evaluation {
@@ -77,7 +78,23 @@ nlohmann::json pair_json(const PairResult& r) {
     j["repeated"] = r.repeated;
     if (r.overlap >= 0) j["overlap"] = r.overlap;
     j["transform"] = matrix_json(r.T_tgt_src);
+    // What a merge of sharded runs needs to recompute every metric bit for bit (merge.hpp).
+    j["T_gt"] = matrix_json(r.T_gt);
+    j["predicted_inliers"] = r.inliers.predicted;
+    j["true_inliers"] = r.inliers.true_inliers;
+    j["true_positives"] = r.inliers.true_positives;
+    j["input_inliers"] = static_cast<std::size_t>(
+        std::llround(r.input_inlier_ratio * double(r.num_correspondences)));
     return j;
+}
+
+void add_repeated_rows(const std::string& label, const std::vector<PairResult>& pairs,
+                       std::vector<ReportRow>* rows) {
+    std::vector<PairResult> rep, other;
+    for (const auto& p : pairs) (p.repeated ? rep : other).push_back(p);
+    if (rep.empty()) return;
+    rows->push_back({label + " (repeated structure)", summarize(rep)});
+    rows->push_back({label + " (other)", summarize(other)});
 }
 
 }  // namespace gmf::evaluation

@@ -23,7 +23,13 @@ std::string markdown_table(const std::vector<ReportRow>& rows);
 //  "input_inlier_ratio", "mean_correspondences", "mean_time_ms"}
 nlohmann::json summary_json(const Summary& s);
 
-// One pair, with its transform, errors and inlier scores.
+// One pair, with its transform, errors and inlier scores, and the ground truth and counts a
+// merge of sharded runs recomputes them from (merge.hpp).
 nlohmann::json pair_json(const PairResult& r);
+
+// When some pairs hold repeated structure (synthetic benchmarks), two more rows: "LABEL (repeated
+// structure)" and "LABEL (other)".
+void add_repeated_rows(const std::string& label, const std::vector<PairResult>& pairs,
+                       std::vector<ReportRow>* rows);
 
 }  // namespace gmf::evaluation

@@ -32,6 +32,11 @@ struct FragmentDatasetOptions {
     std::vector<std::string> scenes;    // empty: every scene of the benchmark
     std::size_t max_pairs = 0;          // 0: all; otherwise the first max_pairs in scene order
     bool with_images_only = false;      // keep only pairs whose two fragments have a colour image
+    // Shard `shard_index` of `shard_count` (`gmf evaluate --shard I/N`): the I-th of N contiguous,
+    // near-equal blocks of the pairs above, so that a scene's pairs stay together (its
+    // descriptors are computed once) and the N blocks in order are the whole list.
+    std::size_t shard_index = 0;
+    std::size_t shard_count = 1;
 };
 
 class FragmentDataset {
@@ -48,6 +53,8 @@ public:
     static std::vector<std::string> benchmarks(const std::filesystem::path& root);
 
 private:
+    void read_pairs(const std::filesystem::path& bench_dir);
+
     std::filesystem::path root_;
     FragmentDatasetOptions options_;
     std::vector<std::string> scenes_;
