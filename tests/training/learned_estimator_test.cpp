@@ -142,6 +142,19 @@ TEST(LearnedEstimator, BadOptionsAreClearErrors) {
     }
     eo.weights = dir / "absent.pt";
     EXPECT_THROW(make_learned_estimator(eo), IoError);
+    // A CUDA device with a LibTorch that has none (Debian's): one line, before any weights are
+    // read, where LibTorch's own error is a stack trace.
+    if (!torch::cuda::is_available()) {
+        eo.device = "cuda:0";
+        try {
+            make_learned_estimator(eo);
+            FAIL() << "no error";
+        } catch (const InvalidArgument& e) {
+            EXPECT_THAT(e.what(), HasSubstr("device 'cuda:0': no CUDA here"));
+            EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos);
+        }
+        eo.device = "cpu";
+    }
     eo.model = "ransac";
     try {
         make_learned_estimator(eo);
