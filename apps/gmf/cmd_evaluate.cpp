@@ -245,26 +245,16 @@ void add_evaluate(CLI::App& app) {
             if (args->options.estimator) j["selection"] = safeguard ? "safeguard" : "pure";
             j["dataset"] = root.string();
             // What makes two runs shards of one (evaluate merge checks it).
-            const auto& o = args->options;
-            j["options"] = {{"split", args->split},
-                            {"benchmark", args->benchmark},
-                            {"protocol", args->protocol},
-                            {"max_pairs", args->max_pairs},
-                            {"with_images_only", args->with_images_only},
-                            {"perturb_image", args->perturb},
-                            {"perturb_view", args->perturb_view},
-                            {"texture_missing", args->texture_missing},
-                            {"weights", args->learned.weights_used},
-                            {"voxel_m", o.fpfh.voxel_size},
-                            {"normal_radius_m", o.fpfh.normal_radius},
-                            {"feature_radius_m", o.fpfh.feature_radius},
-                            {"mutual", o.match.mutual},
-                            {"max_correspondences", o.max_correspondences},
-                            {"seed", o.seed},
-                            {"iterations", o.ransac.max_iterations},
-                            {"confidence", o.ransac.confidence},
-                            {"inlier_threshold_m", o.ransac.inlier_threshold},
-                            {"icp", o.icp}};
+            j["options"] = registration_options_json(args->options);
+            j["options"].update({{"split", args->split},
+                                 {"benchmark", args->benchmark},
+                                 {"protocol", args->protocol},
+                                 {"max_pairs", args->max_pairs},
+                                 {"with_images_only", args->with_images_only},
+                                 {"perturb_image", args->perturb},
+                                 {"perturb_view", args->perturb_view},
+                                 {"texture_missing", args->texture_missing},
+                                 {"weights", args->learned.weights_used}});
             j["shard"] = {{"index", shard_index}, {"count", shard_count}};
             j["benchmarks"] = per_bench;
             j["errors"] = errors;

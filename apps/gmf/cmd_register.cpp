@@ -52,15 +52,6 @@ std::string apply_preset(const CLI::App& cmd, Args& a) {
     return preset;
 }
 
-ColorImage read_view(const std::string& path, const char* flag) {
-    if (io::is_depth_png(path)) {
-        throw InvalidArgument(std::string(flag) + " " + path +
-                              ": a 16-bit single-channel PNG, i.e. a depth image; give the "
-                              "camera's colour view (e.g. cloud_bin_0.color.png)");
-    }
-    return io::read_color_image(path);
-}
-
 std::string fixed(double v, int digits) {
     std::ostringstream s;
     s.setf(std::ios::fixed);
@@ -160,11 +151,11 @@ void add_register(CLI::App& app) {
         // not in a later learned run.
         PairViews views;
         if (!args->src_image.empty()) {
-            views.src_image = read_view(args->src_image, "--src-image");
+            views.src_image = io::read_color_view(args->src_image);
             views.src_name = args->src_image;
         }
         if (!args->tgt_image.empty()) {
-            views.tgt_image = read_view(args->tgt_image, "--tgt-image");
+            views.tgt_image = io::read_color_view(args->tgt_image);
             views.tgt_name = args->tgt_image;
         }
         const auto camera = [](const std::string& intrinsics, const std::string& image,
@@ -249,17 +240,8 @@ void add_register(CLI::App& app) {
         j["gmf"] = fused;  // the images were fused into the decision
         j["images"] = images_given;
         j["preset"] = preset;
-        j["options"] = {{"voxel_m", o.fpfh.voxel_size},
-                        {"normal_radius_m", o.fpfh.normal_radius},
-                        {"feature_radius_m", o.fpfh.feature_radius},
-                        {"mutual", o.match.mutual},
-                        {"max_correspondences", o.max_correspondences},
-                        {"seed", o.seed},
-                        {"iterations", o.ransac.max_iterations},
-                        {"confidence", o.ransac.confidence},
-                        {"inlier_threshold_m", o.ransac.inlier_threshold},
-                        {"icp", o.icp},
-                        {"correspondences_file", args->corr}};
+        j["options"] = registration_options_json(o);
+        j["options"]["correspondences_file"] = args->corr;
         nlohmann::json T = nlohmann::json::array();
         for (int row = 0; row < 4; ++row) {
             T.push_back({r.T_tgt_src(row, 0), r.T_tgt_src(row, 1), r.T_tgt_src(row, 2),

@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "gmf/core/error.hpp"
@@ -88,6 +89,21 @@ inline void add_estimator_flags(CLI::App* cmd, pipeline::RegisterOptions& o, Lea
                     "inlier distance of the estimators [m]")
         ->capture_default_str();
     cmd->add_flag("--icp", o.icp, "refine with point-to-plane ICP on the full clouds");
+}
+
+// The settings that shape a registration, as register's and evaluate's --json record them
+// (units in the key names); each command adds its own.
+inline nlohmann::json registration_options_json(const pipeline::RegisterOptions& o) {
+    return {{"voxel_m", o.fpfh.voxel_size},
+            {"normal_radius_m", o.fpfh.normal_radius},
+            {"feature_radius_m", o.fpfh.feature_radius},
+            {"mutual", o.match.mutual},
+            {"max_correspondences", o.max_correspondences},
+            {"seed", o.seed},
+            {"iterations", o.ransac.max_iterations},
+            {"confidence", o.ransac.confidence},
+            {"inlier_threshold_m", o.ransac.inlier_threshold},
+            {"icp", o.icp}};
 }
 
 // `o` with the dataset's settings (RegisterOptions::for_dataset: KITTI's 0.3 m FPFH voxel, its

@@ -251,6 +251,22 @@ std::string sixteen_bit_grey_with_huge_splt() {
     return bytes;
 }
 
+// A colour view reads as read_color_image does; a depth PNG given as one is refused.
+TEST(ColorView, ReadsColourAndRefusesADepthMap) {
+    const auto dir = gmf::test::scratch_dir();
+    const ColorImage rgb = noise_image(8, 6, 3);
+    write_png(dir / "c.png", rgb);
+    EXPECT_EQ(read_color_view(dir / "c.png").data, read_color_image(dir / "c.png").data);
+    DepthImage depth;
+    depth.width = 4;
+    depth.height = 3;
+    depth.data.assign(12, 1.5f);
+    write_depth_png(dir / "d.png", depth);
+    EXPECT_TRUE(throws_with<InvalidArgument>([&] { read_color_view(dir / "d.png"); },
+                                             {"d.png", "16-bit single-channel PNG",
+                                              "depth image"}));
+}
+
 TEST(ColorImageErrors, CorruptTruncatedAndHostileFilesNameTheFile) {
     const auto dir = gmf::test::scratch_dir();
     const std::string png = encode_png(noise_image(64, 64, 5));

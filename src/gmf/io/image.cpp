@@ -321,12 +321,17 @@ ColorImage read_color_image(const std::filesystem::path& path) {
     return decode_color_image(MappedFile(path).bytes(), path.string());
 }
 
-bool is_depth_png(const std::filesystem::path& path) {
+ColorImage read_color_view(const std::filesystem::path& path) {
     const MappedFile file(path);
     const std::string_view b = file.bytes();
     // Signature (8), IHDR length and type (8), width and height (8), bit depth, colour type.
-    return b.size() >= 26 && b.substr(0, 8) == std::string_view("\x89PNG\r\n\x1a\n", 8) &&
-           b.substr(12, 4) == "IHDR" && static_cast<unsigned char>(b[24]) == 16 && b[25] == 0;
+    if (b.size() >= 26 && b.substr(0, 8) == std::string_view("\x89PNG\r\n\x1a\n", 8) &&
+        b.substr(12, 4) == "IHDR" && static_cast<unsigned char>(b[24]) == 16 && b[25] == 0) {
+        throw InvalidArgument(path.string() +
+                              ": a 16-bit single-channel PNG, i.e. a depth image; give the "
+                              "camera's colour view (e.g. cloud_bin_0.color.png)");
+    }
+    return decode_color_image(b, path.string());
 }
 
 std::string encode_png(const ColorImage& image, const std::string& name) {

@@ -18,10 +18,11 @@ namespace gmf::io {
 ColorImage read_color_image(const std::filesystem::path& path);
 ColorImage decode_color_image(std::string_view bytes, const std::string& name);
 
-// True when the file is a 16-bit single-channel PNG: a depth map (3DMatch's *.depth.png, gmf
-// synth's), which read_color_image would turn into a grey picture of the depth. The commands
-// that take a camera's colour view refuse it with this. Reads the first 26 bytes only.
-bool is_depth_png(const std::filesystem::path& path);
+// A camera's colour view (what GMF fuses): read_color_image, except that a 16-bit
+// single-channel PNG, a depth map (3DMatch's *.depth.png, gmf synth's) that read_color_image
+// would turn into a grey picture of the depth, is an InvalidArgument naming the file. Used by
+// `gmf register --src-image/--tgt-image` and gmf.register's image paths.
+ColorImage read_color_view(const std::filesystem::path& path);
 
 // Atomic 8-bit RGB PNG. InvalidArgument when the buffer size differs from width * height * 3.
 void write_png(const std::filesystem::path& path, const ColorImage& image);
