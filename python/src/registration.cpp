@@ -48,7 +48,7 @@ std::vector<std::string> learned_names() {
 ColorImage image_from_object(const py::object& o, const char* name, std::string* file) {
     if (py::isinstance<py::str>(o) || py::hasattr(o, "__fspath__")) {
         *file = py::str(py::module_::import("os").attr("fspath")(o));
-        return io::read_color_image(*file);
+        return io::read_color_view(*file);
     }
     return image_from_array(o, name);
 }

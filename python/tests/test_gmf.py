@@ -173,6 +173,33 @@ def test_errors_are_python_exceptions_with_the_message(tmp_path):
         gmf.register(np.zeros((10, 3)), np.zeros((10, 3)), method="ransac", weights="w.pt")
 
 
+def write_depth_png(path, depth_mm):
+    """A 16-bit single-channel PNG, as depth maps are stored."""
+    import struct
+    import zlib
+    h, w = depth_mm.shape
+    raw = b"".join(b"\0" + depth_mm[y].astype(">u2").tobytes() for y in range(h))
+
+    def chunk(kind, data):
+        return (struct.pack(">I", len(data)) + kind + data +
+                struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF))
+    path.write_bytes(b"\x89PNG\r\n\x1a\n" +
+                     chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 16, 0, 0, 0, 0)) +
+                     chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b""))
+
+
+def test_a_depth_png_is_refused_as_a_view_as_the_command_does(synth_pair, tmp_path):
+    src, tgt, _ = synth_pair
+    depth = tmp_path / "d.png"
+    write_depth_png(depth, np.full((3, 4), 1500, np.uint16))
+    with pytest.raises(ValueError, match="16-bit single-channel PNG, i.e. a depth image"):
+        gmf.register(gmf.read_point_cloud(f"{src}.ply"), gmf.read_point_cloud(f"{tgt}.ply"),
+                     method="ransac", src_image=depth, tgt_image=depth)
+    cli = subprocess.run([GMF, "register", f"{src}.ply", f"{tgt}.ply", "--src-image", str(depth),
+                          "--tgt-image", str(depth)], capture_output=True, text=True)
+    assert cli.returncode == 2 and "depth image" in cli.stderr
+
+
 def test_images_given_to_a_method_that_ignores_them_warn(synth_pair):
     src, tgt, _ = synth_pair
     image = gmf.read_image(f"{src}.color.png")
