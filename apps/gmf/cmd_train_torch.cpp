@@ -87,7 +87,9 @@ void add_train(CLI::App& app) {
                   "continue the run in --out from last.pt (same options; --epochs may grow)");
     cmd->add_option("--init", o.init_weights,
                     "start from the weights of this checkpoint (same model and widths) in a new "
-                    "run: e.g. DGR's classifier trained with --w-t 0, then its Procrustes term")
+                    "run: e.g. DGR's classifier trained with --w-t 0, then its Procrustes term; "
+                    "a --gmf off checkpoint starts the --gmf on model with its Fusion-2 layers "
+                    "as the identity (training/init_weights.hpp)")
         ->check(CLI::ExistingFile);
     cmd->add_option("--epochs", o.epochs, "epochs to train in all")->capture_default_str();
     cmd->add_option("--batch-size", o.batch_size, "pairs per step")->capture_default_str();

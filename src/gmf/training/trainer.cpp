@@ -24,6 +24,7 @@
 #include "gmf/training/checkpoint.hpp"
 #include "gmf/training/encoder_init.hpp"
 #include "gmf/training/inference.hpp"
+#include "gmf/training/init_weights.hpp"
 #include "gmf/training/losses.hpp"
 #include "gmf/training/train_transform.hpp"
 #include "gmf/training/validation.hpp"
@@ -412,8 +413,8 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
     const nlohmann::json options_json = options.to_json();
 
     if (!options.init_weights.empty() && !options.resume) {
-        // Strict: every key and shape must match, so a checkpoint of another backbone or width is
-        // refused by name instead of half-loading.
+        // Strict, except that a plain checkpoint may start the GMF form (training/init_weights.hpp):
+        // a checkpoint of another backbone or width is refused by name instead of half-loading.
         const std::string src = options.init_weights.string();
         const Checkpoint ck = read_checkpoint(options.init_weights);
         if (!ck.meta.is_null() && ck.meta.contains("model") &&
@@ -422,7 +423,13 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
                                   ck.meta.at("model").get<std::string>() + "', not '" +
                                   options.model + "'");
         }
-        models::load_state_dict(module, ck.weights, src);
+        const InitFromWeightsResult init = init_from_weights(module, ck.weights, src);
+        if (init.plain_into_gmf() && options.progress) {
+            std::fprintf(stderr,
+                         "init: %zu tensors from %s (GMF off); the GMF parts start fresh (%zu "
+                         "tensors) and its %zu Fusion-2 layers as the identity\n",
+                         init.loaded, src.c_str(), init.kept_fresh, init.fusion2_identity);
+        }
     }
     // After --init, so that the encoder given on its own wins; a resumed run has them in last.pt
     // and only needs the freeze, before the optimizer, which takes the trainable parameters only.

@@ -230,6 +230,17 @@ PreNormFeedForwardImpl& FusionLayerImpl::cross_ff() {
     return *cross_attend_blocks->ptr<PreNormFeedForwardImpl>(1);
 }
 
+void FusionLayerImpl::start_as_identity() {
+    torch::NoGradGuard no_grad;
+    const auto zero = [](const auto& layer) {
+        layer->weight.zero_();
+        if (layer->bias.defined()) layer->bias.zero_();
+    };
+    if (cpe) zero(cpe->proj_q);
+    zero(cross_attn().fn->to_out);
+    zero(cross_ff().fn->net->ptr<nn::LinearImpl>(2));
+}
+
 torch::Tensor FusionLayerImpl::forward(const torch::Tensor& context, const torch::Tensor& queries,
                                        const FusionQueryExtras& extras) {
     require_tokens(queries, options.query_dim(), "queries");

@@ -141,6 +141,11 @@ class FusionLayerImpl : public torch::nn::Cloneable<FusionLayerImpl> {
     PreNormAttentionImpl& cross_attn();
     PreNormFeedForwardImpl& cross_ff();
 
+    // Zeroes the last map of each residual branch (LCPE's query convolution, the attention's
+    // to_out, the feed-forward's second Linear), so that forward() returns its queries exactly.
+    // For a GMF model started from a plain one's weights (training/init_weights.hpp).
+    void start_as_identity();
+
     FusionLayerOptions options;
     LCPE cpe{nullptr};  // null unless options.lcpe()
     torch::nn::ModuleList cross_attend_blocks{nullptr};
