@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "gmf/core/shard.hpp"
 #include "gmf/data/datasets/fragment_dataset.hpp"
 #include "gmf/evaluation/merge.hpp"
 #include "gmf/evaluation/report.hpp"
@@ -17,23 +18,6 @@
 namespace gmf::app {
 
 namespace {
-
-// "I/N" of --shard.
-void parse_shard(const std::string& text, std::size_t* index, std::size_t* count) {
-    const auto slash = text.find('/');
-    try {
-        std::size_t used = 0, used2 = 0;
-        if (slash == std::string::npos) throw std::invalid_argument("no slash");
-        *index = std::stoul(text.substr(0, slash), &used);
-        *count = std::stoul(text.substr(slash + 1), &used2);
-        if (used != slash || used2 != text.size() - slash - 1) throw std::invalid_argument("junk");
-    } catch (const std::exception&) {
-        throw InvalidArgument("--shard " + text + ": expected I/N, e.g. 0/4");
-    }
-    if (*count == 0 || *index >= *count) {
-        throw InvalidArgument("--shard " + text + ": needs 0 <= I < N");
-    }
-}
 
 void add_merge(CLI::App* evaluate) {
     struct Args {
@@ -129,8 +113,7 @@ void add_evaluate(CLI::App& app) {
     cmd->callback([args, cmd] {
         if (cmd->get_subcommands().size() > 0) return;  // `merge` ran
         if (args->dataset.empty()) throw InvalidArgument("--dataset is required");
-        std::size_t shard_index = 0, shard_count = 1;
-        parse_shard(args->shard, &shard_index, &shard_count);
+        const Shard shard = parse_shard(args->shard);
         bind_learned_method(args->options, args->learned);
         // The final selection's winner of each call, in call order (evaluate_dataset estimates the
         // pairs one after another), for the JSON: which hypothesis each pair kept.
@@ -171,8 +154,7 @@ void add_evaluate(CLI::App& app) {
             dopt.benchmark = b;
             dopt.max_pairs = args->max_pairs;
             dopt.with_images_only = args->with_images_only;
-            dopt.shard_index = shard_index;
-            dopt.shard_count = shard_count;
+            dopt.shard = shard;
             const data::FragmentDataset ds(root, dopt);
             if (ds.pairs().empty() && args->with_images_only) {
                 std::fprintf(stderr, "gmf evaluate: %s: no pair with two images; skipped\n",
@@ -255,7 +237,7 @@ void add_evaluate(CLI::App& app) {
                                  {"perturb_view", args->perturb_view},
                                  {"texture_missing", args->texture_missing},
                                  {"weights", args->learned.weights_used}});
-            j["shard"] = {{"index", shard_index}, {"count", shard_count}};
+            j["shard"] = {{"index", shard.index}, {"count", shard.count}};
             j["benchmarks"] = per_bench;
             j["errors"] = errors;
             nlohmann::json pj = nlohmann::json::array();

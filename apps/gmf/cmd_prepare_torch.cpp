@@ -17,6 +17,7 @@
 
 #include "commands.hpp"
 #include "gmf/core/error.hpp"
+#include "gmf/core/shard.hpp"
 #include "gmf/correspondence/labels.hpp"
 #include "gmf/data/datasets/fragment_dataset.hpp"
 #include "gmf/data/datasets/kitti_layout.hpp"
@@ -43,6 +44,7 @@ struct PrepareArgs {
     std::string kitti_split = "test";
     std::vector<int> sequences;
     double voxel = -1;  // < 0: the dataset's (spec §6)
+    std::string shard = "0/1";
     bool quiet = false;
 };
 
@@ -51,6 +53,7 @@ struct PrepareTarget {
     std::string label;
     fs::path root;
     std::string benchmark;
+    std::vector<std::string> scenes;  // empty: all of the benchmark's
 };
 
 bool prepare_has_sequences(const fs::path& dir) {
@@ -67,7 +70,7 @@ std::vector<PrepareTarget> prepare_fragment_targets(const std::string& label, co
     const std::vector<std::string> benches =
         benchmark == "all" ? data::FragmentDataset::benchmarks(root) : std::vector{benchmark};
     if (benches.empty()) throw IoError(root.string() + ": no benchmarks/<name>/ folder");
-    for (const auto& b : benches) t.push_back({label, root, b});
+    for (const auto& b : benches) t.push_back({label, root, b, {}});
     return t;
 }
 
@@ -77,6 +80,11 @@ void run_prepare(const PrepareArgs& a) {
     fs::create_directories(out);
     io::remove_stale_temporaries(out, /*recursive=*/true);
     const bool kitti = a.dataset == "kitti";
+    const Shard shard = parse_shard(a.shard);
+    if (kitti && !shard.whole()) {
+        throw InvalidArgument("--shard " + a.shard + " with kitti: the ground truth's ICP is cached "
+                              "per sequence; give each machine its own --sequences instead");
+    }
 
     std::vector<PrepareTarget> targets;
     nlohmann::json layout;  // what was built, for prepared.json
@@ -111,7 +119,9 @@ void run_prepare(const PrepareArgs& a) {
         data::RgbdFragmentOptions ro;
         ro.image_rule = data::parse_fragment_image_rule(a.image_rule);
         ro.progress = !a.quiet;
+        ro.shard = shard;
         nlohmann::json built = nlohmann::json::array();
+        std::vector<std::string> complete;
         for (const auto& scene : scenes) {
             if (training::is_3dmatch_test_scene(scene.filename().string())) {
                 std::fprintf(stderr,
@@ -123,12 +133,24 @@ void run_prepare(const PrepareArgs& a) {
                              {"fragments", r.fragments.size()},
                              {"built", r.built},
                              {"kept", r.kept},
+                             {"missing", r.missing},
                              {"3DMatch_pairs", r.match_pairs},
                              {"3DLoMatch_pairs", r.lomatch_pairs}});
+            if (r.complete) {
+                complete.push_back(r.scene);
+            } else {
+                std::fprintf(stderr,
+                             "gmf prepare: %s: %zu fragments of other shards are not fused yet; "
+                             "its pairs are prepared by a pass once they are\n",
+                             r.scene.c_str(), r.missing);
+            }
         }
         layout["scenes"] = built;
         layout["image_rule"] = a.image_rule;
-        targets = prepare_fragment_targets("rgbd", out / "layout", a.benchmark);
+        if (!complete.empty()) {
+            targets = prepare_fragment_targets("rgbd", out / "layout", a.benchmark);
+            for (auto& t : targets) t.scenes = complete;
+        }
     } else if (kitti) {
         data::KittiOdometryOptions ko;
         ko.split = a.kitti_split;
@@ -172,6 +194,8 @@ void run_prepare(const PrepareArgs& a) {
     for (const auto& t : targets) {
         data::FragmentDatasetOptions fo;
         fo.benchmark = t.benchmark;
+        fo.scenes = t.scenes;
+        fo.shard = shard;
         const data::FragmentDataset ds(t.root, fo);
         const training::PreparedPairs pp = training::prepare_pairs(ds, po);
         double ratio = 0, corr = 0;
@@ -217,8 +241,22 @@ void run_prepare(const PrepareArgs& a) {
                                      {"inlier_threshold", tau},
                                      {"fpfh", geometry::fpfh_options_json(po.fpfh)},
                                      {"layout", layout},
+                                     {"shard", {{"index", shard.index}, {"count", shard.count}}},
                                      {"sets", sets}};
-    io::write_file_atomic(out / "prepared.json", manifest.dump(2) + "\n");
+    if (shard.whole()) {
+        io::write_file_atomic(out / "prepared.json", manifest.dump(2) + "\n");
+    } else {
+        // prepared.json lists every pair: an unsharded rerun writes it from the shards' caches.
+        const std::string name = "prepared.shard-" + std::to_string(shard.index) + "-of-" +
+                                 std::to_string(shard.count) + ".json";
+        io::write_file_atomic(out / name, manifest.dump(2) + "\n");
+        if (!a.quiet) {
+            std::fprintf(stderr,
+                         "gmf prepare: shard %s written to %s; when every shard is done, the "
+                         "same command without --shard writes prepared.json from their caches\n",
+                         shard.str().c_str(), (out / name).string().c_str());
+        }
+    }
 }
 
 }  // namespace
@@ -256,6 +294,12 @@ void add_prepare(CLI::App& app) {
     cmd->add_option("--sequences", a->sequences, "kitti: these sequences instead of the split's");
     cmd->add_option("--voxel", a->voxel,
                     "FPFH voxel [m] (radii 2x and 5x); default 0.05 (3DMatch) or 0.3 (KITTI)");
+    cmd->add_option("--shard", a->shard,
+                    "prepare the I-th of N contiguous blocks of each benchmark's pairs (I/N, from "
+                    "0; 3dmatch-rgbd: fuse that block of each scene's windows, and prepare pairs "
+                    "once every fragment is there); writes prepared.shard-I-of-N.json, and the "
+                    "unsharded command afterwards writes prepared.json from the caches")
+        ->capture_default_str();
     cmd->add_flag("--quiet", a->quiet, "no progress output");
     cmd->callback([a] { run_prepare(*a); });
 }

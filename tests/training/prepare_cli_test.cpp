@@ -66,6 +66,46 @@ TEST(PrepareCli, SynthDatasetGivesASummaryAManifestAndResumes) {
     EXPECT_DOUBLE_EQ(mc["fpfh"]["feature_radius"].get<double>(), 0.40);
 }
 
+// --shard I/N: each shard prepares its block of the pairs into the shared cache and writes its own
+// manifest; the unsharded command afterwards computes nothing and lists what one run would.
+TEST(PrepareCli, ShardsPrepareTheirBlocksAndTheUnshardedRunListsThemAll) {
+    const fs::path dir = test::scratch_dir();
+    fixtures::write_fragment_dataset(dir / "data", {"train", "val"});
+    const std::string root = " --root " + (dir / "data").string();
+    const test::CliRun whole = prepare_cli_run("synth" + root + " --out " +
+                                               (dir / "whole").string() + " --quiet");
+    ASSERT_EQ(whole.code, 0) << whole.out;
+    const std::string sharded = " --out " + (dir / "sharded").string() + " --quiet";
+    std::size_t computed = 0;
+    for (const char* shard : {"1/2", "0/2"}) {
+        const test::CliRun r = prepare_cli_run("synth" + root + sharded + " --shard " + shard);
+        ASSERT_EQ(r.code, 0) << r.out;
+        const std::string name = std::string("prepared.shard-") + shard[0] + "-of-2.json";
+        const auto m = nlohmann::json::parse(io::read_file(dir / "sharded" / name));
+        EXPECT_EQ(m["shard"]["index"], shard[0] - '0');
+        EXPECT_EQ(m["shard"]["count"], 2);
+        for (const auto& set : m["sets"]) computed += set["computed"].get<std::size_t>();
+    }
+    EXPECT_EQ(computed, 2u);  // each split's one pair, by the shard whose block holds it
+    EXPECT_FALSE(fs::exists(dir / "sharded" / "prepared.json"));
+    const test::CliRun merged = prepare_cli_run("synth" + root + sharded);
+    ASSERT_EQ(merged.code, 0) << merged.out;
+    const auto a = nlohmann::json::parse(io::read_file(dir / "whole" / "prepared.json"));
+    const auto b = nlohmann::json::parse(io::read_file(dir / "sharded" / "prepared.json"));
+    ASSERT_EQ(b["sets"].size(), a["sets"].size());
+    for (std::size_t k = 0; k < a["sets"].size(); ++k) {
+        EXPECT_EQ(b["sets"][k]["computed"], 0);
+        EXPECT_EQ(b["sets"][k]["per_pair"], a["sets"][k]["per_pair"]);
+        EXPECT_EQ(b["sets"][k]["mean_inlier_ratio"], a["sets"][k]["mean_inlier_ratio"]);
+    }
+    const test::CliRun bad = prepare_cli_run("synth" + root + sharded + " --shard 2/2");
+    EXPECT_EQ(bad.code, 2);
+    EXPECT_THAT(bad.out, HasSubstr("--shard 2/2: needs 0 <= I < N"));
+    const test::CliRun kitti = prepare_cli_run("kitti" + root + sharded + " --shard 0/2");
+    EXPECT_EQ(kitti.code, 2);
+    EXPECT_THAT(kitti.out, HasSubstr("--sequences"));
+}
+
 TEST(PrepareCli, BadInputIsAClearError) {
     const fs::path dir = test::scratch_dir();
     test::CliRun r = prepare_cli_run("synth --root " + (dir / "nope").string() + " --out " +

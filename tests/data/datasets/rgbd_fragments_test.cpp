@@ -319,6 +319,46 @@ TEST(RgbdFragments, SecondRunWritesNothingAndChangedSettingsRebuild) {
     EXPECT_EQ(j["settings"]["depth_trunc"], 3.0);
 }
 
+// `gmf prepare --shard I/N`: each shard fuses its block of windows; the pairs and benchmark files
+// come once every fragment is there, and equal those of one unsharded build.
+TEST(RgbdFragments, ShardsFuseTheirWindowsAndTheLastMakesThePairs) {
+    GMF_REQUIRE_DATA(gmf::test::real_data(kFrames));
+    const fs::path root = gmf::test::scratch_dir();
+    const fs::path scene = link_scene(root, {0, 25, 300});  // windows 0 and 6
+    RgbdFragmentOptions o = quiet();
+    o.voxel_size = 0.012;  // speed
+    o.sdf_trunc = 0.06;
+    const auto whole = build_fragments(scene, root / "whole", o);
+    ASSERT_EQ(whole.pairs.size(), 1u);
+
+    o.shard = parse_shard("1/2");
+    const auto second_half = build_fragments(scene, root / "sharded", o);
+    EXPECT_EQ(second_half.built, 1u);
+    EXPECT_EQ(second_half.missing, 1u);
+    EXPECT_FALSE(second_half.complete);
+    ASSERT_EQ(second_half.fragments.size(), 1u);
+    EXPECT_EQ(second_half.fragments[0].index, 6);
+    EXPECT_TRUE(second_half.pairs.empty());
+    EXPECT_FALSE(fs::exists(root / "sharded/benchmarks"));
+
+    o.shard = parse_shard("0/2");
+    const auto first_half = build_fragments(scene, root / "sharded", o);
+    EXPECT_EQ(first_half.built, 1u);
+    EXPECT_EQ(first_half.kept, 1u);  // shard 1's fragment
+    EXPECT_EQ(first_half.missing, 0u);
+    EXPECT_TRUE(first_half.complete);
+    ASSERT_EQ(first_half.pairs.size(), 1u);
+    EXPECT_EQ(first_half.pairs[0].overlap.ratio_i, whole.pairs[0].overlap.ratio_i);
+    EXPECT_EQ(first_half.pairs[0].T_i_j, whole.pairs[0].T_i_j);
+    for (const char* file : {"benchmarks/3DMatch/7-scenes-redkitchen/gt_overlap.log",
+                             "fragments/7-scenes-redkitchen/cloud_bin_6.ply"}) {
+        EXPECT_EQ(io::read_file(root / "sharded" / file), io::read_file(root / "whole" / file))
+            << file;
+    }
+    o.shard = Shard{2, 2};  // index out of range
+    EXPECT_THROW(build_fragments(scene, root / "sharded", o), InvalidArgument);
+}
+
 TEST(RgbdFragments, ErrorsNameTheFile) {
     GMF_REQUIRE_DATA(gmf::test::real_data(kFrames));
     RgbdFragmentOptions o = quiet();

@@ -59,16 +59,10 @@ FragmentDataset::FragmentDataset(fs::path root, FragmentDatasetOptions options)
         throw IoError(bench_dir.string() + ": no such benchmark folder (present: " +
                       (have.empty() ? "none" : have) + ")");
     }
-    if (options_.shard_count == 0 || options_.shard_index >= options_.shard_count) {
-        throw InvalidArgument("FragmentDatasetOptions: shard " +
-                              std::to_string(options_.shard_index) + " of " +
-                              std::to_string(options_.shard_count) +
-                              ": needs 0 <= index < count");
-    }
+    options_.shard.validate();
     read_pairs(bench_dir);
-    if (options_.shard_count > 1) {
-        const std::size_t n = pairs_.size(), k = options_.shard_count, i = options_.shard_index;
-        const std::size_t begin = i * n / k, end = (i + 1) * n / k;
+    if (!options_.shard.whole()) {
+        const auto [begin, end] = options_.shard.block(pairs_.size());
         pairs_ = std::vector<FragmentPair>(pairs_.begin() + std::ptrdiff_t(begin),
                                            pairs_.begin() + std::ptrdiff_t(end));
     }

@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include "gmf/core/shard.hpp"
+
 namespace gmf::data {
 
 struct FragmentPair {
@@ -32,11 +34,9 @@ struct FragmentDatasetOptions {
     std::vector<std::string> scenes;    // empty: every scene of the benchmark
     std::size_t max_pairs = 0;          // 0: all; otherwise the first max_pairs in scene order
     bool with_images_only = false;      // keep only pairs whose two fragments have a colour image
-    // Shard `shard_index` of `shard_count` (`gmf evaluate --shard I/N`): the I-th of N contiguous,
-    // near-equal blocks of the pairs above, so that a scene's pairs stay together (its
-    // descriptors are computed once) and the N blocks in order are the whole list.
-    std::size_t shard_index = 0;
-    std::size_t shard_count = 1;
+    // `gmf evaluate --shard I/N`, `gmf prepare --shard I/N`: this block of the pairs above
+    // (core/shard.hpp), so that a scene's pairs stay together (its descriptors are computed once).
+    Shard shard;
 };
 
 class FragmentDataset {

@@ -452,6 +452,7 @@ void RgbdFragmentOptions::validate() const {
     for (int k : fragments) {
         if (k < 0) fail("fragments", std::to_string(k), "must be >= 0");
     }
+    shard.validate();
 }
 
 FragmentOverlap fragment_overlap(const PointCloud& cloud_i, const PointCloud& cloud_j,
@@ -494,6 +495,8 @@ RgbdFragmentsResult build_fragments(const fs::path& scene_dir, const fs::path& o
     // on one thread. Windows are handed out in k order, so once window k has failed every lower
     // window has started, and the error reported is always the lowest failing k's.
     const std::size_t count = layout.windows.size();
+    const auto [fuse_begin, fuse_end] = options.shard.block(count);
+    std::vector<char> missing(count, 0);  // another shard's window without its fragment yet
     result.fragments.resize(count);
     std::vector<std::exception_ptr> errors(count);
     std::vector<Writer> writers(count);
@@ -510,6 +513,8 @@ RgbdFragmentsResult build_fragments(const fs::path& scene_dir, const fs::path& o
             f.frames = w.frames;
             if (kept_record(stem_of(frag_dir, w.k), w, settings, &f)) {
                 f.pose = io::read_pose(w.dir / (io::frame_stem(w.frames.front()) + ".pose.txt"));
+            } else if (std::size_t(n) < fuse_begin || std::size_t(n) >= fuse_end) {
+                missing[std::size_t(n)] = 1;
             } else {
                 build_one(w, K, options, settings, frag_dir, f, &writers[std::size_t(n)]);
             }
@@ -527,7 +532,21 @@ RgbdFragmentsResult build_fragments(const fs::path& scene_dir, const fs::path& o
     }
     for (std::size_t n = 0; n < count; ++n) {
         writer.files += writers[n].files;
-        ++(result.fragments[n].built ? result.built : result.kept);
+        if (missing[n]) {
+            ++result.missing;
+        } else {
+            ++(result.fragments[n].built ? result.built : result.kept);
+        }
+    }
+    if (result.missing > 0) {
+        std::vector<RgbdFragment> present;
+        for (std::size_t n = 0; n < count; ++n) {
+            if (!missing[n]) present.push_back(std::move(result.fragments[n]));
+        }
+        result.fragments = std::move(present);
+        result.complete = false;
+        result.files_written = writer.files;
+        return result;
     }
 
     // Overlaps from the files as written, so a resumed run computes exactly what a fresh one did.

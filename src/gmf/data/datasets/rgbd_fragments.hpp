@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "gmf/core/point_cloud.hpp"
+#include "gmf/core/shard.hpp"
 
 namespace gmf::data {
 
@@ -44,6 +45,11 @@ struct RgbdFragmentOptions {
     int frames_per_fragment = 50;
     int max_sequences = 0;       // 0: every seq-* folder (3DMatch's test scenes used <= 3)
     std::vector<int> fragments;  // build only these k (each window must have frames); empty: all
+    // `gmf prepare --shard I/N`: fuse only this block of the windows above (core/shard.hpp). The
+    // pairs and benchmark files need every fragment: they are made only when the other windows'
+    // fragments are already there (fused by the other shards), and skipped otherwise
+    // (RgbdFragmentsResult::complete), so a second sharded pass, or one unsharded run, makes them.
+    Shard shard;
     std::string scene_name;      // empty: the scene folder's name
 
     // TSDF fusion. 3DMatch fused at voxelSize 0.006 m with truncMargin 5 voxels = 0.03 m and
@@ -123,6 +129,10 @@ struct RgbdFragmentsResult {
     std::size_t match_pairs = 0;          // in benchmarks/3DMatch
     std::size_t lomatch_pairs = 0;        // in benchmarks/3DLoMatch
     std::size_t files_written = 0;        // 0 on a rerun with nothing to do
+    // Sharded calls: windows of other shards whose fragments are not there yet. When > 0, the
+    // call made no pairs and wrote no benchmark file (complete = false).
+    std::size_t missing = 0;
+    bool complete = true;
 };
 
 // Builds (or resumes) the fragments of one scene and its two benchmarks. A fragment whose
