@@ -16,6 +16,7 @@ int main(int argc, char** argv) try {
     const gmf::PointCloud tgt = gmf::io::read_point_cloud(argv[2]);
 
     gmf::pipeline::RegisterOptions options;  // 5 cm voxel, FPFH, RANSAC-50k at 10 cm, seed 0
+    options.match.mutual = true;             // mutual matches, as `gmf register` for RGB-D scans
     const auto r = gmf::pipeline::register_clouds(src, tgt, options);
 
     const Eigen::Matrix4d& T = r.result.T_tgt_src;

@@ -26,6 +26,7 @@ int main(int argc, char** argv) try {
     learned.weights = argv[5];  // a checkpoint says whether it fuses images (GMF)
     gmf::pipeline::RegisterOptions options;
     options.method = learned.model;
+    options.match.mutual = true;  // mutual matches, as `gmf register` for RGB-D scans
     options.estimator = gmf::training::make_learned_estimator(learned);
 
     const auto r = gmf::pipeline::register_clouds(gmf::io::read_point_cloud(argv[1]),

@@ -48,6 +48,11 @@ std::string apply_preset(const CLI::App& cmd, Args& a) {
     const std::string dataset = preset == "kitti" ? "KITTI" : "3DMatch";
     a.options = with_dataset_defaults(cmd, a.options, dataset);
     a.options.sc2pcr = pipeline::RegisterOptions::for_dataset(dataset).sc2pcr;
+    // RGB-D fragments: mutual matches lift every method on the real redkitchen pairs (RANSAC-50k's
+    // 3DLoMatch RR 25 -> 75, SC²-PCR's 62.5 -> 75, PointDSC's 12.5 -> 37.5) and make each 2-7x
+    // faster (docs/training.md "Which correspondences each method should get"). LiDAR scans keep
+    // the reference's plain nearest neighbours: nothing here measures mutual matching on KITTI.
+    if (cmd.count("--mutual") == 0) a.options.match.mutual = preset == "3dmatch";
     if (cmd.count("--protocol") == 0) a.protocol = dataset;
     return preset;
 }
@@ -133,7 +138,9 @@ void add_register(CLI::App& app) {
     cmd->add_flag("--quiet", args->quiet, "print nothing on success (errors still go to stderr)");
     add_descriptor_flags(cmd, args->options,
                          "these are the 3dmatch preset's; --preset kitti or a .bin input: 0.3, "
-                         "radii 0.6 and 1.5, τ 0.6, unless given");
+                         "radii 0.6 and 1.5, τ 0.6, unless given",
+                         "default: mutual with the 3dmatch preset (measured best on the real "
+                         "pairs, docs/training.md), every nearest neighbour with kitti");
     add_estimator_flags(cmd, args->options, args->learned);
     cmd->callback([args, cmd] {
         const std::string preset = apply_preset(*cmd, *args);
@@ -288,8 +295,10 @@ void add_register(CLI::App& app) {
                         (fused ? ", images fused" : ", no images") +
                         (r.selected.empty() ? "" : ", kept " + r.selected) + "]";
             }
-            std::printf("%s | %zu correspondences, %zu inliers%s | %s ms\n", what.c_str(),
-                        reg.correspondences.size(), inliers.size(), errors.c_str(),
+            std::printf("%s | %zu %scorrespondences, %zu inliers%s | %s ms\n", what.c_str(),
+                        reg.correspondences.size(),
+                        args->corr.empty() && o.match.mutual ? "mutual " : "", inliers.size(),
+                        errors.c_str(),
                         fixed(ms, 0).c_str());
         }
     });

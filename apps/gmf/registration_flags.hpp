@@ -16,10 +16,12 @@
 namespace gmf::app {
 
 // `defaults_note` says where this subcommand's defaults come from when not the ones printed
-// (register: its --preset; evaluate: the benchmark), so that each --help describes its own
-// subcommand.
+// (register: its --preset; evaluate: the benchmark), and `mutual_note` what it matches by default,
+// so that each --help describes its own subcommand.
 inline void add_descriptor_flags(CLI::App* cmd, pipeline::RegisterOptions& o,
-                                 const std::string& defaults_note = "") {
+                                 const std::string& defaults_note = "",
+                                 const std::string& mutual_note =
+                                     "default: every nearest neighbour (spec §6, the paper's rows)") {
     cmd->add_option("--voxel", o.fpfh.voxel_size,
                     "voxel size for down-sampling [m]" +
                         (defaults_note.empty() ? std::string() : " (" + defaults_note + ")"))
@@ -28,7 +30,9 @@ inline void add_descriptor_flags(CLI::App* cmd, pipeline::RegisterOptions& o,
         ->capture_default_str();
     cmd->add_option("--feature-radius", o.fpfh.feature_radius, "FPFH radius [m]")
         ->capture_default_str();
-    cmd->add_flag("--mutual", o.match.mutual, "keep only mutual nearest neighbours");
+    cmd->add_flag("--mutual,!--no-mutual", o.match.mutual,
+                  "keep only mutual nearest neighbours, or (--no-mutual) every source keypoint's "
+                  "nearest; " + mutual_note);
     cmd->add_option("--max-correspondences", o.max_correspondences,
                     "sample this many correspondences (0 = all)")
         ->capture_default_str();

@@ -109,7 +109,7 @@ Registration register_pair(const py::object& src_object, const py::object& tgt_o
                            const std::string& gmf, const std::string& selection,
                            const std::string& preset, std::optional<double> voxel,
                            std::optional<double> normal_radius,
-                           std::optional<double> feature_radius, bool mutual,
+                           std::optional<double> feature_radius, std::optional<bool> mutual,
                            std::size_t max_correspondences, std::uint64_t seed, int iterations,
                            double confidence, std::optional<double> inlier_threshold, bool icp,
                            int threads,
@@ -128,7 +128,8 @@ Registration register_pair(const py::object& src_object, const py::object& tgt_o
     if (normal_radius) options.fpfh.normal_radius = *normal_radius;
     if (feature_radius) options.fpfh.feature_radius = *feature_radius;
     if (inlier_threshold) options.ransac.inlier_threshold = *inlier_threshold;
-    options.match.mutual = mutual;
+    // As `gmf register --preset`: mutual matches for RGB-D fragments, plain NN for KITTI.
+    options.match.mutual = mutual.value_or(preset == "3dmatch");
     options.max_correspondences = max_correspondences;
     options.seed = seed;
     options.ransac.max_iterations = iterations;
@@ -257,7 +258,7 @@ void bind_registration(py::module_& m) {
           py::arg("tgt_image") = py::none(), py::arg("weights") = "", py::arg("gmf") = "auto",
           py::arg("selection") = "auto", py::arg("preset") = "3dmatch",
           py::arg("voxel") = py::none(), py::arg("normal_radius") = py::none(),
-          py::arg("feature_radius") = py::none(), py::arg("mutual") = false,
+          py::arg("feature_radius") = py::none(), py::arg("mutual") = py::none(),
           py::arg("max_correspondences") = 0, py::arg("seed") = 0,
           py::arg("iterations") = 50000, py::arg("confidence") = 0.999,
           py::arg("inlier_threshold") = py::none(), py::arg("icp") = false, py::arg("threads") = 0,
@@ -270,6 +271,8 @@ void bind_registration(py::module_& m) {
           "uint8 arrays or paths, fused by a GMF model. preset: '3dmatch' (RGB-D: 5 cm voxel, "
           "radii 10 / 25 cm, inlier threshold 10 cm) or 'kitti' (LiDAR: 30 cm, 60 cm / 1.5 m, "
           "60 cm); voxel, normal_radius, feature_radius and inlier_threshold override it. "
+          "mutual: None = the preset's (mutual nearest neighbours for 3dmatch, measured best on "
+          "real pairs; every nearest neighbour for kitti), True / False to choose. "
           "correspondences: an (K, 6) array to use instead of FPFH matches. Returns a "
           "gmf.Registration.");
     m.def(

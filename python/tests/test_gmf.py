@@ -134,12 +134,16 @@ def test_fpfh_and_match_feed_register(synth_pair):
     np.testing.assert_allclose(np.linalg.norm(sf, axis=1)[np.abs(sf).sum(1) > 0], 1, atol=1e-5)
     pairs = gmf.match(sk, sf, tk, tf)
     assert pairs.shape == (len(sk), 2)
-    assert len(gmf.match(sk, sf, tk, tf, mutual=True)) < len(pairs)
-    corr = np.hstack([sk[pairs[:, 0]], tk[pairs[:, 1]]])
+    mutual = gmf.match(sk, sf, tk, tf, mutual=True)
+    assert len(mutual) < len(pairs)
+    # register matches mutually by default (the 3dmatch preset, as `gmf register`).
+    corr = np.hstack([sk[mutual[:, 0]], tk[mutual[:, 1]]])
     given = gmf.register(None, None, method="ransac", correspondences=corr)
     whole = gmf.register(s, t, method="ransac")
-    np.testing.assert_array_equal(whole.src_indices, pairs[:, 0])
+    np.testing.assert_array_equal(whole.src_indices, mutual[:, 0])
     np.testing.assert_allclose(given.transform, whole.transform, rtol=0, atol=1e-12)
+    every = gmf.register(s, t, method="ransac", mutual=False)
+    np.testing.assert_array_equal(every.src_indices, pairs[:, 0])
 
 
 def test_metrics():

@@ -70,9 +70,19 @@ TEST(Cli, RegisterRealPairWithFpfhRansac) {
     EXPECT_LT(gmf::evaluation::rotation_error_deg(T.topLeftCorner<3, 3>(), gt.topLeftCorner<3, 3>()),
               15.0);
     EXPECT_LT((T.topRightCorner<3, 1>() - gt.topRightCorner<3, 1>()).norm(), 0.30);
-    EXPECT_GT(j["num_correspondences"].get<int>(), 1000);
+    // Mutual matches by default for RGB-D fragments: 736 of the 3,955 source keypoints' matches.
+    EXPECT_TRUE(j["options"]["mutual"].get<bool>());
+    EXPECT_GT(j["num_correspondences"].get<int>(), 500);
+    EXPECT_LT(j["num_correspondences"].get<int>(), 1500);
     EXPECT_GT(j["inliers"].size(), 10u);
     EXPECT_GT(j["time_ms"].get<double>(), 0.0);
+    const auto every = gmf::test::run_register(q(dir / "cloud_bin_6.ply") + " " +
+                                               q(dir / "cloud_bin_0.ply") +
+                                               " --method ransac --no-mutual");
+    ASSERT_EQ(every.code, 0) << every.out;
+    const auto je = nlohmann::json::parse(every.json);
+    EXPECT_FALSE(je["options"]["mutual"].get<bool>());
+    EXPECT_GT(je["num_correspondences"].get<int>(), 3000);
 }
 
 TEST(Cli, MatchWritesCorrespondencesWithRealInlierRatio) {
