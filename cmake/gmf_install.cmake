@@ -19,7 +19,8 @@ if(TARGET gmf_torch)
           INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
   install(EXPORT gmfTorchTargets NAMESPACE gmf:: DESTINATION ${GMF_INSTALL_CMAKEDIR})
 else()
-  set(gmf_header_excludes PATTERN "models" EXCLUDE PATTERN "training" EXCLUDE)
+  set(gmf_header_excludes PATTERN "models" EXCLUDE PATTERN "training" EXCLUDE
+                          PATTERN "models.hpp" EXCLUDE PATTERN "training.hpp" EXCLUDE)
 endif()
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/src/gmf DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
         FILES_MATCHING PATTERN "*.hpp" ${gmf_header_excludes})

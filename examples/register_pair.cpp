@@ -5,10 +5,9 @@
 #include <cstdio>
 #include <exception>
 
-#include "gmf/evaluation/metrics.hpp"
-#include "gmf/io/point_cloud_io.hpp"
-#include "gmf/io/rgbd.hpp"
-#include "gmf/pipeline/register_pair.hpp"
+#include "gmf/evaluation.hpp"
+#include "gmf/io.hpp"
+#include "gmf/pipeline.hpp"
 
 int main(int argc, char** argv) try {
     if (argc < 3) return std::fprintf(stderr, "usage: %s SRC TGT [GT]\n", argv[0]), 2;

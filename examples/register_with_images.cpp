@@ -7,10 +7,9 @@
 #include <cstdio>
 #include <exception>
 
-#include "gmf/io/image.hpp"
-#include "gmf/io/point_cloud_io.hpp"
-#include "gmf/pipeline/register_pair.hpp"
-#include "gmf/training/learned_estimator.hpp"
+#include "gmf/io.hpp"
+#include "gmf/pipeline.hpp"
+#include "gmf/training.hpp"
 
 int main(int argc, char** argv) try {
     if (argc < 6) {

@@ -29,3 +29,9 @@ add_test(NAME Install.PackageBuildsAndRunsTheExamples
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh
                  ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/../shared)
 set_tests_properties(Install.PackageBuildsAndRunsTheExamples PROPERTIES TIMEOUT 900)
+
+# Every umbrella header (src/gmf/<area>.hpp) lists its area's public headers; umbrella_test.cpp
+# and models/umbrella_torch_test.cpp compile them together.
+add_test(NAME Umbrellas.ListEveryPublicHeader
+         COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR}/src
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/umbrella_check.cmake)

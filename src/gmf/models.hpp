@@ -1,11 +1,35 @@
 // SPDX-License-Identifier: MIT
-// Umbrella header of gmf/models (LibTorch, target gmf_torch): the backbone interface and registry,
-// the backbones, their building blocks and state_dict loading.
+// Umbrella header of gmf/models: the learned backbones (LibTorch, target gmf::torch): interface and
+// registry, backbones, GMF, state_dict loading.
+// Every public header of the area (tests/umbrella_check.cmake keeps it complete).
 #pragma once
 
 #include "gmf/models/backbone.hpp"
+#include "gmf/models/backbones/dgr.hpp"
+#include "gmf/models/backbones/pointcn.hpp"
 #include "gmf/models/backbones/pointdsc.hpp"
 #include "gmf/models/backbones/pointdsc_solver.hpp"
+#include "gmf/models/backbones/regnet3d.hpp"
+#include "gmf/models/gmf/fusion_layer.hpp"
+#include "gmf/models/gmf/gmf.hpp"
+#include "gmf/models/gmf/image_encoder.hpp"
+#include "gmf/models/gmf/image_preprocessing.hpp"
+#include "gmf/models/gmf/morton_order.hpp"
+#include "gmf/models/gmf/pixel_encoding.hpp"
+#include "gmf/models/nn/compatibility_graph.hpp"
 #include "gmf/models/nn/geometry.hpp"
 #include "gmf/models/nn/nonlocal_block.hpp"
+#include "gmf/models/nn/pair_kernels.hpp"
+#include "gmf/models/nn/sparse_attention_function.hpp"
+#include "gmf/models/nn/sparse_attention_kernel.hpp"
+#include "gmf/models/nn/tiled_attention.hpp"
+#include "gmf/models/pixel_projection.hpp"
+#include "gmf/models/sparse/convolution.hpp"
+#include "gmf/models/sparse/coordinate_hash.hpp"
+#include "gmf/models/sparse/coordinates.hpp"
+#include "gmf/models/sparse/kernel_map.hpp"
+#include "gmf/models/sparse/resunet.hpp"
+#include "gmf/models/sparse/sparse.hpp"
+#include "gmf/models/sparse/sparse_tensor.hpp"
 #include "gmf/models/state_dict.hpp"
+#include "gmf/models/texture_concat.hpp"
