@@ -107,7 +107,7 @@ TEST(RegNet3D, MadeByName) {
     auto* r = dynamic_cast<RegNet3DImpl*>(b.get());
     ASSERT_NE(r, nullptr);
     EXPECT_EQ(r->resnet.size(), 4u);
-    EXPECT_THROW(RegNet3D(RegNet3DOptions().in_dim(9)), c10::Error);
+    EXPECT_THROW(RegNet3D(RegNet3DOptions().in_dim(9)), InvalidArgument);
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 // valid=false.
 #pragma once
 
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -32,5 +33,16 @@ class InvalidArgument : public Error {
 public:
     using Error::Error;
 };
+
+// Throws InvalidArgument with the parts streamed together when `ok` is false: the library's
+// checks of options and shapes (TORCH_CHECK's form, but gmf's error type at the boundary;
+// TORCH_CHECK stays inside the kernels).
+template <typename... Parts>
+void require(bool ok, const Parts&... parts) {
+    if (ok) return;
+    std::ostringstream message;
+    (message << ... << parts);
+    throw InvalidArgument(message.str());
+}
 
 }  // namespace gmf

@@ -24,11 +24,11 @@ PointCNImpl::PointCNImpl(const PointCNOptions& options_) : options(options_) { r
 
 void PointCNImpl::reset() {
     const int64_t c = options.num_channels();
-    TORCH_CHECK(options.in_dim() > 0, "PointCNOptions.in_dim = ", options.in_dim(),
+    require(options.in_dim() > 0, "PointCNOptions.in_dim = ", options.in_dim(),
                 ": must be positive");
-    TORCH_CHECK(options.num_layers() > 0, "PointCNOptions.num_layers = ", options.num_layers(),
+    require(options.num_layers() > 0, "PointCNOptions.num_layers = ", options.num_layers(),
                 ": must be positive");
-    TORCH_CHECK(c > 0, "PointCNOptions.num_channels = ", c, ": must be positive");
+    require(c > 0, "PointCNOptions.num_channels = ", c, ": must be positive");
     options.solver().validate();
     layer0 = register_module(
         "layer0",

@@ -16,9 +16,9 @@ NonLocalNetImpl::NonLocalNetImpl(const NonLocalNetOptions& options_) : options(o
 
 void NonLocalNetImpl::reset() {
     const int64_t c = options.num_channels();
-    TORCH_CHECK(options.in_dim() > 0, "NonLocalNetOptions.in_dim = ", options.in_dim(),
+    require(options.in_dim() > 0, "NonLocalNetOptions.in_dim = ", options.in_dim(),
                 ": must be positive");
-    TORCH_CHECK(options.num_layers() > 0, "NonLocalNetOptions.num_layers = ", options.num_layers(),
+    require(options.num_layers() > 0, "NonLocalNetOptions.num_layers = ", options.num_layers(),
                 ": must be positive");
     // The reference assigns `blocks` before `layer0`, which fixes the state_dict order; GMF's
     // image_encoder and fusion_layer_1 come after layer0.
@@ -154,9 +154,9 @@ BackboneOutput PointDSCInference::output() const {
 PointDSCImpl::PointDSCImpl(const PointDSCOptions& options_) : options(options_) { reset(); }
 
 void PointDSCImpl::reset() {
-    TORCH_CHECK(options.sigma_d() > 0, "PointDSCOptions.sigma_d = ", options.sigma_d(),
+    require(options.sigma_d() > 0, "PointDSCOptions.sigma_d = ", options.sigma_d(),
                 ": must be > 0 (m)");
-    TORCH_CHECK(options.sigma() > 0, "PointDSCOptions.sigma = ", options.sigma(), ": must be > 0");
+    require(options.sigma() > 0, "PointDSCOptions.sigma = ", options.sigma(), ": must be > 0");
     options.solver().validate();
     options.tiling().validate();
     const int64_t c = options.num_channels();

@@ -86,7 +86,7 @@ torch::Tensor pick_seeds(const torch::Tensor& src_dist, const torch::Tensor& sco
 
 torch::Tensor pick_seeds_from_points(const torch::Tensor& src, const torch::Tensor& scores,
                                      double radius, int64_t max_num) {
-    TORCH_CHECK(
+    require(
         src.dim() == 2 && src.size(1) == 3 && scores.dim() == 1 && scores.size(0) == src.size(0),
         "pick_seeds_from_points: src [N, 3] and scores [N], got ", src.sizes(), " and ",
         scores.sizes());

@@ -25,9 +25,9 @@ NonLocalBlockImpl::NonLocalBlockImpl(const NonLocalBlockOptions& options_) : opt
 
 void NonLocalBlockImpl::reset() {
     const int64_t c = options.num_channels();
-    TORCH_CHECK(c > 0 && c % 2 == 0, "NonLocalBlockOptions.num_channels = ", c,
+    require(c > 0 && c % 2 == 0, "NonLocalBlockOptions.num_channels = ", c,
                 ": must be positive and even");
-    TORCH_CHECK(options.num_heads() > 0 && c % options.num_heads() == 0,
+    require(options.num_heads() > 0 && c % options.num_heads() == 0,
                 "NonLocalBlockOptions.num_heads = ", options.num_heads(),
                 ": must be positive and divide num_channels = ", c);
     // Registration order = the reference's state_dict order.

@@ -33,7 +33,7 @@ ResUNetImpl::ResUNetImpl(const ResUNetOptions& options_, const GMFOptions& gmf_)
 void ResUNetImpl::reset() {
     const std::vector<int64_t>& ch = options.channels();
     const std::vector<int64_t>& tr = options.tr_channels();
-    TORCH_CHECK(ch.size() == 4 && tr.size() == 4,
+    require(ch.size() == 4 && tr.size() == 4,
                 "ResUNetOptions: channels and tr_channels need 4 entries each");
     const int64_t d = options.dimension();
     const double m = options.bn_momentum();
