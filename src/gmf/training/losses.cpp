@@ -15,7 +15,7 @@ template <typename F>
 torch::Tensor inlier_residual_mean(const torch::Tensor& T, const torch::Tensor& src,
                                    const torch::Tensor& tgt, const torch::Tensor& labels, F f) {
     require(T.dim() == 3 && T.size(1) == 4 && T.size(2) == 4 && T.size(0) == src.size(0),
-                "loss: T must be [B, 4, 4] with B = ", src.size(0), ", got ", T.sizes());
+            "loss: T must be [B, 4, 4] with B = ", src.size(0), ", got ", T.sizes());
     const torch::Tensor sq = (models::transform_points(T, src) - tgt).pow(2).sum(-1);  // [B, N]
     const torch::Tensor w = labels.to(sq.scalar_type());
     const torch::Tensor count = w.sum(1);
@@ -24,10 +24,9 @@ torch::Tensor inlier_residual_mean(const torch::Tensor& T, const torch::Tensor& 
 }
 
 void check_labels(const torch::Tensor& labels, const torch::Tensor& like, const char* what) {
-    require(labels.dim() == 2 && labels.size(0) == like.size(0) &&
-                    labels.size(1) == like.size(1),
-                what, ": labels must be [B, N] = [", like.size(0), ", ", like.size(1), "], got ",
-                labels.sizes());
+    require(labels.dim() == 2 && labels.size(0) == like.size(0) && labels.size(1) == like.size(1),
+            what, ": labels must be [B, N] = [", like.size(0), ", ", like.size(1), "], got ",
+            labels.sizes());
 }
 
 void require_weight(double w, const std::string& field) {
@@ -52,8 +51,10 @@ torch::Tensor classification_loss(const torch::Tensor& logits, const torch::Tens
 }
 
 torch::Tensor spectral_matching_loss(const torch::Tensor& M, const torch::Tensor& labels) {
-    require(M.dim() == 3 && M.size(1) == M.size(2), "spectral_matching_loss: M must be "
-                "[B, N, N], got ", M.sizes());
+    require(M.dim() == 3 && M.size(1) == M.size(2),
+            "spectral_matching_loss: M must be "
+            "[B, N, N], got ",
+            M.sizes());
     check_labels(labels, M, "spectral_matching_loss");
     const torch::Tensor y = labels.to(M.scalar_type());
     torch::Tensor target = y.unsqueeze(2) * y.unsqueeze(1);  // 1 where both are inliers
@@ -71,10 +72,10 @@ torch::Tensor procrustes_loss(const torch::Tensor& T, const torch::Tensor& T_gt,
                               const torch::Tensor& weight_sum, double trans_weight,
                               double min_weight_sum) {
     require(T.dim() == 3 && T.size(1) == 4 && T.size(2) == 4 && T_gt.sizes() == T.sizes(),
-                "procrustes_loss: T and T_gt must be [B, 4, 4], got ", T.sizes(), " and ",
-                T_gt.sizes());
+            "procrustes_loss: T and T_gt must be [B, 4, 4], got ", T.sizes(), " and ",
+            T_gt.sizes());
     require(weight_sum.dim() == 1 && weight_sum.size(0) == T.size(0),
-                "procrustes_loss: weight_sum must be [B], got ", weight_sum.sizes());
+            "procrustes_loss: weight_sum must be [B], got ", weight_sum.sizes());
     const torch::Tensor gt = T_gt.to(T.scalar_type());
     const torch::Tensor R = T.narrow(1, 0, 3).narrow(2, 0, 3);
     const torch::Tensor R_gt = gt.narrow(1, 0, 3).narrow(2, 0, 3);

@@ -25,14 +25,14 @@ PointCNImpl::PointCNImpl(const PointCNOptions& options_) : options(options_) { r
 void PointCNImpl::reset() {
     const int64_t c = options.num_channels();
     require(options.in_dim() > 0, "PointCNOptions.in_dim = ", options.in_dim(),
-                ": must be positive");
+            ": must be positive");
     require(options.num_layers() > 0, "PointCNOptions.num_layers = ", options.num_layers(),
-                ": must be positive");
+            ": must be positive");
     require(c > 0, "PointCNOptions.num_channels = ", c, ": must be positive");
     options.solver().validate();
-    layer0 = register_module(
-        "layer0",
-        nn::Conv1d(nn::Conv1dOptions(texture_input_dim(options.in_dim(), options.texture()), c, 1)));
+    layer0 = register_module("layer0",
+                             nn::Conv1d(nn::Conv1dOptions(
+                                 texture_input_dim(options.in_dim(), options.texture()), c, 1)));
     const GMFOptions& gmf = options.gmf();
     register_gmf_image_modules(*this, gmf, &image_encoder, &fusion_layer_1);
     texture = nullptr;

@@ -17,9 +17,9 @@ NonLocalNetImpl::NonLocalNetImpl(const NonLocalNetOptions& options_) : options(o
 void NonLocalNetImpl::reset() {
     const int64_t c = options.num_channels();
     require(options.in_dim() > 0, "NonLocalNetOptions.in_dim = ", options.in_dim(),
-                ": must be positive");
+            ": must be positive");
     require(options.num_layers() > 0, "NonLocalNetOptions.num_layers = ", options.num_layers(),
-                ": must be positive");
+            ": must be positive");
     // The reference assigns `blocks` before `layer0`, which fixes the state_dict order; GMF's
     // image_encoder and fusion_layer_1 come after layer0.
     blocks = register_module("blocks", nn::ModuleDict());
@@ -155,7 +155,7 @@ PointDSCImpl::PointDSCImpl(const PointDSCOptions& options_) : options(options_) 
 
 void PointDSCImpl::reset() {
     require(options.sigma_d() > 0, "PointDSCOptions.sigma_d = ", options.sigma_d(),
-                ": must be > 0 (m)");
+            ": must be > 0 (m)");
     require(options.sigma() > 0, "PointDSCOptions.sigma = ", options.sigma(), ": must be > 0");
     options.solver().validate();
     options.tiling().validate();

@@ -60,8 +60,10 @@ torch::Tensor RegNet3DBlockImpl::forward(const torch::Tensor& x) {
 }
 
 torch::Tensor regnet3d_pose_to_transform(const torch::Tensor& pose, const BackboneInput& input) {
-    require(pose.dim() == 2 && pose.size(1) == 6, "regnet3d_pose_to_transform: pose must be "
-                "[B, 6], got ", pose.sizes());
+    require(pose.dim() == 2 && pose.size(1) == 6,
+            "regnet3d_pose_to_transform: pose must be "
+            "[B, 6], got ",
+            pose.sizes());
     const torch::Tensor R = torch::matrix_exp(regnet3d_skew(pose.narrow(1, 0, 3)));
     // The centring means, recovered from the input so any centring convention is honoured.
     const torch::Tensor mu_p = (input.src - input.corr.narrow(2, 0, 3)).mean(1);  // [B, 3]
@@ -80,14 +82,14 @@ RegNet3DImpl::RegNet3DImpl(const RegNet3DOptions& options_) : options(options_) 
 void RegNet3DImpl::reset() {
     const int64_t c = options.num_channels();
     require(options.in_dim() == 6, "RegNet3DOptions.in_dim = ", options.in_dim(),
-                ": must be 6 (the regression head reads the centred src ‖ tgt points)");
+            ": must be 6 (the regression head reads the centred src ‖ tgt points)");
     require(options.num_blocks() >= 2, "RegNet3DOptions.num_blocks = ", options.num_blocks(),
-                ": must be >= 2 (the 3×3 regression convolution needs 3 pooled rows)");
+            ": must be >= 2 (the 3×3 regression convolution needs 3 pooled rows)");
     require(c >= 3, "RegNet3DOptions.num_channels = ", c, ": must be >= 3");
-    require(options.context_norm_eps() > 0, "RegNet3DOptions.context_norm_eps = ",
-                options.context_norm_eps(), ": must be > 0");
+    require(options.context_norm_eps() > 0,
+            "RegNet3DOptions.context_norm_eps = ", options.context_norm_eps(), ": must be > 0");
     require(options.regression_channels() > 0 && options.regression_hidden() > 0,
-                "RegNet3DOptions.regression_channels/regression_hidden must be positive");
+            "RegNet3DOptions.regression_channels/regression_hidden must be positive");
     options.weighted_svd().validate();
 
     layer0 = register_module("layer0", nn::Conv1d(nn::Conv1dOptions(options.in_dim(), c, 1)));

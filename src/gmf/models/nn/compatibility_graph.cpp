@@ -117,8 +117,8 @@ CompatibilityGraph CompatibilityGraph::build(const torch::Tensor& src, const tor
 
 torch::Tensor CompatibilityGraph::dense_rows(int64_t b, int64_t begin, int64_t end) const {
     require(b >= 0 && b < batch_size() && 0 <= begin && begin <= end && end <= num_nodes_,
-                "CompatibilityGraph::dense_rows: rows [", begin, ", ", end, ") of set ", b,
-                " out of range");
+            "CompatibilityGraph::dense_rows: rows [", begin, ", ", end, ") of set ", b,
+            " out of range");
     torch::Tensor out = torch::empty({end - begin, num_nodes_}, torch::kFloat32);
     float* o = out.data_ptr<float>();
     at::parallel_for(begin, end, 16, [&](int64_t lo, int64_t hi) {

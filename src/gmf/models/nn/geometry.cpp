@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
 #include "gmf/models/nn/geometry.hpp"
+
 #include "gmf/core/error.hpp"
 
 namespace gmf::models {
@@ -19,10 +20,10 @@ torch::Tensor spatial_compatibility(const torch::Tensor& src_dist, const torch::
 torch::Tensor weighted_procrustes(const torch::Tensor& a, const torch::Tensor& b,
                                   const torch::Tensor& w) {
     require(a.dim() == 3 && a.size(2) == 3 && a.sizes() == b.sizes(),
-                "weighted_procrustes: a and b must be [S, n, 3] of the same shape, got ", a.sizes(),
-                " and ", b.sizes());
+            "weighted_procrustes: a and b must be [S, n, 3] of the same shape, got ", a.sizes(),
+            " and ", b.sizes());
     require(w.dim() == 2 && w.size(0) == a.size(0) && w.size(1) == a.size(1),
-                "weighted_procrustes: w must be [S, n], got ", w.sizes());
+            "weighted_procrustes: w must be [S, n], got ", w.sizes());
     const int64_t batch = a.size(0);
     const torch::Tensor weights = torch::clamp_min(w, 0.0);
     const torch::Tensor w3 = weights.unsqueeze(2);

@@ -26,10 +26,10 @@ NonLocalBlockImpl::NonLocalBlockImpl(const NonLocalBlockOptions& options_) : opt
 void NonLocalBlockImpl::reset() {
     const int64_t c = options.num_channels();
     require(c > 0 && c % 2 == 0, "NonLocalBlockOptions.num_channels = ", c,
-                ": must be positive and even");
+            ": must be positive and even");
     require(options.num_heads() > 0 && c % options.num_heads() == 0,
-                "NonLocalBlockOptions.num_heads = ", options.num_heads(),
-                ": must be positive and divide num_channels = ", c);
+            "NonLocalBlockOptions.num_heads = ", options.num_heads(),
+            ": must be positive and divide num_channels = ", c);
     // Registration order = the reference's state_dict order.
     fc_message =
         register_module("fc_message", nn::Sequential(nn::Conv1d(nn::Conv1dOptions(c, c / 2, 1)),

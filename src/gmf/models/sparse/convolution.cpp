@@ -185,10 +185,10 @@ int64_t SparseConvolutionImpl::volume() const {
 
 void SparseConvolutionImpl::reset() {
     require(options.in_channels() > 0 && options.out_channels() > 0,
-                "SparseConvolution: channels must be positive");
+            "SparseConvolution: channels must be positive");
     require(options.kernel_size() > 0 && options.dimension() > 0 && options.stride() > 0 &&
-                    options.dilation() > 0,
-                "SparseConvolution: kernel size, dimension, stride, dilation must be positive");
+                options.dilation() > 0,
+            "SparseConvolution: kernel size, dimension, stride, dilation must be positive");
     // ME stores a 1-offset, stride-1 kernel as a plain matrix (its use_mm path).
     const bool matrix = volume() == 1 && options.stride() == 1;
     kernel = register_parameter(

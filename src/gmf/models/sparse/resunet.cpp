@@ -34,7 +34,7 @@ void ResUNetImpl::reset() {
     const std::vector<int64_t>& ch = options.channels();
     const std::vector<int64_t>& tr = options.tr_channels();
     require(ch.size() == 4 && tr.size() == 4,
-                "ResUNetOptions: channels and tr_channels need 4 entries each");
+            "ResUNetOptions: channels and tr_channels need 4 entries each");
     const int64_t d = options.dimension();
     const double m = options.bn_momentum();
     const auto conv = [&](int64_t in, int64_t out, int64_t k, int64_t s) {
