@@ -2,7 +2,6 @@
 #include "gmf/training/init_weights.hpp"
 
 #include <map>
-#include <set>
 #include <string_view>
 
 #include "gmf/core/error.hpp"
@@ -41,47 +40,27 @@ InitFromWeightsResult init_from_weights(torch::nn::Module& model,
     InitFromWeightsResult result;
     std::map<std::string, const torch::Tensor*> given;
     for (const auto& [key, tensor] : weights) given.emplace(key, &tensor);
-    models::TensorDict merged;
+    // The file's weights plus the model's own for the GMF parts the file lacks; the strict loader
+    // then refuses unexpected keys, shapes and dtypes by name.
+    models::TensorDict merged = weights;
     for (const auto& [key, tensor] : models::state_dict(model)) {
-        const auto it = given.find(key);
-        if (it != given.end()) {
-            merged.emplace_back(key, *it->second);
+        if (given.count(key)) {
             ++result.loaded;
         } else if (is_gmf_only_key(key)) {
             merged.emplace_back(key, tensor);
             ++result.kept_fresh;
         } else {
-            // Not a GMF part: let the strict loader name what is missing.
-            merged.emplace_back(key, torch::Tensor());
-        }
-    }
-    if (result.kept_fresh == 0) {
-        models::load_state_dict(model, weights, source);
-        return result;
-    }
-    for (const auto& [key, tensor] : merged) {
-        if (!tensor.defined()) {
             throw FormatError(source + ": does not match the model: missing key '" + key +
                               "', which is not a GMF part (the file is another backbone or width)");
         }
     }
-    // Unexpected keys here; shapes and dtypes in the strict loader, given the file's keys plus the
-    // fresh ones.
-    std::set<std::string> known;
-    for (const auto& m : merged) known.insert(m.first);
-    for (const auto& [key, tensor] : weights) {
-        if (!known.count(key)) {
-            throw FormatError(source + ": does not match the model: unexpected key '" + key + "'");
-        }
-    }
     models::load_state_dict(model, merged, source);
+    if (result.kept_fresh == 0) return result;
     // Only the Fusion-2 layers the file has nothing of: a GMF checkpoint that left out its frozen
     // encoder keeps its trained layers.
-    const auto in_file = [&weights](const std::string& prefix) {
-        for (const auto& item : weights) {
-            if (item.first.compare(0, prefix.size(), prefix) == 0) return true;
-        }
-        return false;
+    const auto in_file = [&given](const std::string& prefix) {
+        const auto it = given.lower_bound(prefix);
+        return it != given.end() && it->first.compare(0, prefix.size(), prefix) == 0;
     };
     for (const auto& item : model.named_modules()) {
         const std::string& name = item.key();
