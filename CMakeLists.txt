@@ -44,8 +44,21 @@ file(GLOB_RECURSE GMF_CORE_SOURCES CONFIGURE_DEPENDS
      ${PROJECT_SOURCE_DIR}/src/gmf/data/*.cpp
      ${PROJECT_SOURCE_DIR}/src/gmf/estimators/*.cpp
      ${PROJECT_SOURCE_DIR}/src/gmf/evaluation/*.cpp
-     ${PROJECT_SOURCE_DIR}/src/gmf/pipeline/*.cpp)
+     ${PROJECT_SOURCE_DIR}/src/gmf/pipeline/*.cpp
+     ${PROJECT_SOURCE_DIR}/src/gmf/experiments/*.cpp)
 list(FILTER GMF_CORE_SOURCES EXCLUDE REGEX "_torch\\.cpp$")
+# The reports' scripts live as .js files and are compiled in as strings (evaluation/point_viewer.hpp);
+# editing one re-runs this configure step.
+foreach(js point_viewer report_check)
+  set(js_file ${PROJECT_SOURCE_DIR}/src/gmf/evaluation/${js}.js)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${js_file})
+  file(READ ${js_file} GMF_JS_${js})
+  if(GMF_JS_${js} MATCHES "\\)gmfjs\"")
+    message(FATAL_ERROR "${js_file} holds the raw-string delimiter )gmfjs\"")
+  endif()
+endforeach()
+configure_file(cmake/report_scripts.cpp.in ${PROJECT_BINARY_DIR}/generated/report_scripts.cpp @ONLY)
+list(APPEND GMF_CORE_SOURCES ${PROJECT_BINARY_DIR}/generated/report_scripts.cpp)
 add_library(gmf_core STATIC ${GMF_CORE_SOURCES})
 add_library(gmf::core ALIAS gmf_core)
 # PIC: the installed archive also links into users' shared libraries and the Python module.

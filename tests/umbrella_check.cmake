@@ -1,10 +1,19 @@
 # SPDX-License-Identifier: MIT
 # CTest Umbrellas.ListEveryPublicHeader: src/gmf/<area>.hpp includes every header of
-# src/gmf/<area>/ (detail/ folders excepted), and nothing that does not exist.
+# src/gmf/<area>/ (detail/ folders excepted), and nothing that does not exist. Every folder of
+# src/gmf/ is an area, so a new one without its umbrella fails here.
 #   cmake -DSRC=<repository>/src -P tests/umbrella_check.cmake
 get_filename_component(SRC "${SRC}" ABSOLUTE)
 set(failures "")
-foreach(area core correspondence data estimators evaluation geometry io models pipeline training)
+file(GLOB children RELATIVE "${SRC}/gmf" "${SRC}/gmf/*")
+set(areas "")
+foreach(child IN LISTS children)
+  if(IS_DIRECTORY "${SRC}/gmf/${child}")
+    list(APPEND areas "${child}")
+  endif()
+endforeach()
+list(SORT areas)
+foreach(area IN LISTS areas)
   set(umbrella "${SRC}/gmf/${area}.hpp")
   if(NOT EXISTS "${umbrella}")
     string(APPEND failures "\n  ${umbrella}: missing")

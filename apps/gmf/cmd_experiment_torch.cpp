@@ -36,11 +36,11 @@
 #include "gmf/data/datasets/prepared_manifest.hpp"
 #include "gmf/data/image_perturbation.hpp"
 #include "gmf/correspondence/labels.hpp"
-#include "gmf/evaluation/correspondence_render.hpp"
 #include "gmf/evaluation/curves.hpp"
 #include "gmf/evaluation/html_report.hpp"
 #include "gmf/evaluation/plots.hpp"
 #include "gmf/evaluation/report.hpp"
+#include "gmf/experiments/report.hpp"
 #include "gmf/geometry/fpfh.hpp"
 #include "gmf/io/atomic_file.hpp"
 #include "gmf/io/image.hpp"
@@ -258,13 +258,7 @@ ModelVariant experiment_gmf(const std::string& m) {
     return {m + "+gmf", {}, m, [](training::TrainOptions& o) { o.gmf = true; }};
 }
 
-struct ExperimentRow {
-    std::string label;      // e.g. "pointdsc+gmf / 3DMatch"
-    std::string method;     // e.g. "pointdsc"
-    std::string condition;  // "W", "Wo", a perturbation, or "" for baselines
-    std::string benchmark;
-    pipeline::EvaluateResult result;
-};
+using experiments::ExperimentRow;
 
 pipeline::EvaluateResult experiment_evaluate(const ExperimentArgs& a, const ExperimentSet& set,
                                              const std::string& method, const fs::path& weights,
@@ -276,6 +270,7 @@ pipeline::EvaluateResult experiment_evaluate(const ExperimentArgs& a, const Expe
     eo.registration.ransac.max_iterations = a.ransac_iterations;
     eo.registration.max_correspondences = a.max_correspondences;
     eo.keypoints = a.keypoints;
+    eo.detailed_pairs = 1;  // the report draws each row's first pair
     if (!weights.empty()) {
         LearnedFlags lf;
         lf.weights = weights.string();
@@ -297,8 +292,7 @@ pipeline::EvaluateResult experiment_evaluate(const ExperimentArgs& a, const Expe
 }
 
 // The first pair of `set` whose two fragments have images, with its FPFH correspondences (from
-// the experiment's keypoint cache); nullopt when there is none. The report's drawing and the
-// timing study both use it.
+// the experiment's keypoint cache); nullopt when there is none. The timing study times GMF on it.
 struct ExperimentPair {
     data::FragmentPair pair;
     Correspondences correspondences;
@@ -317,145 +311,30 @@ std::optional<ExperimentPair> experiment_first_pair(const ExperimentArgs& a,
                                                        *a.keypoints->get(p.tgt_cloud, ro.fpfh), ro)};
 }
 
-// One pair drawn for a person: its putative correspondences over the two images (fragments are
-// expressed in their image's camera, so K alone projects them) and in 3-D after the ground-truth
-// transform, inliers green and outliers red by the ground truth. Written as PNGs and added to the
-// report; a pair without images or intrinsics gets the 3-D view only.
-void experiment_render_pair(const ExperimentArgs& a, const ExperimentSet& set,
-                            evaluation::HtmlReport* html) {
-    const auto first = experiment_first_pair(a, set);
-    if (!first) return;
-    const data::FragmentPair& p = first->pair;
-    const Correspondences& c = first->correspondences;
-    const PointCloud src = io::read_point_cloud(p.src_cloud), tgt = io::read_point_cloud(p.tgt_cloud);
-    const double tau = experiment_protocol(set.benchmark).inlier_threshold_m;
-    const auto labels = correspondence::inlier_labels(c, p.T_gt, tau);
-    const std::string what = p.scene + " (" + std::to_string(p.i) + ", " + std::to_string(p.j) +
-                             "), " + std::to_string(c.size()) + " correspondences, " +
-                             std::to_string(std::count(labels.begin(), labels.end(), 1)) +
-                             " inliers (ground truth)";
-    html->section("A pair: " + p.scene + " (" + std::to_string(p.i) + ", " + std::to_string(p.j) + ")");
-    const fs::path intr = p.src_cloud.parent_path() / "camera-intrinsics.txt";
-    if (fs::exists(intr) && !p.src_image.empty() && !p.tgt_image.empty()) {
-        const ColorImage si = io::read_color_image(p.src_image), ti = io::read_color_image(p.tgt_image);
-        evaluation::CameraView sv, tv;
-        sv.K = io::read_intrinsics(intr, si.width, si.height);
-        tv.K = io::read_intrinsics(intr, ti.width, ti.height);
-        evaluation::Render2DOptions o2;
-        o2.lines.max_lines = 150;
-        const auto r = evaluation::render_correspondences_2d(si, sv, ti, tv, c, labels, o2);
-        io::write_png(fs::path(a.out) / (a.name + "_pair_2d.png"), r.image);
-        html->image(r.image, "correspondences over the two images",
-                    what + "; source image left, target right", 900);
-    }
-    evaluation::Render3DOptions o3;
-    o3.lines.max_lines = 150;
-    o3.separation = 0.6;
-    const auto r3 = evaluation::render_correspondences_3d(src, tgt, p.T_gt, c, labels, o3);
-    io::write_png(fs::path(a.out) / (a.name + "_pair_3d.png"), r3.image);
-    html->image(r3.image, "correspondences in 3-D",
-                what + "; source (orange) after the ground-truth transform, shifted aside; target blue",
-                900);
-}
-
-void experiment_write(const ExperimentArgs& a, const std::vector<ExperimentSet>& sets,
-                      const std::vector<ExperimentRow>& rows,
+void experiment_write(const ExperimentArgs& a, const std::vector<ExperimentRow>& rows,
                       const std::vector<evaluation::MethodComparison>& comparisons,
                       const std::string& intro) {
-    const fs::path out = a.out;
-    fs::create_directories(out);
-    std::vector<evaluation::ReportRow> report;
-    for (const auto& r : rows) report.push_back({r.label, r.result.summary});
+    experiments::ExperimentReport report;
+    report.name = a.name;
+    report.data = a.data;
+    report.intro = intro;
     // What changes every row's numbers and is not the default is said above the table.
-    std::string settings;
     if (a.max_correspondences > 0) {
-        settings += " Every pair's putative correspondences are sampled to " +
-                    std::to_string(a.max_correspondences) + ".";
+        report.settings += " Every pair's putative correspondences are sampled to " +
+                           std::to_string(a.max_correspondences) + ".";
     }
-    if (a.regnet_solver != "regression") settings += " 3dregnet uses its " + a.regnet_solver + " solver.";
-    std::string md = "# " + a.name + "\n\n" + intro + settings + "\n\n" +
-                     evaluation::markdown_table(report);
-    std::vector<evaluation::SummaryDelta> deltas;
-    if (!comparisons.empty()) {
-        deltas = evaluation::summary_deltas(comparisons, {"RR", "RE", "TE", "IP", "IR", "F1"});
-        md += "\n| W − Wo | ΔRR | ΔRE | ΔTE | ΔIP | ΔIR | ΔF1 |\n|---|---:|---:|---:|---:|---:|---:|\n";
-        for (const auto& d : deltas) {
-            md += "| " + d.method;
-            for (double v : d.delta) {
-                char buf[32];
-                std::snprintf(buf, sizeof buf, std::isfinite(v) ? " | %+.2f" : " | -", v);
-                md += buf;
-            }
-            md += " |\n";
-        }
+    if (a.regnet_solver != "regression") {
+        report.settings += " 3dregnet uses its " + a.regnet_solver + " solver.";
     }
-    std::printf("%s", md.c_str());
-    io::write_file_atomic(out / (a.name + ".md"), md);
-
-    nlohmann::json j = {{"experiment", a.name},
-                        {"data", a.data},
-                        {"settings",
-                         {{"ransac_iterations", a.ransac_iterations},
-                          {"max_correspondences", a.max_correspondences},
-                          {"regnet_solver", a.regnet_solver}}},
-                        {"rows", nlohmann::json::array()}};
-    for (const auto& r : rows) {
-        nlohmann::json row = evaluation::summary_json(r.result.summary);
-        row["label"] = r.label;
-        row["method"] = r.method;
-        row["condition"] = r.condition;
-        row["benchmark"] = r.benchmark;
-        nlohmann::json pairs = nlohmann::json::array();
-        for (const auto& p : r.result.pairs) pairs.push_back(evaluation::pair_json(p));
-        row["per_pair"] = pairs;
-        j["rows"].push_back(row);
-    }
-    io::write_file_atomic(out / (a.name + ".json"), j.dump(2) + "\n");
-
-    evaluation::HtmlReport html("gmf experiment " + a.name);
-    html.section("Summary");
-    html.paragraph(intro + settings);
-    html.table(evaluation::summary_table(report));
-    if (!deltas.empty()) {
-        html.section("W − Wo");
-        html.table(evaluation::delta_table(deltas));
-        html.svg(evaluation::bar_chart_svg(evaluation::delta_chart(deltas)));
-    }
-    html.section("Registration recall against the thresholds");
-    std::map<std::string, std::vector<evaluation::Series>> rot, trans;
-    for (const auto& r : rows) {
-        const auto p = experiment_protocol(r.benchmark);
-        const std::string name = r.label.substr(0, r.label.find(" / "));
-        rot[r.benchmark].push_back(
-            evaluation::recall_series(evaluation::recall_vs_rotation(r.result.pairs, p), name));
-        trans[r.benchmark].push_back(evaluation::recall_series(
-            evaluation::recall_vs_translation(r.result.pairs, p), name, 100.0));
-    }
-    for (const auto& [bench, series] : rot) {
-        evaluation::ChartOptions co;
-        co.title = bench + ": RR vs rotation threshold";
-        co.x_label = "RE threshold [deg]";
-        co.y_label = "RR [%]";
-        co.y_min = 0;
-        co.y_max = 100;
-        html.svg(evaluation::line_chart_svg(series, co));
-        co.title = bench + ": RR vs translation threshold";
-        co.x_label = "TE threshold [cm]";
-        html.svg(evaluation::line_chart_svg(trans[bench], co));
-    }
-    if (!rows.empty()) {
-        html.section("Input inlier ratio");
-        evaluation::ChartOptions co;
-        co.title = "pairs by FPFH inlier ratio (" + rows.front().benchmark + ")";
-        co.x_label = "inlier ratio [%]";
-        co.y_label = "pairs";
-        html.svg(evaluation::histogram_svg(evaluation::inlier_ratio_histogram(rows.front().result.pairs),
-                                           co));
-    }
-    experiment_render_pair(a, sets.front(), &html);
-    html.write(out / (a.name + ".html"));
+    report.settings_json = {{"ransac_iterations", a.ransac_iterations},
+                            {"max_correspondences", a.max_correspondences},
+                            {"regnet_solver", a.regnet_solver}};
+    report.rows = rows;
+    report.comparisons = comparisons;
+    std::printf("%s", experiments::report_markdown(report).c_str());
+    experiments::write_report(report, a.out);
     std::fprintf(stderr, "gmf experiment: wrote %s.{md,json,html} in %s\n", a.name.c_str(),
-                 out.string().c_str());
+                 a.out.c_str());
 }
 
 // W and Wo of one backbone on every set; DGR twice, as the paper reports it: "DGR" (the network's
@@ -512,7 +391,7 @@ void run_generalization(const ExperimentArgs& a) {
                       ": no backbone has both <model>.pt and <model>+gmf.pt (or run folders "
                       "<model>/best.pt, <model>+gmf/best.pt); give --train to train them");
     }
-    experiment_write(a, sets, rows, comparisons,
+    experiment_write(a, rows, comparisons,
                      "W (with GMF) vs Wo (the plain backbone) on the pairs with two images, next to "
                      "RANSAC on the same correspondences (paper Table 2). DGR is the network's "
                      "weighted Procrustes alone, DGR (s.g) falls back to RANSAC when its weights "
@@ -560,7 +439,7 @@ void run_losses(const ExperimentArgs& a) {
             rows.push_back(std::move(r_w));
         }
     }
-    experiment_write(a, sets, rows, comparisons,
+    experiment_write(a, rows, comparisons,
                      m + " trained with BCE, BCE + spectral matching (its default) and BCE + "
                      "transformation loss, each without (Wo) and with (W) GMF (paper Table 4).");
 }
@@ -619,7 +498,7 @@ void run_ablation(const ExperimentArgs& a) {
         }
         for (auto& r : set_rows) rows.push_back(std::move(r));
     }
-    experiment_write(a, sets, rows, comparisons,
+    experiment_write(a, rows, comparisons,
                      "GMF on " + m + " with one component removed, and the two concatenation "
                      "baselines (paper Table 7); the deltas are each variant minus the plain "
                      "backbone.");
@@ -649,7 +528,7 @@ void run_robustness(const ExperimentArgs& a, const std::vector<std::string>& spe
         throw IoError(experiment_models_dir(a).string() +
                       ": no <model>+gmf.pt (or <model>+gmf/best.pt) model; give --train to train one");
     }
-    experiment_write(a, sets, rows, {}, intro);
+    experiment_write(a, rows, {}, intro);
 }
 
 // The paper's Table 1 on this machine: a real pair of the data (its FPFH correspondences, drawn

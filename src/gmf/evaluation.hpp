@@ -9,5 +9,6 @@
 #include "gmf/evaluation/merge.hpp"
 #include "gmf/evaluation/metrics.hpp"
 #include "gmf/evaluation/plots.hpp"
+#include "gmf/evaluation/point_viewer.hpp"
 #include "gmf/evaluation/protocol.hpp"
 #include "gmf/evaluation/report.hpp"

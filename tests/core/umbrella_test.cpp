@@ -6,6 +6,7 @@
 #include "gmf/data.hpp"
 #include "gmf/estimators.hpp"
 #include "gmf/evaluation.hpp"
+#include "gmf/experiments.hpp"
 #include "gmf/geometry.hpp"
 #include "gmf/io.hpp"
 #include "gmf/pipeline.hpp"
@@ -21,6 +22,7 @@ TEST(Umbrellas, CoreAreasCompileTogetherAndAnswer) {
     EXPECT_DOUBLE_EQ(pipeline::RegisterOptions::for_dataset("KITTI").fpfh.voxel_size, 0.3);
     EXPECT_FALSE(correspondence::MatchOptions().mutual);
     EXPECT_EQ(io::frame_stem(7), "frame-000007");
+    EXPECT_EQ(experiments::ReportOptions().max_lines, 150u);
 }
 
 }  // namespace

@@ -158,6 +158,57 @@ TEST(CorrespondenceRender, SubsamplingIsDeterministicAndBounded) {
               50u);
 }
 
+// A pair at a low inlier ratio: a plain sample of 10 of 50 lines holds ~1 inlier, a balanced one
+// 5 of each; a class with too few lends its share to the other.
+TEST(CorrespondenceRender, BalancedSampleShowsTheRareClass) {
+    Scene2D s;
+    s.c = {};
+    s.inliers.clear();
+    for (int k = 0; k < 50; ++k) {
+        s.c.src.push_back(at_pixel(s.sv.K, 10 + k, 5 + k, 1.0));
+        s.c.tgt.push_back(at_pixel(s.tv.K, 5 + k, 5 + k, 2.0));
+        s.inliers.push_back(k % 10 == 0);  // 5 inliers
+    }
+    s.o.lines.max_lines = 10;
+    s.o.lines.balance_classes = true;
+    const auto a = render_correspondences_2d(s.src, s.sv, s.tgt, s.tv, s.c, s.inliers, s.o);
+    EXPECT_EQ(a.inliers_drawn, 5u);
+    EXPECT_EQ(a.outliers_drawn, 5u);
+    EXPECT_EQ(a.not_sampled, 40u);
+    s.o.lines.max_lines = 14;  // 7 each asked, 5 inliers exist: 9 outliers
+    const auto b = render_correspondences_2d(s.src, s.sv, s.tgt, s.tv, s.c, s.inliers, s.o);
+    EXPECT_EQ(b.inliers_drawn, 5u);
+    EXPECT_EQ(b.outliers_drawn, 9u);
+    EXPECT_EQ(b.lines.size(), 14u);
+    for (std::size_t k = 0; k < s.inliers.size(); ++k) s.inliers[k] = k % 2;  // both classes plenty
+    const auto c = render_correspondences_2d(s.src, s.sv, s.tgt, s.tv, s.c, s.inliers, s.o);
+    EXPECT_EQ(c.inliers_drawn, 7u);
+    EXPECT_EQ(c.outliers_drawn, 7u);
+    EXPECT_EQ(c.not_sampled, 36u);
+}
+
+// Per-line colours (a method's weights) replace the class colours on the same lines.
+TEST(CorrespondenceRender, LineColoursFollowEachCorrespondence) {
+    Scene2D s;
+    const Rgb a = {10, 20, 30}, b = {40, 50, 60};
+    s.o.lines.line_colors = {a, b, a, a, a};
+    const auto r = render_correspondences_2d(s.src, s.sv, s.tgt, s.tv, s.c, s.inliers, s.o);
+    EXPECT_EQ(count(r.image, a), 129u);  // the inlier's line, as before but in its own colour
+    EXPECT_EQ(count(r.image, b), 109u);  // the outlier's
+    EXPECT_EQ(count(r.image, s.o.lines.inlier_color), 0u);
+    s.o.lines.line_colors.pop_back();
+    EXPECT_THROW(render_correspondences_2d(s.src, s.sv, s.tgt, s.tv, s.c, s.inliers, s.o),
+                 InvalidArgument);
+    // viridis: its ends and middle, clamped outside [0, 1], grey for NaN.
+    EXPECT_EQ(weight_color(0.0), (Rgb{68, 1, 84}));
+    EXPECT_EQ(weight_color(1.0), (Rgb{253, 231, 37}));
+    EXPECT_EQ(weight_color(0.5), (Rgb{33, 144, 141}));
+    EXPECT_EQ(weight_color(0.0625), (Rgb{70, 23, 103}));  // halfway between the first two stops
+    EXPECT_EQ(weight_color(-3.0), weight_color(0.0));
+    EXPECT_EQ(weight_color(7.0), weight_color(1.0));
+    EXPECT_EQ(weight_color(std::nan("")), (Rgb{128, 128, 128}));
+}
+
 TEST(CorrespondenceRender, TwoDRejectsBadInput) {
     Scene2D s;
     std::vector<std::uint8_t> short_mask(2, 1);

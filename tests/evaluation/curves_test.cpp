@@ -155,6 +155,25 @@ TEST(Curves, InlierRatioHistogramInPercent) {
     EXPECT_EQ(h.total(), 4u);
 }
 
+// FPFH pairs sit at a few percent: the axis shrinks to the smallest round range holding them all,
+// so they spread over the bars instead of filling the first one.
+TEST(Curves, InlierRatioHistogramAxisFitsTheData) {
+    std::vector<PairResult> rs(4);
+    rs[0].input_inlier_ratio = 0.004;
+    rs[1].input_inlier_ratio = 0.012;
+    rs[2].input_inlier_ratio = 0.031;
+    rs[3].input_inlier_ratio = 0.048;
+    const Histogram h = inlier_ratio_histogram(rs, 10);
+    EXPECT_EQ(h.hi, 5.0);
+    EXPECT_EQ(h.counts, (std::vector<std::size_t>{1, 0, 1, 0, 0, 0, 1, 0, 0, 1}));
+    rs[3].input_inlier_ratio = 0.05;  // on the edge: still [0, 5], in the closed last bin
+    EXPECT_EQ(inlier_ratio_histogram(rs, 10).hi, 5.0);
+    rs[3].input_inlier_ratio = 0.0501;
+    EXPECT_EQ(inlier_ratio_histogram(rs, 10).hi, 10.0);
+    rs.assign(2, PairResult{});  // all zero: the smallest range
+    EXPECT_EQ(inlier_ratio_histogram(rs, 10).hi, 1.0);
+}
+
 TEST(Curves, WVersusWoDeltasPerMethod) {
     Summary w, wo;
     w.pairs = wo.pairs = 10;
@@ -177,9 +196,14 @@ TEST(Curves, WVersusWoDeltasPerMethod) {
     EXPECT_TRUE(std::isnan(d[1].delta[1]));  // RE of a method without success has no delta
     EXPECT_NEAR(d[1].delta[0], -70.0, 1e-9);
     const BarChart c = delta_chart(d);
-    EXPECT_EQ(c.groups, (std::vector<std::string>{"\xCE\x94RR", "\xCE\x94RE",
+    EXPECT_EQ(c.groups, (std::vector<std::string>{"\xCE\x94RR \xE2\x86\x91 better",
+                                                  "\xCE\x94RE \xE2\x86\x93 better",
                                                   "\xCE\x94"
-                                                  "F1"}));
+                                                  "F1 \xE2\x86\x91 better"}));
+    EXPECT_EQ(summary_field_better("TE"), -1);
+    EXPECT_EQ(summary_field_better("IP"), 1);
+    EXPECT_EQ(summary_field_better("correspondences"), 0);
+    EXPECT_THROW(summary_field_better("recall"), gmf::InvalidArgument);
     EXPECT_EQ(c.series, (std::vector<std::string>{"PointDSC", "PointCN"}));
     EXPECT_EQ(c.values[0], d[0].delta);
     EXPECT_THROW(summary_field(w, "recall"), gmf::InvalidArgument);

@@ -6,6 +6,8 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <nlohmann/json.hpp>
 
 #include "evaluation/markup_check.hpp"
 #include "gmf/core/error.hpp"
@@ -41,7 +43,9 @@ void expect_self_contained(const std::string& html) {
     EXPECT_EQ(html.find("http://"), std::string::npos);
     EXPECT_EQ(html.find("https://"), std::string::npos);
     EXPECT_EQ(html.find("<link"), std::string::npos);
-    EXPECT_EQ(html.find("<script"), std::string::npos);
+    EXPECT_EQ(html.find("<script src"), std::string::npos);
+    EXPECT_EQ(html.find("import("), std::string::npos);
+    EXPECT_EQ(html.find("fetch("), std::string::npos);
     for (const auto& v : src_values(html)) {
         EXPECT_EQ(v.rfind("data:image/png;base64,", 0), 0u) << v.substr(0, 40);
     }
@@ -281,4 +285,56 @@ TEST(HtmlReport, RealPairReport) {
     EXPECT_EQ(count_of(html, "data:image/png;base64,"), 2u);
     EXPECT_EQ(count_of(html, "<svg"), 4u + 2u);  // line charts hold a nested clipping <svg>
     std::printf("[demo report] %s (%zu bytes)\n", path.c_str(), html.size());
+}
+
+// The 3-D viewer's data: an even stride of at most max_points finite points per cloud as
+// little-endian float32, the poses row-major, and nothing that could end its <script> early.
+TEST(PointViewer, EmbedsTheCloudsAndPosesAndRefusesBadInput) {
+    PointCloud src, tgt;
+    for (int k = 0; k < 10; ++k) src.points.emplace_back(k, 2 * k, 0.5);
+    src.points.emplace_back(NAN, 0, 0);  // left out
+    for (int k = 0; k < 4; ++k) tgt.points.emplace_back(0, k, 1);
+    Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+    T(0, 3) = 1.5;
+    PointViewerOptions o;
+    o.max_points = 5;
+    const std::string h =
+        point_viewer_html(src, tgt, {{"ground truth", T, "a </script> in a note"}}, "v-1", o);
+    const std::string open = "<script type=\"application/json\">";
+    const auto b = h.find(open) + open.size();
+    const std::string text = h.substr(b, h.find("</script>", b) - b);
+    EXPECT_EQ(text.find("</"), std::string::npos);
+    const auto j = nlohmann::json::parse(text);
+    const std::string xyz = base64_decode(j["source"]["xyz"].get<std::string>());
+    ASSERT_EQ(xyz.size(), 5u * 3 * 4);  // 5 of the 10 finite points
+    float second_x;
+    std::memcpy(&second_x, xyz.data() + 12, 4);
+    EXPECT_EQ(second_x, 2.0f);  // stride 2
+    EXPECT_EQ(base64_decode(j["target"]["xyz"].get<std::string>()).size(), 4u * 3 * 4);
+    EXPECT_EQ(j["poses"][0]["T_tgt_src"][3], 1.5);
+    EXPECT_EQ(j["poses"][0]["note"], "a </script> in a note");
+    // Both clouds framed as the first pose places them: x in [0, 10.5], y in [0, 18], z in [0.5, 1].
+    EXPECT_EQ(j["centre"], (nlohmann::json{5.25, 9.0, 0.75}));
+    EXPECT_EQ(count_of(h, "data-pose=\""), 1u);
+    EXPECT_EQ(markup_problem(h), "");
+
+    EXPECT_THROW(point_viewer_html(src, tgt, {}, "v", o), InvalidArgument);
+    EXPECT_THROW(point_viewer_html(src, tgt, {{"x", T, ""}}, "bad id", o), InvalidArgument);
+    T(1, 1) = NAN;
+    EXPECT_THROW(point_viewer_html(src, tgt, {{"x", T, ""}}, "v", o), InvalidArgument);
+    PointCloud none;
+    none.points.emplace_back(NAN, NAN, NAN);
+    EXPECT_THROW(point_viewer_html(none, tgt, {{"x", Eigen::Matrix4d::Identity(), ""}}, "v", o),
+                 InvalidArgument);
+    o.point_size = 0;
+    EXPECT_THROW(o.validate(), InvalidArgument);
+    // A report with a viewer carries its script once, after the content.
+    HtmlReport r("viewer");
+    r.section("3-D");
+    r.viewer(src, tgt, {{"a", Eigen::Matrix4d::Identity(), ""}});
+    r.viewer(src, tgt, {{"b", Eigen::Matrix4d::Identity(), ""}});
+    const std::string page = r.html();
+    EXPECT_EQ(count_of(page, "function Viewer("), 1u);
+    EXPECT_EQ(count_of(page, "id=\"viewer-2\""), 1u);
+    expect_self_contained(page);
 }

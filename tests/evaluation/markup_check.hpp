@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // A strict-enough well-formedness check for the SVG and HTML the report code emits: every tag is
 // closed in order (HTML void elements and "/>" excepted), every '&' starts an entity, and no '<' or
-// '>' stands loose in text. Not a parser: it knows only the markup we write.
+// '>' stands loose in text. A <script> element's text is raw (JavaScript, JSON) and skipped up to
+// its "</script>". Not a parser: it knows only the markup we write.
 #pragma once
 
 #include <cctype>
@@ -61,6 +62,12 @@ inline std::string markup_problem(const std::string& s) {
         for (char q : tag) quotes += q == '"';
         if (quotes % 2) return "odd quotes in <" + name + "> at " + std::to_string(end);
         if (self_closing || kVoid.count(name)) continue;
+        if (name == "script") {
+            const std::size_t close = s.find("</script>", k);
+            if (close == std::string::npos) return "<script> never closed";
+            k = close + 8;
+            continue;
+        }
         open.push_back(name);
     }
     if (!open.empty()) return "<" + open.back() + "> never closed";

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "evaluation/browser_check.hpp"
 #include "gmf/io/atomic_file.hpp"
 #include "gmf/io/image.hpp"
 #include "test_data.hpp"
@@ -80,7 +81,17 @@ TEST(ExperimentCli, GeneralizationLightingAndNoiseWriteTheirTablesAndReports) {
     EXPECT_EQ(render.width, 960);
     EXPECT_FALSE(fs::exists(dir / "out" / "generalization_pair_2d.png"));
     EXPECT_THAT(html, HasSubstr("data:image/png;base64,"));
-    EXPECT_THAT(html, HasSubstr("inliers (ground truth)"));
+    EXPECT_THAT(html, HasSubstr("inliers by the ground truth"));
+    // Each learned row's weights: the pair's inlier probabilities, drawn and averaged per class.
+    EXPECT_THAT(html, HasSubstr("pointcn+gmf: mean weight of inliers"));
+    // The 3-D view: the ground truth and each method that returned a transform.
+    EXPECT_THAT(html, HasSubstr("data-pose=\"1\""));
+    if (const std::string chromium = test::find_chromium(); !chromium.empty()) {
+        // 3-D ground truth, 3 x (weights, alignment), the ground-truth alignment.
+        test::expect_report_renders(
+            test::open_in_browser(chromium, dir / "out" / "generalization.html", dir / "browser"),
+            8, 1);
+    }
 
     // --max-correspondences samples every row's set (RANSAC's too) and is said above the table.
     {

@@ -65,26 +65,52 @@ void draw_disc(ColorImage& img, const Eigen::Vector2d& centre, int r, const Rgb&
 }
 
 void check_inputs(const Correspondences& c, const std::vector<std::uint8_t>& inliers,
-                  const char* what) {
+                  const LineStyle& style, const char* what) {
     validate_correspondences(c, what);
     if (inliers.size() != c.size()) {
         throw InvalidArgument(std::string(what) + ": " + std::to_string(inliers.size()) +
                               " inlier flags for " + std::to_string(c.size()) + " correspondences");
     }
+    if (!style.line_colors.empty() && style.line_colors.size() != c.size()) {
+        throw InvalidArgument(std::string(what) + ": " + std::to_string(style.line_colors.size()) +
+                              " line colours for " + std::to_string(c.size()) + " correspondences");
+    }
 }
 
-// Keeps at most max_lines of the candidates (a seeded partial Fisher-Yates, so the subset is the
-// same on every platform), then orders outliers before inliers: inliers are drawn on top.
+// A seeded partial Fisher-Yates: the first k of `v` become a random subset, the same on every
+// platform.
+void sample_front(std::vector<DrawnLine>& v, std::size_t k, Rng& rng) {
+    for (std::size_t n = 0; n < k && n < v.size(); ++n) {
+        const std::size_t j = n + std::size_t(rng.index(v.size() - n));
+        std::swap(v[n], v[j]);
+    }
+}
+
+// Keeps at most max_lines of the candidates (balanced between the classes when asked), then
+// orders outliers before inliers: inliers are drawn on top.
 std::vector<DrawnLine> choose(std::vector<DrawnLine> cand, const LineStyle& s,
                               CorrespondenceRender& out) {
     if (s.max_lines > 0 && cand.size() > s.max_lines) {
         Rng rng(s.seed);
-        for (std::size_t k = 0; k < s.max_lines; ++k) {
-            const std::size_t j = k + std::size_t(rng.index(cand.size() - k));
-            std::swap(cand[k], cand[j]);
+        if (s.balance_classes) {
+            std::vector<DrawnLine> in, outl;
+            for (const auto& l : cand) (l.inlier ? in : outl).push_back(l);
+            // Half each; a class short of its half lends the rest to the other.
+            const std::size_t half = s.max_lines / 2;
+            const std::size_t spare = outl.size() < s.max_lines - half ? s.max_lines - half - outl.size() : 0;
+            const std::size_t n_in = std::min(in.size(), half + spare);
+            const std::size_t n_out = std::min(outl.size(), s.max_lines - n_in);
+            sample_front(in, n_in, rng);
+            sample_front(outl, n_out, rng);
+            in.resize(n_in);
+            in.insert(in.end(), outl.begin(), outl.begin() + std::ptrdiff_t(n_out));
+            out.not_sampled = cand.size() - in.size();
+            cand = std::move(in);
+        } else {
+            sample_front(cand, s.max_lines, rng);
+            out.not_sampled = cand.size() - s.max_lines;
+            cand.resize(s.max_lines);
         }
-        out.not_sampled = cand.size() - s.max_lines;
-        cand.resize(s.max_lines);
     }
     std::stable_sort(cand.begin(), cand.end(), [](const DrawnLine& a, const DrawnLine& b) {
         return a.inlier != b.inlier ? !a.inlier : a.index < b.index;
@@ -95,7 +121,9 @@ std::vector<DrawnLine> choose(std::vector<DrawnLine> cand, const LineStyle& s,
 void draw_lines(ColorImage& img, const std::vector<DrawnLine>& lines, const LineStyle& s,
                 CorrespondenceRender& out) {
     for (const auto& l : lines) {
-        const Rgb& c = l.inlier ? s.inlier_color : s.outlier_color;
+        const Rgb& c = !s.line_colors.empty() ? s.line_colors[l.index]
+                       : l.inlier              ? s.inlier_color
+                                               : s.outlier_color;
         draw_line(img, l.from, l.to, s.line_width, c);
         if (s.endpoint_radius > 0) {
             draw_disc(img, l.from, s.endpoint_radius, c);
@@ -144,6 +172,29 @@ int project_photo(const CameraView& v, const Eigen::Vector3d& p, Eigen::Vector2d
 }
 
 }  // namespace
+
+Rgb weight_color(double w) {
+    // viridis sampled at 0, 1/8, ..., 1 (matplotlib's table, CC0), linearly interpolated: nine
+    // stops keep it within a couple of levels of the 256-entry table.
+    static constexpr std::array<std::array<double, 3>, 9> stops = {{{68, 1, 84},
+                                                                     {71, 44, 122},
+                                                                     {59, 81, 139},
+                                                                     {44, 113, 142},
+                                                                     {33, 144, 141},
+                                                                     {39, 173, 129},
+                                                                     {92, 200, 99},
+                                                                     {170, 220, 50},
+                                                                     {253, 231, 37}}};
+    if (std::isnan(w)) return {128, 128, 128};
+    const double x = std::clamp(w, 0.0, 1.0) * 8.0;
+    const std::size_t k = std::min<std::size_t>(std::size_t(x), 7);
+    const double f = x - double(k);
+    Rgb c{};
+    for (int ch = 0; ch < 3; ++ch) {
+        c[ch] = std::uint8_t(std::lround(stops[k][ch] + f * (stops[k + 1][ch] - stops[k][ch])));
+    }
+    return c;
+}
 
 void LineStyle::validate() const {
     check_range(line_width, 1, 9, "LineStyle.line_width");
@@ -202,7 +253,7 @@ CorrespondenceRender render_correspondences_2d(const ColorImage& src_img, const 
     o.validate();
     check_photo(src_img, sv, "source");
     check_photo(tgt_img, tv, "target");
-    check_inputs(c, inliers, "render_correspondences_2d");
+    check_inputs(c, inliers, o.lines, "render_correspondences_2d");
     CorrespondenceRender out;
     out.target_offset_x = src_img.width + o.gap;
     ColorImage& img = out.image;
@@ -251,7 +302,7 @@ CorrespondenceRender render_correspondences_3d(const PointCloud& source, const P
                                                const std::vector<std::uint8_t>& inliers,
                                                const Render3DOptions& o) {
     o.validate();
-    check_inputs(c, inliers, "render_correspondences_3d");
+    check_inputs(c, inliers, o.lines, "render_correspondences_3d");
     if (!T_tgt_src.allFinite()) {
         throw InvalidArgument("render_correspondences_3d: T_tgt_src has a non-finite entry");
     }

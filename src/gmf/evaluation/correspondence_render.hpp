@@ -36,8 +36,20 @@ struct LineStyle {
     bool draw_outliers = true;
     Rgb inlier_color = {0, 220, 0};
     Rgb outlier_color = {230, 0, 0};
+    // max_lines split evenly between inliers and outliers (a class with fewer lends the rest to
+    // the other), so that a pair at a 3 % inlier ratio still shows its inliers. The render's
+    // inliers_drawn / outliers_drawn say what was drawn, for the caption.
+    bool balance_classes = false;
+    // One colour per correspondence (e.g. weight_color of a method's inlier probability) in place
+    // of inlier_color / outlier_color; the subset and the drawing order still follow the flags, so
+    // two renders with the same seed and flags draw the same lines. Empty = the class colours.
+    std::vector<Rgb> line_colors;
     void validate() const;
 };
+
+// A colour for a weight in [0, 1] on a perceptually even, colour-blind-safe map (matplotlib's
+// viridis: dark purple at 0, teal at 0.5, yellow at 1); values outside are clamped, NaN is grey.
+Rgb weight_color(double w);
 
 struct Render2DOptions {
     LineStyle lines;

@@ -60,20 +60,21 @@ double hi_or(const RecallCurveOptions& o, double fallback) {
 struct Field {
     const char* name;
     double (*get)(const Summary&);
+    int better;  // +1 higher is better, -1 lower is better, 0 neither
 };
 
 const Field kFields[] = {
-    {"RR", [](const Summary& s) { return s.rr * 100.0; }},
-    {"scene RR", [](const Summary& s) { return s.scene_rr * 100.0; }},
-    {"RE", [](const Summary& s) { return s.successes ? s.re_deg : std::nan(""); }},
-    {"TE", [](const Summary& s) { return s.successes ? s.te_m * 100.0 : std::nan(""); }},
-    {"IP", [](const Summary& s) { return s.ip * 100.0; }},
-    {"IR", [](const Summary& s) { return s.ir * 100.0; }},
-    {"F1", [](const Summary& s) { return s.f1 * 100.0; }},
-    {"inlier ratio", [](const Summary& s) { return s.input_inlier_ratio * 100.0; }},
-    {"time", [](const Summary& s) { return s.mean_time_ms; }},
-    {"correspondences", [](const Summary& s) { return s.mean_correspondences; }},
-    {"invalid", [](const Summary& s) { return double(s.invalid); }},
+    {"RR", [](const Summary& s) { return s.rr * 100.0; }, +1},
+    {"scene RR", [](const Summary& s) { return s.scene_rr * 100.0; }, +1},
+    {"RE", [](const Summary& s) { return s.successes ? s.re_deg : std::nan(""); }, -1},
+    {"TE", [](const Summary& s) { return s.successes ? s.te_m * 100.0 : std::nan(""); }, -1},
+    {"IP", [](const Summary& s) { return s.ip * 100.0; }, +1},
+    {"IR", [](const Summary& s) { return s.ir * 100.0; }, +1},
+    {"F1", [](const Summary& s) { return s.f1 * 100.0; }, +1},
+    {"inlier ratio", [](const Summary& s) { return s.input_inlier_ratio * 100.0; }, 0},
+    {"time", [](const Summary& s) { return s.mean_time_ms; }, -1},
+    {"correspondences", [](const Summary& s) { return s.mean_correspondences; }, 0},
+    {"invalid", [](const Summary& s) { return double(s.invalid); }, -1},
 };
 
 }  // namespace
@@ -130,8 +131,21 @@ Series recall_series(const RecallCurve& c, const std::string& name, double x_sca
 Histogram inlier_ratio_histogram(const std::vector<PairResult>& results, int bins) {
     std::vector<double> v;
     v.reserve(results.size());
-    for (const auto& r : results) v.push_back(r.input_inlier_ratio * 100.0);
-    return make_histogram(v, bins, 0.0, 100.0);
+    double top = 0.0;
+    for (const auto& r : results) {
+        v.push_back(r.input_inlier_ratio * 100.0);
+        if (std::isfinite(v.back())) top = std::max(top, v.back());
+    }
+    // The smallest round range that holds every pair: FPFH ratios are a few percent, so a fixed
+    // 0-100 % axis would put every pair in its first bar.
+    double hi = 100.0;
+    for (double c : {1.0, 2.0, 5.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 80.0}) {
+        if (top <= c) {
+            hi = c;
+            break;
+        }
+    }
+    return make_histogram(v, bins, 0.0, hi);
 }
 
 const std::vector<std::string>& summary_field_names() {
@@ -141,6 +155,14 @@ const std::vector<std::string>& summary_field_names() {
         return n;
     }();
     return names;
+}
+
+int summary_field_better(const std::string& field) {
+    for (const auto& f : kFields) {
+        if (field == f.name) return f.better;
+    }
+    summary_field(Summary{}, field);  // throws, listing the known fields
+    return 0;
 }
 
 double summary_field(const Summary& s, const std::string& field) {
@@ -174,7 +196,12 @@ std::vector<SummaryDelta> summary_deltas(const std::vector<MethodComparison>& co
 BarChart delta_chart(const std::vector<SummaryDelta>& deltas) {
     BarChart c;
     if (deltas.empty()) return c;
-    for (const auto& f : deltas.front().fields) c.groups.push_back("\xCE\x94" + f);  // "Δ"
+    for (const auto& f : deltas.front().fields) {
+        // "ΔRE ↓ better": the direction that is an improvement, under each group.
+        const int b = summary_field_better(f);
+        c.groups.push_back("\xCE\x94" + f +
+                           (b > 0 ? " \xE2\x86\x91 better" : b < 0 ? " \xE2\x86\x93 better" : ""));
+    }
     for (const auto& d : deltas) {
         if (d.fields != deltas.front().fields || d.delta.size() != d.fields.size()) {
             throw InvalidArgument("delta_chart: method '" + d.method + "' has other fields than '" +

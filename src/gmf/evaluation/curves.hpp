@@ -44,7 +44,8 @@ RecallCurve recall_vs_translation(const std::vector<PairResult>& results, const 
 // The curve as a chart series: x = threshold * x_scale (e.g. 100 for cm), y = recall in %.
 Series recall_series(const RecallCurve& curve, const std::string& name, double x_scale = 1.0);
 
-// Histogram of the pairs' input_inlier_ratio in %, over [0, 100] with `bins` bins.
+// Histogram of the pairs' input_inlier_ratio in %, `bins` bins over [0, hi] with hi the smallest
+// of 1, 2, 5, 10, 20, 30, 40, 50, 60, 80 and 100 % that holds the largest ratio.
 Histogram inlier_ratio_histogram(const std::vector<PairResult>& results, int bins = 20);
 
 // Summary fields by report name, in report units: "RR", "scene RR", "IP", "IR", "F1",
@@ -53,6 +54,10 @@ Histogram inlier_ratio_histogram(const std::vector<PairResult>& results, int bin
 // InvalidArgument naming the field and the known ones when `field` is unknown.
 double summary_field(const Summary& s, const std::string& field);
 const std::vector<std::string>& summary_field_names();
+
+// +1 when a higher value of the field is better (RR, IP, IR, F1), -1 when lower is (RE, TE, time,
+// invalid), 0 for neither (inlier ratio, correspondences). InvalidArgument for an unknown field.
+int summary_field_better(const std::string& field);
 
 // One method evaluated with (W) and without (Wo) the image branch.
 struct MethodComparison {
@@ -72,7 +77,8 @@ std::vector<SummaryDelta> summary_deltas(const std::vector<MethodComparison>& co
                                          const std::vector<std::string>& fields = {"RR", "IP", "IR",
                                                                                    "F1"});
 
-// Groups = fields (as "ΔRR"...), series = methods, values = deltas. InvalidArgument when the
+// Groups = fields, labelled with the direction that is better ("ΔRR ↑ better", "ΔRE ↓ better"),
+// series = methods, values = deltas. InvalidArgument when the
 // deltas do not all have the same fields.
 BarChart delta_chart(const std::vector<SummaryDelta>& deltas);
 

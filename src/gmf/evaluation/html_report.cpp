@@ -36,6 +36,14 @@ figure{margin:10px 0 18px;display:inline-block;vertical-align:top;margin-right:1
 figcaption{font-size:13px;color:#555;margin-top:4px;max-width:900px}
 figure img{max-width:100%;height:auto;border:1px solid #cfd8dc}
 pre{background:#fff;border:1px solid #cfd8dc;padding:8px;overflow:auto;font-size:12px}
+.report-problem{background:#b00020;color:#fff;padding:8px 24px;font-weight:bold}
+.gmf-viewer{background:#fff;border:1px solid #cfd8dc;margin:10px 0 4px;max-width:1100px}
+.gmf-viewer-bar{display:flex;flex-wrap:wrap;gap:6px;padding:6px}
+.gmf-viewer button{font:inherit;font-size:13px;padding:3px 10px;border:1px solid #90a4ae;background:#eceff1;border-radius:3px;cursor:pointer}
+.gmf-viewer button[aria-pressed=true]{background:#263238;color:#fff}
+.gmf-viewer canvas{display:block;touch-action:none;cursor:grab}
+.gmf-viewer-status{font-size:13px;color:#333;margin:4px 8px 8px}
+p.caption{font-size:13px;color:#555;margin-top:0}
 )";
 
 std::string trim(const std::string& s) {
@@ -290,12 +298,20 @@ void HtmlReport::image(const ColorImage& image, const std::string& alt, const st
     png(io::encode_png(image, alt), alt, caption, width_px);
 }
 
+void HtmlReport::viewer(const PointCloud& source, const PointCloud& target,
+                        const std::vector<ViewerPose>& poses, const std::string& caption,
+                        const PointViewerOptions& options) {
+    body_ += point_viewer_html(source, target, poses, "viewer-" + std::to_string(++viewers_),
+                               options);
+    if (!caption.empty()) body_ += "<p class=\"caption\">" + escape_xml(caption) + "</p>\n";
+}
+
 std::string HtmlReport::html() const {
     std::string h =
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
         "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n<title>" +
-        escape_xml(title_) + "</title>\n<style>\n" + kCss +
-        "</style>\n</head>\n<body>\n<header><h1>" + escape_xml(title_) + "</h1></header>\n";
+        escape_xml(title_) + "</title>\n<style>\n" + kCss + "</style>\n<script>\n" +
+        report_check_script() + "</script>\n</head>\n<body>\n<header><h1>" + escape_xml(title_) + "</h1></header>\n";
     if (!toc_.empty()) {
         h += "<nav><ul>\n";
         for (const auto& [id, heading] : toc_) {
@@ -305,7 +321,9 @@ std::string HtmlReport::html() const {
     }
     h += "<main>\n" + body_;
     for (int k = 0; k < open_sections_; ++k) h += "</section>\n";
-    return h + "</main>\n</body>\n</html>\n";
+    h += "</main>\n";
+    if (viewers_ > 0) h += "<script>\n" + point_viewer_script() + "</script>\n";
+    return h + "</body>\n</html>\n";
 }
 
 void HtmlReport::write(const std::filesystem::path& path) const {

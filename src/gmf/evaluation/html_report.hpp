@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: MIT
-// A self-contained HTML report: one file with inline CSS, inline SVG charts and PNG images as
-// base64 data: URIs, and no external reference at all, so it opens offline, can be mailed or
-// archived with a run, and never fetches anything. Text is always escaped; "://" in text is written
+// A self-contained HTML report: one file with inline CSS, inline SVG charts, PNG images as
+// base64 data: URIs and its own scripts (a self-check, the 3-D viewer), and no external reference
+// at all, so it opens offline, can be mailed or archived with a run, and never fetches anything.
+// The self-check (report_check.js) puts a banner on a report whose images or views fail and leaves
+// its findings on <html data-report-check>, which the browser tests read. Text is always escaped; "://" in text is written
 // as an entity, so the file never holds a literal "http://" either.
 #pragma once
 
@@ -13,6 +15,7 @@
 
 #include "gmf/core/image.hpp"
 #include "gmf/evaluation/curves.hpp"
+#include "gmf/evaluation/point_viewer.hpp"
 #include "gmf/evaluation/report.hpp"
 
 namespace gmf::evaluation {
@@ -53,6 +56,11 @@ class HtmlReport {
     void image(const ColorImage& image, const std::string& alt, const std::string& caption = {},
                int width_px = 0);
 
+    // The interactive 3-D view of a pair (point_viewer.hpp); the viewer's script is added once.
+    void viewer(const PointCloud& source, const PointCloud& target,
+                const std::vector<ViewerPose>& poses, const std::string& caption = {},
+                const PointViewerOptions& options = {});
+
     std::string html() const;
     void write(const std::filesystem::path& path) const;  // atomic
 
@@ -60,7 +68,8 @@ class HtmlReport {
     std::string title_;
     std::string body_;
     std::vector<std::pair<std::string, std::string>> toc_;  // id, heading
-    int open_sections_ = 0;                                 // 0, 1 (h2 section) or 2 (h3 inside it)
+    int open_sections_ = 0;  // 0, 1 (h2 section) or 2 (h3 inside it)
+    int viewers_ = 0;
 };
 
 std::string base64_encode(std::string_view bytes);

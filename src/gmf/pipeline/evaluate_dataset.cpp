@@ -190,6 +190,9 @@ EvaluateResult evaluate_dataset(const data::FragmentDataset& dataset,
                 r.inliers = evaluation::inlier_scores(std::vector<std::uint8_t>(labels.size(), 0),
                                                       labels);
             }
+            if (out.details.size() < options.detailed_pairs) {
+                out.details.push_back(PairDetail{p, c, labels, est});
+            }
         } catch (const Error& e) {
             if (!options.keep_going) throw;
             record_error(r, e, &out.errors);

@@ -36,6 +36,19 @@ struct EvaluateOptions {
     // Descriptors shared across calls (e.g. every method of an experiment on one benchmark);
     // null = a cache of this call only.
     std::shared_ptr<KeypointCache> keypoints;
+    // The first this-many pairs keep what a report draws (EvaluateResult::details): their
+    // correspondences, ground-truth labels and the estimator's whole result, inlier
+    // probabilities included. 0 = none (the default: an evaluation's memory stays flat).
+    std::size_t detailed_pairs = 0;
+};
+
+// One evaluated pair as a report draws it: exactly the correspondences the estimator saw and
+// exactly what it returned.
+struct PairDetail {
+    data::FragmentPair pair;
+    Correspondences correspondences;
+    std::vector<std::uint8_t> labels;  // ground truth, at protocol.inlier_threshold_m
+    estimators::RegistrationResult estimate;
 };
 
 struct EvaluateResult {
@@ -46,6 +59,7 @@ struct EvaluateResult {
     std::size_t errors = 0;          // pairs with PairResult::error
     // The process's resident memory after each pair, in MiB (scripts/soak watches it for growth).
     std::vector<double> rss_mib;
+    std::vector<PairDetail> details;  // the first EvaluateOptions::detailed_pairs pairs
 };
 
 // Descriptors are computed once per fragment and shared by its pairs (and by later calls given
