@@ -19,8 +19,12 @@ if(TARGET gmf_torch)
           INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
   install(EXPORT gmfTorchTargets NAMESPACE gmf:: DESTINATION ${GMF_INSTALL_CMAKEDIR})
 else()
+  # experiments/: only the report and the options are gmf::core; the studies are gmf::torch.
   set(gmf_header_excludes PATTERN "models" EXCLUDE PATTERN "training" EXCLUDE
-                          PATTERN "models.hpp" EXCLUDE PATTERN "training.hpp" EXCLUDE)
+                          PATTERN "models.hpp" EXCLUDE PATTERN "training.hpp" EXCLUDE
+                          PATTERN "experiments.hpp" EXCLUDE PATTERN "studies.hpp" EXCLUDE
+                          PATTERN "model_variants.hpp" EXCLUDE PATTERN "rows.hpp" EXCLUDE
+                          PATTERN "timing.hpp" EXCLUDE)
 endif()
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/src/gmf DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
         FILES_MATCHING PATTERN "*.hpp" ${gmf_header_excludes})

@@ -46,10 +46,18 @@ if(GMF_APP_TORCH_SOURCES)
 endif()
 
 # gmf_torch_bench: every learned backbone's inference time and peak RSS per N, and a training
-# step per backbone (bench/torch/backbones_bench.cpp; docs/benchmarks-models.md has the tables).
+# step per backbone (bench/torch/: main.cpp picks the mode, one file per mode, bench_common.cpp
+# what they share; docs/benchmarks-models.md has the tables).
 if(GMF_BUILD_BENCH)
   find_package(benchmark REQUIRED)
-  add_executable(gmf_torch_bench ${PROJECT_SOURCE_DIR}/bench/torch/backbones_bench.cpp)
+  add_executable(gmf_torch_bench
+    ${PROJECT_SOURCE_DIR}/bench/torch/main.cpp
+    ${PROJECT_SOURCE_DIR}/bench/torch/bench_common.cpp
+    ${PROJECT_SOURCE_DIR}/bench/torch/infer_train_benchmarks.cpp
+    ${PROJECT_SOURCE_DIR}/bench/torch/table_mode.cpp
+    ${PROJECT_SOURCE_DIR}/bench/torch/compare_mode.cpp
+    ${PROJECT_SOURCE_DIR}/bench/torch/breakdown_mode.cpp
+    ${PROJECT_SOURCE_DIR}/bench/torch/gmf_timing_mode.cpp)
   target_link_libraries(gmf_torch_bench PRIVATE benchmark::benchmark nlohmann_json::nlohmann_json)
   gmf_link_torch(gmf_torch_bench)
   target_compile_definitions(gmf_torch_bench PRIVATE GMF_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")

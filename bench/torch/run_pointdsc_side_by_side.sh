@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
-# PointDSC forward time and peak RSS, gmf (bench/torch/backbones_bench.cpp, dense and tiled forms)
+# PointDSC forward time and peak RSS, gmf (gmf_torch_bench --table, dense and tiled forms)
 # next to the reference-style dense PyTorch forward (scripts/pointdsc_reference_bench.py), on the
 # same inputs (the parity fixture's recipe at each N) and the same weights, alternating the two
 # for several rounds so that both see the same machine load. Prints the docs/benchmarks-models.md

@@ -6,7 +6,7 @@
 #include "gmf/data.hpp"
 #include "gmf/estimators.hpp"
 #include "gmf/evaluation.hpp"
-#include "gmf/experiments.hpp"
+#include "gmf/experiments/report.hpp"
 #include "gmf/geometry.hpp"
 #include "gmf/io.hpp"
 #include "gmf/pipeline.hpp"

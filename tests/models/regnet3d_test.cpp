@@ -8,6 +8,7 @@
 #include <cmath>
 #include <vector>
 
+#include "gmf/core/error.hpp"
 #include "gmf/models/backbone.hpp"
 #include "gmf/models/nn/geometry.hpp"
 

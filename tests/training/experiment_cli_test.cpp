@@ -280,6 +280,12 @@ TEST(ExperimentCli, RealRedkitchenPrepareEvaluateReport) {
         const std::string html = io::read_file(out / "generalization.html");
         EXPECT_THAT(html, HasSubstr("<svg"));
         EXPECT_THAT(html, HasSubstr("data:image/png;base64,"));
+        if (const std::string chromium = test::find_chromium(); !chromium.empty()) {
+            // The ground truth in 3-D (and over the photos when the pair has them), RANSAC, Wo
+            // and W by weight and by alignment, the ground-truth alignment.
+            test::expect_report_renders(
+                test::open_in_browser(chromium, out / "generalization.html", out / "browser"), 8, 1);
+        }
     }
 }
 

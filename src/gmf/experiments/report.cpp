@@ -213,6 +213,7 @@ void add_pair(evaluation::HtmlReport& html, const ExperimentReport& r, const Rep
                    "beside the ground truth.");
     evaluation::Render3DOptions align = thumb;
     align.lines.line_colors.clear();
+    align.separation = 0.0;  // overlaid: a good estimate looks like the ground truth
     const Correspondences none;
     const auto ra = evaluation::render_correspondences_3d(src, tgt, p.T_gt, none, {}, align);
     html.image(ra.image, "ground-truth alignment", "ground truth", o.thumbnail_width);
