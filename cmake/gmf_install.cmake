@@ -20,6 +20,7 @@ if(TARGET gmf_torch)
   install(EXPORT gmfTorchTargets NAMESPACE gmf:: DESTINATION ${GMF_INSTALL_CMAKEDIR})
 else()
   # experiments/: only the report and the options are gmf::core; the studies are gmf::torch.
+  # (pipeline/prepare_dataset.hpp stays: pipeline.hpp includes it; its function is gmf::torch's.)
   set(gmf_header_excludes PATTERN "models" EXCLUDE PATTERN "training" EXCLUDE
                           PATTERN "models.hpp" EXCLUDE PATTERN "training.hpp" EXCLUDE
                           PATTERN "experiments.hpp" EXCLUDE PATTERN "studies.hpp" EXCLUDE

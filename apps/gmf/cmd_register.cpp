@@ -65,26 +65,6 @@ std::string fixed(double v, int digits) {
     return s.str();
 }
 
-// 10 columns: the correspondence (8, as write_correspondences), its 0/1 inlier flag under the
-// result, and a learned method's inlier probability (the flag again for a classical method).
-void write_scored_correspondences(const std::string& path, const Correspondences& c,
-                                  const estimators::RegistrationResult& r) {
-    std::string text =
-        "# xs ys zs xt yt zt src_index tgt_index inlier probability (gmf register --out-corr)\n";
-    char line[256];
-    for (std::size_t i = 0; i < c.size(); ++i) {
-        const bool inlier = i < r.inlier_mask.size() && r.inlier_mask[i];
-        const double p = i < r.inlier_probability.size() ? r.inlier_probability[i] : inlier;
-        std::snprintf(line, sizeof line, "%.9g %.9g %.9g %.9g %.9g %.9g %lld %lld %d %.6g\n",
-                      c.src[i].x(), c.src[i].y(), c.src[i].z(), c.tgt[i].x(), c.tgt[i].y(),
-                      c.tgt[i].z(), static_cast<long long>(i < c.src_index.size() ? c.src_index[i] : -1),
-                      static_cast<long long>(i < c.tgt_index.size() ? c.tgt_index[i] : -1),
-                      int(inlier), p);
-        text += line;
-    }
-    io::write_file_atomic(path, text);
-}
-
 }  // namespace
 
 void add_register(CLI::App& app) {
@@ -230,7 +210,8 @@ void add_register(CLI::App& app) {
         const auto& r = reg.result;
         if (!args->out.empty()) io::write_point_cloud(args->out, transformed(src, r.T_tgt_src));
         if (!args->out_corr.empty()) {
-            write_scored_correspondences(args->out_corr, reg.correspondences, r);
+            io::write_scored_correspondences(args->out_corr, reg.correspondences, r.inlier_mask,
+                                             r.inlier_probability);
         }
 
         const auto& o = args->options;

@@ -6,6 +6,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "gmf/core/error.hpp"
 #include "gmf/experiments.hpp"
 #include "test_data.hpp"
@@ -74,6 +76,12 @@ TEST(Studies, GeneralizationTrainsWhatIsMissingAndReturnsTypedRows) {
         EXPECT_GE(p, 0.0);
         EXPECT_LE(p, 1.0);
     }
+    // ... and their ranking of the ground truth's inliers; RANSAC gives no probabilities.
+    const double auc = r.rows[2].result.pairs[0].weight_auc;
+    EXPECT_GE(auc, 0.0);
+    EXPECT_LE(auc, 1.0);
+    EXPECT_EQ(r.rows[2].result.summary.weight_auc, auc);
+    EXPECT_TRUE(std::isnan(r.rows[0].result.pairs[0].weight_auc));
     ASSERT_EQ(r.comparisons.size(), 1u);
     EXPECT_EQ(r.comparisons[0].method, "pointcn / 3DMatch");
     EXPECT_EQ(r.comparisons[0].with_images.f1, r.rows[2].result.summary.f1);

@@ -8,6 +8,7 @@
 
 #include "gmf/core/error.hpp"
 #include "gmf/correspondence/labels.hpp"
+#include "gmf/io/atomic_file.hpp"
 #include "gmf/io/rgbd.hpp"
 #include "io/io_test_util.hpp"
 #include "test_data.hpp"
@@ -43,6 +44,25 @@ TEST(CorrespondenceFile, RoundTripKeepsValuesAndIndicesExactly) {
         EXPECT_EQ(back.src_index[i], c.src_index[i]);
         EXPECT_EQ(back.tgt_index[i], c.tgt_index[i]);
     }
+}
+
+// --out-corr's ten columns: a learned method's probability, a classical one's flag twice, and
+// -1 for indices the set does not have.
+TEST(CorrespondenceFile, ScoredCorrespondencesCarryFlagAndProbability) {
+    Correspondences c;
+    c.src = {{1, 2, 3}, {0.5, 0, -1}, {7, 8, 9}};
+    c.tgt = {{1.25, 2, 3}, {0, 0, 0}, {7, 8, 9.5}};
+    const auto dir = test::scratch_dir();
+    write_scored_correspondences(dir / "a.txt", c, {1, 0, 1}, {0.875, 0.125, 0.5});
+    EXPECT_EQ(read_file(dir / "a.txt"),
+              "# xs ys zs xt yt zt src_index tgt_index inlier probability (gmf register --out-corr)\n"
+              "1 2 3 1.25 2 3 -1 -1 1 0.875\n"
+              "0.5 0 -1 0 0 0 -1 -1 0 0.125\n"
+              "7 8 9 7 8 9.5 -1 -1 1 0.5\n");
+    write_scored_correspondences(dir / "b.txt", c, {0, 1}, {});  // short mask: not an inlier
+    const std::string b = read_file(dir / "b.txt");
+    EXPECT_NE(b.find("0.5 0 -1 0 0 0 -1 -1 1 1\n"), std::string::npos) << b;
+    EXPECT_NE(b.find("7 8 9 7 8 9.5 -1 -1 0 0\n"), std::string::npos) << b;
 }
 
 TEST(CorrespondenceFile, ErrorsNameFileLineAndProblem) {

@@ -150,6 +150,12 @@ TEST(Trainer, ResumeContinuesExactlyAsTheUninterruptedRun) {
     EXPECT_EQ(resumed.epochs[2].step_losses, straight.epochs[2].step_losses);
     EXPECT_EQ(resumed.epochs[2].val_rr, straight.epochs[2].val_rr);
     EXPECT_EQ(resumed.epochs[2].val_f1, straight.epochs[2].val_f1);
+    // The logits' ranking of the val inliers is recorded every epoch, and resumes exactly too.
+    for (const auto& e : straight.epochs) {
+        EXPECT_GE(e.val_weight_auc, 0.0);
+        EXPECT_LE(e.val_weight_auc, 1.0);
+    }
+    EXPECT_EQ(resumed.epochs[2].val_weight_auc, straight.epochs[2].val_weight_auc);
     const auto ws = read_checkpoint(straight.last).weights;
     const auto wr = read_checkpoint(resumed.last).weights;
     for (size_t i = 0; i < ws.size(); ++i) EXPECT_TRUE(torch::equal(ws[i].second, wr[i].second));
@@ -159,6 +165,11 @@ TEST(Trainer, ResumeContinuesExactlyAsTheUninterruptedRun) {
     EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 4);  // header + 3 epochs
     const auto log = nlohmann::json::parse(trainer_test_read(dir / "resumed" / "log.json"));
     EXPECT_EQ(log["epochs"].size(), 3u);
+    EXPECT_EQ(log["epochs"][2]["val_weight_AUC"].get<double>(), straight.epochs[2].val_weight_auc);
+    // A record written before the field existed reads as NaN, so older runs still resume.
+    auto old_record = log["epochs"][0];
+    old_record.erase("val_weight_AUC");
+    EXPECT_TRUE(std::isnan(epoch_from_json(old_record, "old log.json").val_weight_auc));
 
     // Other run-defining options are refused, naming the option.
     o.batch_size = 2;

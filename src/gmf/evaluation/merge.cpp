@@ -58,6 +58,7 @@ PairResult pair_from_json(const json& j, const Protocol& protocol, const std::st
     if (j.contains("overlap")) r.overlap = get<double>(j, "overlap", name);
     r.num_correspondences = get<std::size_t>(j, "num_correspondences", name);
     r.time_ms = get<double>(j, "time_ms", name);
+    if (j.contains("weight_auc")) r.weight_auc = get<double>(j, "weight_auc", name);
     r.T_tgt_src = matrix(j, "transform", name);
     r.T_gt = matrix(j, "T_gt", name);
     const auto input = get<std::size_t>(j, "input_inliers", name);

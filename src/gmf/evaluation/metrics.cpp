@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "gmf/core/error.hpp"
@@ -49,6 +50,37 @@ InlierScores inlier_scores_from_counts(std::size_t predicted, std::size_t true_i
     s.recall = s.true_inliers ? double(s.true_positives) / double(s.true_inliers) : 0.0;
     s.f1 = s.precision + s.recall > 0 ? 2 * s.precision * s.recall / (s.precision + s.recall) : 0.0;
     return s;
+}
+
+double ranking_auc(const std::vector<double>& scores, const std::vector<std::uint8_t>& labels) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    if (scores.size() != labels.size() || scores.empty()) return nan;
+    for (double v : scores) {
+        if (!std::isfinite(v)) return nan;
+    }
+    // Mann-Whitney U from the ranks of the sorted scores, tied runs sharing their mean rank.
+    std::vector<std::size_t> order(scores.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::sort(order.begin(), order.end(),
+              [&](std::size_t a, std::size_t b) { return scores[a] < scores[b]; });
+    double rank_sum = 0.0;
+    std::size_t positives = 0;
+    for (std::size_t i = 0; i < order.size();) {
+        std::size_t j = i;
+        while (j < order.size() && scores[order[j]] == scores[order[i]]) ++j;
+        const double mean_rank = 0.5 * double(i + 1 + j);  // ranks i+1 .. j
+        for (std::size_t k = i; k < j; ++k) {
+            if (labels[order[k]]) {
+                rank_sum += mean_rank;
+                ++positives;
+            }
+        }
+        i = j;
+    }
+    const std::size_t negatives = scores.size() - positives;
+    if (positives == 0 || negatives == 0) return nan;
+    const double p = double(positives);
+    return (rank_sum - p * (p + 1) / 2) / (p * double(negatives));
 }
 
 }  // namespace gmf::evaluation

@@ -32,6 +32,12 @@ InlierScores inlier_scores(const std::vector<std::uint8_t>& predicted,
 
 // The same scores from the three counts (what an evaluation's per-pair record keeps, so that a
 // merge of sharded runs recomputes them bit for bit).
+// How well `scores` rank the ground-truth inliers above the outliers: the ROC AUC (the chance that
+// a random inlier scores above a random outlier, ties counting half; 0.5 = no better than chance,
+// 1 = every inlier above every outlier). NaN when the sizes differ, a class is empty or a score is
+// not finite. A method's inlier probabilities are only worth their name well above 0.5.
+double ranking_auc(const std::vector<double>& scores, const std::vector<std::uint8_t>& labels);
+
 InlierScores inlier_scores_from_counts(std::size_t predicted, std::size_t true_inliers,
                                        std::size_t true_positives);
 

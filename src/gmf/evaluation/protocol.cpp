@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <map>
 
 #include "gmf/core/error.hpp"
@@ -61,6 +62,8 @@ Summary summarize(const std::vector<PairResult>& results) {
     s.pairs = results.size();
     if (results.empty()) return s;
     std::map<std::string, std::pair<std::size_t, std::size_t>> per_scene;  // successes, pairs
+    double auc_sum = 0.0;
+    std::size_t auc_pairs = 0;
     for (const auto& r : results) {
         auto& sc = per_scene[r.scene];
         ++sc.second;
@@ -77,7 +80,12 @@ Summary summarize(const std::vector<PairResult>& results) {
         s.input_inlier_ratio += r.input_inlier_ratio;
         s.mean_correspondences += double(r.num_correspondences);
         s.mean_time_ms += r.time_ms;
+        if (std::isfinite(r.weight_auc)) {
+            auc_sum += r.weight_auc;
+            ++auc_pairs;
+        }
     }
+    if (auc_pairs) s.weight_auc = auc_sum / double(auc_pairs);
     const double n = double(s.pairs);
     s.rr = double(s.successes) / n;
     if (s.successes) {

@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -45,6 +46,9 @@ struct PairResult {
     double input_inlier_ratio = 0.0;  // fraction of putative correspondences that are inliers
     std::size_t num_correspondences = 0;
     double time_ms = 0.0;             // estimation time (descriptors excluded)
+    // ranking_auc of a learned method's inlier probabilities against the ground-truth labels;
+    // NaN for a method that gives none (the classical ones).
+    double weight_auc = std::numeric_limits<double>::quiet_NaN();
     bool repeated = false;            // synthetic pairs whose overlap holds repeated geometry
     double overlap = -1.0;            // from gt_overlap.log / pairs.csv; -1 when unknown
     // The pair could not be processed (a fragment file unreadable, its descriptors failing):
@@ -67,6 +71,8 @@ struct Summary {
     double mean_correspondences = 0.0;
     double mean_time_ms = 0.0;
     std::size_t invalid = 0;  // pairs where the method returned no transform
+    // Mean weight_auc over the pairs that have one; NaN when none has.
+    double weight_auc = std::numeric_limits<double>::quiet_NaN();
 };
 
 Summary summarize(const std::vector<PairResult>& results);

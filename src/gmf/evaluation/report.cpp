@@ -55,6 +55,8 @@ nlohmann::json summary_json(const Summary& s) {
     j["input_inlier_ratio"] = s.input_inlier_ratio * 100.0;
     j["mean_correspondences"] = s.mean_correspondences;
     j["mean_time_ms"] = s.mean_time_ms;
+    // Only where a learned method gave inlier probabilities (a classical row has none).
+    if (std::isfinite(s.weight_auc)) j["weight_AUC"] = s.weight_auc;
     return j;
 }
 
@@ -75,6 +77,7 @@ nlohmann::json pair_json(const PairResult& r) {
     j["input_inlier_ratio"] = r.input_inlier_ratio * 100.0;
     j["num_correspondences"] = r.num_correspondences;
     j["time_ms"] = r.time_ms;
+    if (std::isfinite(r.weight_auc)) j["weight_auc"] = r.weight_auc;
     j["repeated"] = r.repeated;
     if (r.overlap >= 0) j["overlap"] = r.overlap;
     j["transform"] = matrix_json(r.T_tgt_src);

@@ -201,9 +201,14 @@ void add_pair(evaluation::HtmlReport& html, const ExperimentReport& r, const Rep
         const auto mean_of = [](double sum, std::size_t n) {
             return n ? evaluation::fixed(sum / double(n), 2) : std::string("-");
         };
-        const std::string mean = in_n + out_n == 0 ? "no weights"
-                                                   : "mean weight of inliers " + mean_of(in_mean, in_n) +
-                                                         ", of outliers " + mean_of(out_mean, out_n);
+        // The AUC says whether the weights rank the inliers first (0.5: no better than chance).
+        const double auc = evaluation::ranking_auc(w, labels);
+        const std::string mean =
+            in_n + out_n == 0
+                ? "no weights"
+                : "mean weight of inliers " + mean_of(in_mean, in_n) + ", of outliers " +
+                      mean_of(out_mean, out_n) +
+                      (std::isfinite(auc) ? ", AUC " + evaluation::fixed(auc, 2) : std::string());
         html.image(rw.image, m.name + ": correspondences by weight", m.name + ": " + mean,
                    o.thumbnail_width);
     }

@@ -2,6 +2,7 @@
 #include "gmf/io/correspondence_file.hpp"
 
 #include <cmath>
+#include <cstdio>
 
 #include "gmf/core/error.hpp"
 #include "gmf/io/mapped_file.hpp"
@@ -80,6 +81,27 @@ void write_correspondences(const std::filesystem::path& path, const Corresponden
         out += '\n';
     }
     write_file_atomic(path, out);
+}
+
+void write_scored_correspondences(const std::filesystem::path& path, const Correspondences& c,
+                                  const std::vector<std::uint8_t>& inlier_mask,
+                                  const std::vector<double>& inlier_probability) {
+    validate_correspondences(c, path.string().c_str());
+    std::string text =
+        "# xs ys zs xt yt zt src_index tgt_index inlier probability (gmf register --out-corr)\n";
+    char line[256];
+    for (std::size_t i = 0; i < c.size(); ++i) {
+        const bool inlier = i < inlier_mask.size() && inlier_mask[i];
+        const double p = i < inlier_probability.size() ? inlier_probability[i] : inlier;
+        std::snprintf(line, sizeof line, "%.9g %.9g %.9g %.9g %.9g %.9g %lld %lld %d %.6g\n",
+                      c.src[i].x(), c.src[i].y(), c.src[i].z(), c.tgt[i].x(), c.tgt[i].y(),
+                      c.tgt[i].z(),
+                      static_cast<long long>(i < c.src_index.size() ? c.src_index[i] : -1),
+                      static_cast<long long>(i < c.tgt_index.size() ? c.tgt_index[i] : -1),
+                      int(inlier), p);
+        text += line;
+    }
+    write_file_atomic(path, text);
 }
 
 }  // namespace gmf::io

@@ -190,6 +190,7 @@ EvaluateResult evaluate_dataset(const data::FragmentDataset& dataset,
                 r.inliers = evaluation::inlier_scores(std::vector<std::uint8_t>(labels.size(), 0),
                                                       labels);
             }
+            r.weight_auc = evaluation::ranking_auc(est.inlier_probability, labels);
             if (out.details.size() < options.detailed_pairs) {
                 out.details.push_back(PairDetail{p, c, labels, est});
             }

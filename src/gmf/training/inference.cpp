@@ -45,6 +45,13 @@ estimators::RegistrationResult to_registration_result(const models::BackboneOutp
         r.inlier_mask[static_cast<size_t>(i)] = m[i] ? 1 : 0;
         r.num_inliers += m[i] ? 1 : 0;
     }
+    if (out.logits.defined()) {
+        // sigmoid(logit) per correspondence, as learned_estimator.cpp reports them.
+        const torch::Tensor p =
+            torch::sigmoid(out.logits[b].detach().to(torch::kCPU, torch::kFloat64)).contiguous();
+        const double* data = p.data_ptr<double>();
+        r.inlier_probability.assign(data, data + p.numel());
+    }
     const auto k = static_cast<size_t>(b);
     r.valid = k < out.status.size() ? out.status[k].valid : true;
     r.reason = k < out.status.size() ? out.status[k].reason : std::string();

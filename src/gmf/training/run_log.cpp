@@ -52,6 +52,7 @@ nlohmann::json epoch_json(const EpochRecord& r) {
             {"val_IP", r.val_ip},
             {"val_IR", r.val_ir},
             {"val_F1", r.val_f1},
+            {"val_weight_AUC", run_log_number(r.val_weight_auc)},
             {"best", r.best},
             {"train_seconds", r.train_seconds},
             {"val_seconds", r.val_seconds}};
@@ -83,6 +84,7 @@ EpochRecord epoch_from_json(const nlohmann::json& j, const std::string& source) 
         r.val_ip = j.at("val_IP").get<double>();
         r.val_ir = j.at("val_IR").get<double>();
         r.val_f1 = j.at("val_F1").get<double>();
+        if (j.contains("val_weight_AUC")) r.val_weight_auc = run_log_read_number(j, "val_weight_AUC");
         r.best = j.at("best").get<bool>();
         r.train_seconds = j.at("train_seconds").get<double>();
         r.val_seconds = j.at("val_seconds").get<double>();
@@ -96,7 +98,7 @@ std::string epochs_csv(const std::vector<EpochRecord>& epochs) {
     std::string s =
         "epoch,learning_rate,loss,classification,spectral_matching,transformation,regression,"
         "steps,skipped_steps,val_pairs,val_invalid,val_RR,val_scene_RR,val_RE_deg,val_TE_cm,"
-        "val_IP,val_IR,val_F1,best,train_seconds,val_seconds\n";
+        "val_IP,val_IR,val_F1,best,train_seconds,val_seconds,val_weight_AUC\n";
     for (const EpochRecord& r : epochs) {
         const auto v = [&r](double x) { return r.validated ? run_log_cell(x) : std::string(); };
         s += std::to_string(r.epoch) + "," + run_log_cell(r.learning_rate) + "," +
@@ -108,7 +110,8 @@ std::string epochs_csv(const std::vector<EpochRecord>& epochs) {
              (r.validated ? std::to_string(r.val_invalid) : "") + "," + v(r.val_rr) + "," +
              v(r.val_scene_rr) + "," + v(r.val_re_deg) + "," + v(r.val_te_m * 100) + "," +
              v(r.val_ip) + "," + v(r.val_ir) + "," + v(r.val_f1) + "," + (r.best ? "1" : "0") +
-             "," + run_log_cell(r.train_seconds) + "," + run_log_cell(r.val_seconds) + "\n";
+             "," + run_log_cell(r.train_seconds) + "," + run_log_cell(r.val_seconds) + "," +
+             v(r.val_weight_auc) + "\n";
     }
     return s;
 }

@@ -32,6 +32,9 @@ struct EpochRecord {
     std::size_t val_invalid = 0;
     double val_rr = 0, val_scene_rr = 0, val_re_deg = 0, val_te_m = 0;
     double val_ip = 0, val_ir = 0, val_f1 = 0;
+    // How well the logits rank the val inliers above the outliers (evaluation::ranking_auc,
+    // mean over pairs; 0.5 = chance); NaN in logs written before it was recorded.
+    double val_weight_auc = std::numeric_limits<double>::quiet_NaN();
     bool best = false;  // best.pt was written after this epoch
     double train_seconds = 0, val_seconds = 0;
 };

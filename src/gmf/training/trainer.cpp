@@ -650,6 +650,7 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
             rec.val_ip = s.ip;
             rec.val_ir = s.ir;
             rec.val_f1 = s.f1;
+            rec.val_weight_auc = s.weight_auc;
             rec.val_seconds = trainer_seconds_since(t_val);
             // A full tie goes to the later epoch: it has trained longer, and an early run whose
             // val RR and F1 are still 0 would otherwise keep epoch 1's weights forever.

@@ -78,6 +78,7 @@ std::vector<evaluation::PairResult> validate_backbone(models::Backbone& backbone
             est.inlier_mask.size() == labels.size() ? est.inlier_mask
                                                     : std::vector<std::uint8_t>(labels.size(), 0),
             labels);
+        r.weight_auc = evaluation::ranking_auc(est.inlier_probability, labels);
         evaluation::score_pair(r, options.protocol);
         out.push_back(std::move(r));
         if (progress) progress->tick(1);
