@@ -129,15 +129,26 @@ TEST(CorrespondenceRender, TwoDLinesLandOnTheExpectedPixels) {
     EXPECT_TRUE(is(h.image, 5, 5, {50, 50, 50}));
 }
 
-TEST(CorrespondenceRender, SubsamplingIsDeterministicAndBounded) {
+namespace {
+
+// 50 drawable diagonal lines, correspondence k an inlier when is_inlier(k).
+template <class IsInlier>
+Scene2D diagonal_lines(IsInlier is_inlier) {
     Scene2D s;
     s.c = {};
     s.inliers.clear();
     for (int k = 0; k < 50; ++k) {
         s.c.src.push_back(at_pixel(s.sv.K, 10 + k, 5 + k, 1.0));
         s.c.tgt.push_back(at_pixel(s.tv.K, 5 + k, 5 + k, 2.0));
-        s.inliers.push_back(k % 3 == 0);
+        s.inliers.push_back(is_inlier(k));
     }
+    return s;
+}
+
+}  // namespace
+
+TEST(CorrespondenceRender, SubsamplingIsDeterministicAndBounded) {
+    Scene2D s = diagonal_lines([](int k) { return k % 3 == 0; });
     s.o.lines.max_lines = 10;
     s.o.lines.seed = 7;
     const auto a = render_correspondences_2d(s.src, s.sv, s.tgt, s.tv, s.c, s.inliers, s.o);
@@ -161,14 +172,7 @@ TEST(CorrespondenceRender, SubsamplingIsDeterministicAndBounded) {
 // A pair at a low inlier ratio: a plain sample of 10 of 50 lines holds ~1 inlier, a balanced one
 // 5 of each; a class with too few lends its share to the other.
 TEST(CorrespondenceRender, BalancedSampleShowsTheRareClass) {
-    Scene2D s;
-    s.c = {};
-    s.inliers.clear();
-    for (int k = 0; k < 50; ++k) {
-        s.c.src.push_back(at_pixel(s.sv.K, 10 + k, 5 + k, 1.0));
-        s.c.tgt.push_back(at_pixel(s.tv.K, 5 + k, 5 + k, 2.0));
-        s.inliers.push_back(k % 10 == 0);  // 5 inliers
-    }
+    Scene2D s = diagonal_lines([](int k) { return k % 10 == 0; });  // 5 inliers
     s.o.lines.max_lines = 10;
     s.o.lines.balance_classes = true;
     const auto a = render_correspondences_2d(s.src, s.sv, s.tgt, s.tv, s.c, s.inliers, s.o);

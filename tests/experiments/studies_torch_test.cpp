@@ -19,7 +19,12 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-ExperimentOptions tiny_options(const fs::path& dir) {
+// A fragment dataset with views under DIR/data (train, val, test; one pair), an empty models folder,
+// and options sized to train tiny pointcn models in seconds.
+ExperimentOptions tiny_study(const fs::path& dir) {
+    training::fixtures::write_fragment_dataset(dir / "data", {"train", "val", "test"});
+    training::fixtures::write_fragment_views(dir / "data", {"train", "val", "test"});
+    fs::create_directories(dir / "none");
     ExperimentOptions o;
     o.data = dir / "data";
     o.models = dir / "none";
@@ -33,16 +38,12 @@ ExperimentOptions tiny_options(const fs::path& dir) {
     o.train.correspondences = 64;
     o.train.layers = 1;
     o.train.channels = 8;
+    o.backbones = {"pointcn"};
     return o;
 }
 
 TEST(Studies, GeneralizationTrainsWhatIsMissingAndReturnsTypedRows) {
-    const fs::path dir = test::scratch_dir();
-    training::fixtures::write_fragment_dataset(dir / "data", {"train", "val", "test"});
-    training::fixtures::write_fragment_views(dir / "data", {"train", "val", "test"});
-    fs::create_directories(dir / "none");
-    ExperimentOptions o = tiny_options(dir);
-    o.backbones = {"pointcn"};
+    ExperimentOptions o = tiny_study(test::scratch_dir());
     // Without --train's budget the study has no model at all: an error that says how to get them.
     try {
         generalization_study(o);
@@ -102,12 +103,7 @@ TEST(Studies, GeneralizationTrainsWhatIsMissingAndReturnsTypedRows) {
 }
 
 TEST(Studies, RobustnessRowsPerturbTheTargetViewAndTimingTimesEachComponent) {
-    const fs::path dir = test::scratch_dir();
-    training::fixtures::write_fragment_dataset(dir / "data", {"train", "val", "test"});
-    training::fixtures::write_fragment_views(dir / "data", {"train", "val", "test"});
-    fs::create_directories(dir / "none");
-    ExperimentOptions o = tiny_options(dir);
-    o.backbones = {"pointcn"};
+    ExperimentOptions o = tiny_study(test::scratch_dir());
     o.train.enabled = true;
     const ExperimentReport n = noise_study(o);
     ASSERT_EQ(n.rows.size(), 4u);  // none, random, salt, gaussian
