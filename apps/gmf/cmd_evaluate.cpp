@@ -1,4 +1,6 @@
 // SPDX-License-Identifier: MIT
+// `gmf evaluate`: a method over every pair of a benchmark (pipeline/evaluate_dataset.hpp), its
+// table on stdout and everything in --json; `gmf evaluate merge` is cmd_evaluate_merge.cpp.
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cstdio>
@@ -8,48 +10,12 @@
 #include "commands.hpp"
 #include "gmf/core/shard.hpp"
 #include "gmf/data/datasets/fragment_dataset.hpp"
-#include "gmf/evaluation/merge.hpp"
 #include "gmf/evaluation/report.hpp"
 #include "gmf/io/atomic_file.hpp"
-#include "gmf/io/mapped_file.hpp"
 #include "gmf/pipeline/evaluate_dataset.hpp"
 #include "registration_flags.hpp"
 
 namespace gmf::app {
-
-namespace {
-
-void add_merge(CLI::App* evaluate) {
-    struct Args {
-        std::vector<std::string> files;
-        std::string json, markdown;
-    };
-    auto args = std::make_shared<Args>();
-    auto* cmd = evaluate->add_subcommand(
-        "merge",
-        "merge the --json files of `gmf evaluate --shard I/N` runs into the report of the "
-        "unsharded run (same records, same RR/RE/TE/IP/IR/F1; times are the shards' own)");
-    cmd->add_option("FILES", args->files, "the N shards' JSON files, in any order")->required();
-    cmd->add_option("--json", args->json, "write the merged JSON to this file");
-    cmd->add_option("--markdown", args->markdown, "also write the table to this file");
-    cmd->callback([args] {
-        std::vector<nlohmann::json> shards;
-        for (const auto& f : args->files) {
-            try {
-                shards.push_back(nlohmann::json::parse(io::MappedFile(f).bytes()));
-            } catch (const nlohmann::json::exception& e) {
-                throw FormatError(f + ": not JSON (" + e.what() + ")");
-            }
-        }
-        const auto merged = evaluation::merge_shards(shards, args->files);
-        const std::string table = evaluation::markdown_table(merged.rows);
-        std::printf("%s", table.c_str());
-        if (!args->markdown.empty()) io::write_file_atomic(args->markdown, table);
-        if (!args->json.empty()) io::write_file_atomic(args->json, merged.json.dump(2) + "\n");
-    });
-}
-
-}  // namespace
 
 void add_evaluate(CLI::App& app) {
     struct Args {
@@ -109,7 +75,7 @@ void add_evaluate(CLI::App& app) {
                          "on a KITTI benchmark: 0.3, radii 0.6 and 1.5, RANSAC τ 0.6, unless "
                          "given");
     add_estimator_flags(cmd, args->options, args->learned);
-    add_merge(cmd);
+    add_evaluate_merge(cmd);
     cmd->callback([args, cmd] {
         if (cmd->get_subcommands().size() > 0) return;  // `merge` ran
         if (args->dataset.empty()) throw InvalidArgument("--dataset is required");

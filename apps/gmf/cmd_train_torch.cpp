@@ -52,6 +52,8 @@ void print_epoch(const training::EpochRecord& r, int epochs) {
     if (r.validated) {
         line += " | val RR " + train_percent(r.val_rr) + " IP " + train_percent(r.val_ip) +
                 " IR " + train_percent(r.val_ir) + " F1 " + train_percent(r.val_f1);
+        // Whether the logits rank the inliers first (0.5 = chance; docs/training.md).
+        if (std::isfinite(r.val_weight_auc)) line += " AUC " + train_number(r.val_weight_auc, "%.3f");
     }
     line += " | " + train_number(r.train_seconds + r.val_seconds, "%.1f") + " s";
     if (r.best) line += " [best]";

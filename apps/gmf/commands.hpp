@@ -20,6 +20,7 @@ void add_synth(CLI::App& app);
 void add_match(CLI::App& app);
 void add_register(CLI::App& app);
 void add_evaluate(CLI::App& app);
+void add_evaluate_merge(CLI::App* evaluate);  // `gmf evaluate merge`, under evaluate
 
 // The learned-model subcommands (train, bench, ...), defined in apps/gmf/*_torch.cpp, which are
 // compiled only when LibTorch is (GMF_WITH_TORCH_COMMANDS).
