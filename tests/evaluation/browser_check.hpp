@@ -37,15 +37,17 @@ struct BrowserCheck {
 };
 
 // Software WebGL (SwiftShader) so that the 3-D view draws without a GPU; a fresh profile per call so
-// that parallel tests do not share one.
+// that parallel tests do not share one; no sandbox and no /dev/shm, which CI containers running
+// as root with a small /dev/shm do not allow.
 inline BrowserCheck open_in_browser(const std::string& chromium, const std::filesystem::path& html,
                                     const std::filesystem::path& work) {
     namespace fs = std::filesystem;
     BrowserCheck out;
     fs::create_directories(work);
     const std::string common = "timeout 120 " + chromium +
-                               " --headless --no-sandbox --use-angle=swiftshader "
-                               "--enable-unsafe-swiftshader --hide-scrollbars --user-data-dir='" +
+                               " --headless --no-sandbox --disable-dev-shm-usage "
+                               "--use-angle=swiftshader --enable-unsafe-swiftshader "
+                               "--hide-scrollbars --user-data-dir='" +
                                (work / "profile").string() + "' ";
     const std::string url = "'file://" + fs::absolute(html).string() + "'";
     const fs::path dom = work / "dom.html", log = work / "console.txt", png = work / "shot.png";
