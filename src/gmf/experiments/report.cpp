@@ -10,6 +10,7 @@
 #include "gmf/evaluation/correspondence_render.hpp"
 #include "gmf/evaluation/plots.hpp"
 #include "gmf/evaluation/report.hpp"
+#include "gmf/experiments/experiment_sets.hpp"
 #include "gmf/io/atomic_file.hpp"
 #include "gmf/io/image.hpp"
 #include "gmf/io/point_cloud_io.hpp"
@@ -21,10 +22,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using evaluation::Rgb;
-
-evaluation::Protocol protocol_of(const std::string& benchmark) {
-    return evaluation::Protocol::for_dataset(evaluation::dataset_for_benchmark(benchmark));
-}
 
 // "pointdsc+gmf / 3DMatch" -> "pointdsc+gmf": the pair section is of one benchmark.
 std::string short_label(const std::string& label) { return label.substr(0, label.find(" / ")); }
@@ -127,7 +124,7 @@ void add_pair(evaluation::HtmlReport& html, const ExperimentReport& r, const Rep
     const data::FragmentPair& p = d.pair;
     const Correspondences& c = d.correspondences;
     const std::vector<std::uint8_t>& labels = d.labels;
-    const evaluation::Protocol protocol = protocol_of(r.rows.front().benchmark);
+    const evaluation::Protocol protocol = experiment_protocol(r.rows.front().benchmark);
     const PointCloud src = io::read_point_cloud(p.src_cloud), tgt = io::read_point_cloud(p.tgt_cloud);
     const std::size_t inliers = std::size_t(std::count(labels.begin(), labels.end(), 1));
     const std::string pair_name = p.scene + " (" + std::to_string(p.i) + ", " + std::to_string(p.j) + ")";
@@ -268,7 +265,7 @@ void add_curves(evaluation::HtmlReport& html, const ExperimentReport& r) {
     html.section("Registration recall against the thresholds");
     std::map<std::string, std::vector<evaluation::Series>> rot, trans;
     for (const auto& row : r.rows) {
-        const auto p = protocol_of(row.benchmark);
+        const auto p = experiment_protocol(row.benchmark);
         rot[row.benchmark].push_back(evaluation::recall_series(
             evaluation::recall_vs_rotation(row.result.pairs, p), short_label(row.label)));
         trans[row.benchmark].push_back(evaluation::recall_series(

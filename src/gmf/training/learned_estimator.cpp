@@ -23,37 +23,14 @@ namespace gmf::training {
 
 namespace {
 
-// The backbone seen through infer_correspondences, keeping the logits of the last infer() call:
-// the selection needs the classifier's probabilities besides the solver's answer, and the
-// registration result carries only the latter.
-class LogitCapture final : public models::Backbone {
-   public:
-    explicit LogitCapture(models::Backbone& inner) : inner_(inner) {}
-    models::BackboneOutput forward(const models::BackboneInput& input) override {
-        return inner_.forward(input);
+// infer_correspondences' sigmoid(logit) per correspondence, with a non-finite one (a diverged
+// model) as 0: the selection then samples around it, and the solver's non-finite T is no
+// candidate anyway. Empty when the solver did not run (< 3 correspondences).
+std::vector<double> finite_probabilities(std::vector<double> p) {
+    for (double& v : p) {
+        if (!std::isfinite(v)) v = 0.0;
     }
-    models::BackboneOutput infer(const models::BackboneInput& input) override {
-        models::BackboneOutput out = inner_.infer(input);
-        logits = out.logits;
-        return out;
-    }
-    torch::nn::Module& module() override { return inner_.module(); }
-
-    torch::Tensor logits;  // [1, N]; undefined when infer() did not run (< 3 correspondences)
-
-   private:
-    models::Backbone& inner_;
-};
-
-// sigmoid(logits) of set 0 as float64. A non-finite logit (a diverged model) becomes 0: the
-// selection then samples around it, and the solver's non-finite T is no candidate anyway.
-std::vector<double> inlier_probabilities(const torch::Tensor& logits) {
-    const torch::Tensor p =
-        torch::sigmoid(logits[0].detach().to(torch::kCPU, torch::kFloat64)).contiguous();
-    std::vector<double> out(static_cast<std::size_t>(p.numel()));
-    const double* data = p.data_ptr<double>();
-    for (std::size_t i = 0; i < out.size(); ++i) out[i] = std::isfinite(data[i]) ? data[i] : 0.0;
-    return out;
+    return p;
 }
 
 }  // namespace
@@ -150,12 +127,10 @@ CorrespondenceEstimator make_learned_estimator(const LearnedEstimatorOptions& op
     estimators::SafeguardOptions selection;
     selection.ransac = options.safeguard_ransac;
     selection.ransac.inlier_threshold = config.inlier_threshold;
-    auto capture = std::make_shared<LogitCapture>(*backbone);
     const auto finish = [model = options.model, safeguard = options.safeguard_on(), selection](
-                            const Correspondences& c, estimators::RegistrationResult r,
-                            const torch::Tensor& logits) {
-        if (!logits.defined()) return r;  // too few correspondences: the solver did not run
-        const std::vector<double> p = inlier_probabilities(logits);
+                            const Correspondences& c, estimators::RegistrationResult r) {
+        if (r.inlier_probability.empty()) return r;  // too few correspondences: no solver run
+        const std::vector<double> p = finite_probabilities(std::move(r.inlier_probability));
         if (safeguard) {
             estimators::RegistrationResult chosen =
                 estimators::safeguard(c, r, p, selection).registration;
@@ -172,14 +147,13 @@ CorrespondenceEstimator make_learned_estimator(const LearnedEstimatorOptions& op
         }
         return r;
     };
-    estimator.function = [backbone, capture, finish, mutex, threads, preprocessing,
+    estimator.function = [backbone, finish, mutex, threads, preprocessing,
                           gmf = config.needs_images(), pixels = config.needs_pixels(),
                           model = options.model](const Correspondences& c,
                                                  const PairViews& views) {
         std::lock_guard<std::mutex> lock(*mutex);
         const ScopedTorchThreads scoped(threads);
-        capture->logits = torch::Tensor();
-        if (!gmf) return finish(c, infer_correspondences(*capture, c), capture->logits);
+        if (!gmf) return finish(c, infer_correspondences(*backbone, c));
         if (!views.has_images()) {
             throw InvalidArgument("the " + model + " model reads images, and the " +
                                   (views.src_image.empty() ? "source" : "target") +
@@ -199,11 +173,10 @@ CorrespondenceEstimator make_learned_estimator(const LearnedEstimatorOptions& op
                                   " view has no camera (camera-intrinsics.txt)");
         }
         return finish(c,
-                      infer_correspondences(*capture, c, tensor(views.src_image, views.src_name),
+                      infer_correspondences(*backbone, c, tensor(views.src_image, views.src_name),
                                             tensor(views.tgt_image, views.tgt_name),
                                             pixels ? &*views.src_camera : nullptr,
-                                            pixels ? &*views.tgt_camera : nullptr),
-                      capture->logits);
+                                            pixels ? &*views.tgt_camera : nullptr));
     };
     return estimator;
 }
