@@ -188,6 +188,10 @@ void add_train(CLI::App& app) {
                   "with --gmf on (pointdsc, pointcn): a sinusoidal encoding of each "
                   "correspondence's two pixels added to Fusion-2's queries; needs "
                   "camera-intrinsics.txt");
+    cmd->add_flag("--graph-features", o.graph_features,
+                  "beyond the paper (pointdsc): two more input channels, the degree and the "
+                  "leading eigenvector of each row of the spatial compatibility beta, "
+                  "standardised per set (docs/training.md \"Graph features\")");
     cmd->add_option("--image-augment", a->image_augment,
                     "with --gmf on: perturb one view of each training pair: none, even[:MIN-MAX], "
                     "uneven[:MIN-MAX], random[:A], salt[:FRACTION], gaussian[:SIGMA]")

@@ -313,6 +313,39 @@ TEST_F(parity_pointdsc, AutoEvaluationIsTiledAtInference) {
     EXPECT_EQ(parity::ints(out.inlier_mask[0]), parity::ints(ref("final_labels")[0]));
 }
 
+// The training step as the reference trains (train mode, so batch statistics in every BN; BCE on
+// the logits + the SM loss on M; libs/loss.py at the fixture's commit): the same losses and the
+// same gradients. Reference values: the fixture's models/PointDSC.py with weights.pt, model.train(),
+// BCEWithLogitsLoss + MSELoss(M, inlier pairs, diagonal 0), backward, under Debian's python3-torch
+// 1.13.1 (2 threads). The head's and σ's gradients come out bit for bit; deeper layers' within
+// float32 rounding, amplified by the random weights' ~10⁵ gradients at layer0 (docs/training.md
+// "Is the training step the reference's?").
+TEST_F(parity_pointdsc, TrainingStepLossesAndGradientsMatchTheReference) {
+    PointDSC model{PointDSCOptions().evaluation(PointDSCEvaluation::kDense)};
+    load_state_dict(*model, f().weights, "weights.pt");
+    model->train();
+    const BackboneOutput out = model->forward(f().input);
+    const torch::Tensor labels = ref("gt_labels").reshape({1, -1}).to(torch::kFloat32);
+    const torch::Tensor bce = torch::binary_cross_entropy_with_logits(out.logits, labels);
+    torch::Tensor pairs = labels.unsqueeze(2) * labels.unsqueeze(1);
+    pairs = pairs * (1 - torch::eye(pairs.size(1))).unsqueeze(0);
+    const torch::Tensor sm = torch::mse_loss(out.similarity, pairs);
+    EXPECT_NEAR(bce.item<double>(), 0.5244961977005005, 1e-6);
+    EXPECT_NEAR(sm.item<double>(), 0.5790200233459473, 1e-6);
+    (bce + sm).backward();
+    const auto norm = [&](const std::string& name) {
+        return model->named_parameters()[name].grad().to(torch::kFloat64).norm().item<double>();
+    };
+    EXPECT_NEAR(norm("sigma"), 0.5426453351974487, 1e-6);
+    EXPECT_NEAR(norm("classification.0.weight"), 0.35840295375819264, 1e-6);
+    EXPECT_NEAR(norm("classification.4.weight"), 0.24814362222331934, 1e-6);
+    EXPECT_NEAR(norm("classification.4.bias"), 0.3099035322666168, 1e-6);
+    EXPECT_NEAR(norm("encoder.blocks.NonLocal_layer_11.projection_q.weight"), 0.13081293112380368,
+                1e-5 * 0.1308);
+    EXPECT_NEAR(norm("encoder.blocks.PointCN_layer_5.0.weight"), 566.0568745616725, 1e-5 * 566.06);
+    EXPECT_NEAR(norm("encoder.layer0.weight"), 331025.8384387491, 1e-5 * 331025.84);
+}
+
 // Device-agnostic code: the same run on a GPU, where this LibTorch build has one.
 TEST_F(parity_pointdsc, SameResultOnCuda) {
     if (!torch::cuda::is_available()) GTEST_SKIP() << "no CUDA device in this LibTorch build";

@@ -162,6 +162,26 @@ TEST(Checkpoint, LoadBackboneChecksTheModelAndTheFile) {
 
 // BackboneConfig::gmf builds GMF-PointDSC through make_backbone, survives a checkpoint, defaults to
 // off for checkpoints written before it existed, and is refused by backbones without GMF.
+TEST(Checkpoint, GraphFeaturesRoundTripAndOldMetaHasNone) {
+    const fs::path dir = test::scratch_dir();
+    models::BackboneConfig c = checkpoint_test_config();
+    c.graph_features = true;
+    auto m = models::make_backbone("pointdsc", c);
+    write_checkpoint(dir / "graph.pt", m->module(), nullptr,
+                     {{"model", "pointdsc"}, {"config", backbone_config_json(c)}});
+    models::BackboneConfig loaded_config;
+    auto loaded = load_backbone("pointdsc", dir / "graph.pt", {}, &loaded_config);
+    EXPECT_TRUE(loaded_config.graph_features);
+    auto* dsc = dynamic_cast<models::PointDSCImpl*>(loaded.get());
+    ASSERT_NE(dsc, nullptr);
+    EXPECT_TRUE(dsc->options.graph_features());
+    EXPECT_EQ(dsc->encoder->layer0->weight.size(1), 6 + models::kGraphFeatureChannels);
+    // Written only when on: the meta of a model without them is as before.
+    EXPECT_FALSE(backbone_config_json(checkpoint_test_config()).contains("graph_features"));
+    EXPECT_FALSE(backbone_config_from_json(backbone_config_json(checkpoint_test_config()), "old.pt")
+                     .graph_features);
+}
+
 TEST(Checkpoint, TheGmfSwitchBuildsGmfPointDSCAndRoundTrips) {
     const fs::path dir = test::scratch_dir();
     models::BackboneConfig c = checkpoint_test_config();

@@ -66,6 +66,36 @@ TEST(InitWeights, APlainCheckpointStartsTheGMFFormWithItsOutputs) {
     }
 }
 
+// PointDSC with graph features from a checkpoint without them: layer0 widened with zero columns,
+// so the new model gives the old one's logits, plain and GMF alike (a W model from a plain Wo).
+TEST(InitWeights, ACheckpointWithoutGraphFeaturesStartsAModelWithThem) {
+    for (const bool gmf : {false, true}) {
+        SCOPED_TRACE(gmf ? "gmf" : "plain");
+        torch::manual_seed(1);
+        auto old_model = models::make_backbone("pointdsc", small(false));
+        models::BackboneConfig c = small(gmf);
+        c.graph_features = true;
+        torch::manual_seed(2);
+        auto widened = models::make_backbone("pointdsc", c);
+        const InitFromWeightsResult r = init_from_weights(
+            widened->module(), models::state_dict(old_model->module()), "old.pt");
+        EXPECT_EQ(r.widened_inputs, 1u);
+        EXPECT_EQ(r.loaded, models::state_dict(old_model->module()).size());
+        old_model->module().eval();
+        widened->module().eval();
+        torch::NoGradGuard no_grad;
+        const models::BackboneInput in = input_with_views(5);
+        EXPECT_LT(max_difference(old_model->forward(in).logits, widened->forward(in).logits), 1e-5);
+    }
+    // Narrower than the file is another model: refused by name.
+    models::BackboneConfig c = small(false);
+    c.graph_features = true;
+    auto wide = models::make_backbone("pointdsc", c);
+    auto narrow = models::make_backbone("pointdsc", small(false));
+    EXPECT_THROW(init_from_weights(narrow->module(), models::state_dict(wide->module()), "wide.pt"),
+                 FormatError);
+}
+
 TEST(InitWeights, TheZeroedMapsGetGradients) {
     torch::manual_seed(1);
     auto wo = models::make_backbone("pointcn", small(false));

@@ -281,6 +281,10 @@ std::shared_ptr<Backbone> make_backbone(const std::string& name, const BackboneC
         throw InvalidArgument("backbone '" + name + "': texture_concat, gmf_lcpe_order and " +
                               "gmf_pixel_pe are implemented for pointdsc and pointcn only");
     }
+    if (config.graph_features && name != "pointdsc") {
+        throw InvalidArgument("backbone '" + name + "': graph_features are implemented for "
+                              "pointdsc only");
+    }
     return factory(config);
 }
 

@@ -109,6 +109,9 @@ struct BackboneConfig {
     // Fusion-2's attention queries (models/gmf/pixel_encoding.hpp).
     std::string gmf_lcpe_order = "index";
     bool gmf_pixel_pe = false;
+    // Beyond the paper (issue 16 item 6), PointDSC only: β's degree and leading eigenvector as two
+    // more input channels (models/nn/graph_features.hpp).
+    bool graph_features = false;
     void validate() const;           // throws InvalidArgument naming the field
     // Whether the input needs src_image / tgt_image, and src_pixels / tgt_pixels.
     bool needs_images() const { return gmf || texture_concat != "none"; }

@@ -140,12 +140,15 @@ void load_optimizer_state(torch::optim::Optimizer& optimizer, const std::string&
 }
 
 nlohmann::json backbone_config_json(const models::BackboneConfig& c) {
-    return {{"in_dim", c.in_dim},   {"num_layers", c.num_layers},
+    nlohmann::json j = {{"in_dim", c.in_dim},   {"num_layers", c.num_layers},
             {"num_channels", c.num_channels}, {"sigma_d", c.sigma_d},
             {"inlier_threshold", c.inlier_threshold}, {"gmf", c.gmf},
             {"gmf_fusion1", c.gmf_fusion1}, {"gmf_lcpe", c.gmf_lcpe},
             {"texture_concat", c.texture_concat}, {"gmf_lcpe_order", c.gmf_lcpe_order},
             {"gmf_pixel_pe", c.gmf_pixel_pe}};
+    // Only when on, so the meta of every model without it stays as it was.
+    if (c.graph_features) j["graph_features"] = true;
+    return j;
 }
 
 models::BackboneConfig backbone_config_from_json(const nlohmann::json& j,
@@ -164,6 +167,7 @@ models::BackboneConfig backbone_config_from_json(const nlohmann::json& j,
         c.texture_concat = j.value("texture_concat", std::string("none"));
         c.gmf_lcpe_order = j.value("gmf_lcpe_order", std::string("index"));
         c.gmf_pixel_pe = j.value("gmf_pixel_pe", false);
+        c.graph_features = j.value("graph_features", false);  // absent before session 16
     } catch (const nlohmann::json::exception& e) {
         throw FormatError(source + ": meta.config: " + e.what());
     }

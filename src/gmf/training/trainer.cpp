@@ -53,6 +53,7 @@ models::BackboneConfig trainer_backbone_config(const TrainOptions& o) {
     c.texture_concat = o.texture_concat;
     c.gmf_lcpe_order = o.gmf_lcpe_order;
     c.gmf_pixel_pe = o.gmf_pixel_pe;
+    c.graph_features = o.graph_features;
     return c;
 }
 
@@ -62,6 +63,7 @@ const std::vector<std::pair<std::string, nlohmann::json>>& trainer_variant_defau
         {"texture_concat", "none"},
         {"gmf_lcpe_order", "index"},
         {"gmf_pixel_pe", false},
+        {"graph_features", false},
         {"min_inlier_ratio", 0.0},
         {"image_encoder_weights", ""},
         {"freeze_image_encoder", false},
@@ -104,7 +106,10 @@ void trainer_check_resume(const nlohmann::json& stored, const nlohmann::json& gi
     }
     for (const auto& [key, value] : given.items()) {
         if (is_free(key)) continue;
-        if (key == "texture_concat" || key == "gmf_lcpe_order" || key == "gmf_pixel_pe") continue;
+        if (key == "texture_concat" || key == "gmf_lcpe_order" || key == "gmf_pixel_pe" ||
+            key == "graph_features") {
+            continue;
+        }
         // Runs from before GMF existed have no "gmf" and were trained without it.
         if (key == "gmf" && !stored.contains(key) && value == false) continue;
         if (key == "image_augment" && !stored.contains(key) && value == "none") continue;
@@ -302,6 +307,7 @@ nlohmann::json TrainOptions::to_json() const {
     const nlohmann::json variants = {{"texture_concat", texture_concat},
                                      {"gmf_lcpe_order", gmf_lcpe_order},
                                      {"gmf_pixel_pe", gmf_pixel_pe},
+                                     {"graph_features", graph_features},
                                      {"min_inlier_ratio", min_inlier_ratio},
                                      {"image_encoder_weights", image_encoder_weights.string()},
                                      {"freeze_image_encoder", freeze_image_encoder},
@@ -429,6 +435,10 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
                          "init: %zu tensors from %s (GMF off); the GMF parts start fresh (%zu "
                          "tensors) and its %zu Fusion-2 layers as the identity\n",
                          init.loaded, src.c_str(), init.kept_fresh, init.fusion2_identity);
+        }
+        if (init.widened_inputs > 0 && options.progress) {
+            std::fprintf(stderr, "init: %zu input map(s) widened for the graph features, the new "
+                                 "channels starting at 0\n", init.widened_inputs);
         }
     }
     // After --init, so that the encoder given on its own wins; a resumed run has them in last.pt

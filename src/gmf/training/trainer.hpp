@@ -57,6 +57,9 @@ struct TrainOptions {
     std::string texture_concat = "none";
     std::string gmf_lcpe_order = "index";
     bool gmf_pixel_pe = false;
+    // PointDSC only: β's degree and eigenvector as input channels (models/nn/graph_features.hpp);
+    // logged only when on.
+    bool graph_features = false;
     // The image encoder (GMF, or texture_concat "features") started from these weights — a
     // torchvision resnet34 file or another gmf model's encoder (encoder_init.hpp) — and/or
     // frozen. Logged only when set.

@@ -132,6 +132,7 @@ PointDSCOptions PointDSCOptions::from_config(const BackboneConfig& config) {
     o.gmf().enabled(config.gmf).fusion1(config.gmf_fusion1).lcpe(config.gmf_lcpe);
     o.gmf().morton_lcpe(config.gmf_lcpe_order == "morton").pixel_pe(config.gmf_pixel_pe);
     o.texture(parse_texture_concat(config.texture_concat));
+    o.graph_features(config.graph_features);
     return o;
 }
 
@@ -159,6 +160,7 @@ void PointDSCImpl::reset() {
     require(options.sigma() > 0, "PointDSCOptions.sigma = ", options.sigma(), ": must be > 0");
     options.solver().validate();
     options.tiling().validate();
+    options.graph_feature_options().validate();
     const int64_t c = options.num_channels();
     // Registration order = the reference's state_dict order (sigma, sigma_spat, encoder, head).
     sigma = register_parameter("sigma", torch::full({1}, options.sigma(), torch::kFloat32));
@@ -167,7 +169,8 @@ void PointDSCImpl::reset() {
                            /*requires_grad=*/false);
     encoder = register_module(
         "encoder",
-        NonLocalNet(NonLocalNetOptions(texture_input_dim(options.in_dim(), options.texture()),
+        NonLocalNet(NonLocalNetOptions(texture_input_dim(options.in_dim(), options.texture()) +
+                                           (options.graph_features() ? kGraphFeatureChannels : 0),
                                        options.num_layers(), c)
                         .gmf(options.gmf())
                         .texture(options.texture())));
@@ -233,7 +236,13 @@ PointDSCInference PointDSCImpl::run_network(const BackboneInput& input, torch::T
     PointDSCInference out;
     validate_texture_input(input, options.texture(), "PointDSC (texture " +
                                                          texture_concat_name(options.texture()) + ")");
-    const torch::Tensor corr = texture_corr(input, options.texture()).permute({0, 2, 1});
+    const torch::Tensor plain_corr = texture_corr(input, options.texture()).permute({0, 2, 1});
+    // The graph channels join the input once β exists (each branch below builds its own form).
+    const auto with_graph = [&](const auto& beta) {
+        if (!options.graph_features()) return plain_corr;
+        const torch::Tensor g = graph_features(beta, options.graph_feature_options());
+        return torch::cat({plain_corr, g.to(plain_corr.device()).permute({0, 2, 1})}, 1);
+    };
     const torch::Tensor texture_features =
         encoder->texture ? encoder->texture->sample(input) : torch::Tensor();
     FusionQueryExtras extras;
@@ -250,6 +259,10 @@ PointDSCInference PointDSCImpl::run_network(const BackboneInput& input, torch::T
         *src_dist = torch::Tensor();
         out.graph = std::make_shared<const CompatibilityGraph>(
             CompatibilityGraph::build(input.src, input.tgt, sigma_spat, options.tiling()));
+        const torch::Tensor corr =
+            options.graph_features()
+                ? with_graph(SparseCompatibility::from_points(input.src, input.tgt, sigma_spat))
+                : plain_corr;
         out.features = encoder->forward(corr, *out.graph, out.image_context, extras, texture_features);
     } else if (uses_sparse_training(input)) {
         // Training on the CPU: the same attention, exactly, through the β > 0 entries only, and β
@@ -257,8 +270,8 @@ PointDSCInference PointDSCImpl::run_network(const BackboneInput& input, torch::T
         // by row as in the tiled form).
         *src_dist = torch::Tensor();
         out.sparse = SparseCompatibility::from_points(input.src, input.tgt, sigma_spat);
-        out.features =
-            encoder->forward(corr, out.sparse, out.image_context, extras, texture_features);
+        out.features = encoder->forward(with_graph(out.sparse), out.sparse, out.image_context,
+                                        extras, texture_features);
     } else {
         {
             torch::NoGradGuard no_grad;
@@ -266,8 +279,8 @@ PointDSCInference PointDSCImpl::run_network(const BackboneInput& input, torch::T
             out.compatibility =
                 spatial_compatibility(*src_dist, pairwise_distance(input.tgt), sigma_spat);
         }
-        out.features =
-            encoder->forward(corr, out.compatibility, out.image_context, extras, texture_features);
+        out.features = encoder->forward(with_graph(out.compatibility), out.compatibility,
+                                        out.image_context, extras, texture_features);
     }
     out.logits = classification->forward(out.features).squeeze(1);
     out.normed_features = nn::functional::normalize(

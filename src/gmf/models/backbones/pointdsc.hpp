@@ -16,6 +16,7 @@
 #include "gmf/models/backbone.hpp"
 #include "gmf/models/backbones/pointdsc_solver.hpp"
 #include "gmf/models/gmf/gmf.hpp"
+#include "gmf/models/nn/graph_features.hpp"
 #include "gmf/models/nn/nonlocal_block.hpp"
 #include "gmf/models/texture_concat.hpp"
 
@@ -31,6 +32,12 @@ struct NonLocalNetOptions {
     // kFeatures builds `texture` (models/texture_concat.hpp), applied after layer0. (kRgb only
     // widens in_dim, which the caller sets.)
     TORCH_ARG(TextureConcat, texture) = TextureConcat::kNone;
+    // Beyond the paper (issue 16 item 6): β's per-row degree and leading eigenvector, standardised
+    // per set (nn/graph_features.hpp), appended to the input as kGraphFeatureChannels more channels
+    // of layer0. Off: the paper's PointDSC. They come from the same β the attention uses (dense,
+    // sparse or, when tiled, a sparse copy built for them).
+    TORCH_ARG(bool, graph_features) = false;
+    TORCH_ARG(GraphFeatureOptions, graph_feature_options) = {};
 };
 
 // PointDSC's encoder (reference name `encoder`): layer0, then blocks.PointCN_layer_i and
@@ -121,6 +128,12 @@ struct PointDSCOptions {
     TORCH_ARG(GMFOptions, gmf) = {};
     // The paper's concatenation baselines (models/texture_concat.hpp); kNone = PointDSC.
     TORCH_ARG(TextureConcat, texture) = TextureConcat::kNone;
+    // Beyond the paper (issue 16 item 6): β's per-row degree and leading eigenvector, standardised
+    // per set (nn/graph_features.hpp), appended to the input as kGraphFeatureChannels more channels
+    // of layer0. Off: the paper's PointDSC. They come from the same β the attention uses (dense,
+    // sparse or, when tiled, a sparse copy built for them).
+    TORCH_ARG(bool, graph_features) = false;
+    TORCH_ARG(GraphFeatureOptions, graph_feature_options) = {};
 };
 
 // Everything inference computes, for tests and diagnostics.
