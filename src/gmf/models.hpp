@@ -18,6 +18,7 @@
 #include "gmf/models/gmf/pixel_encoding.hpp"
 #include "gmf/models/nn/compatibility_graph.hpp"
 #include "gmf/models/nn/geometry.hpp"
+#include "gmf/models/nn/graph_features.hpp"
 #include "gmf/models/nn/nonlocal_block.hpp"
 #include "gmf/models/nn/pair_kernels.hpp"
 #include "gmf/models/nn/sparse_attention_function.hpp"
