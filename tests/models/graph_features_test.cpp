@@ -104,6 +104,8 @@ TEST(GraphFeatures, PointDSCGivesTheSameLogitsDenseSparseAndTiled) {
     PointDSC dense(PointDSCOptions().num_layers(3).graph_features(true).evaluation(
         PointDSCEvaluation::kDense));
     EXPECT_EQ(dense->encoder->layer0->weight.size(1), 6 + kGraphFeatureChannels);
+    EXPECT_EQ(dense->classification->ptr(0)->as<torch::nn::Conv1d>()->weight.size(1),
+              128 + kGraphFeatureChannels);
     PointDSC automatic(PointDSCOptions().num_layers(3).graph_features(true));
     torch::NoGradGuard no_grad;
     for (const auto& p : dense->named_parameters()) {

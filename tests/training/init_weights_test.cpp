@@ -79,7 +79,7 @@ TEST(InitWeights, ACheckpointWithoutGraphFeaturesStartsAModelWithThem) {
         auto widened = models::make_backbone("pointdsc", c);
         const InitFromWeightsResult r = init_from_weights(
             widened->module(), models::state_dict(old_model->module()), "old.pt");
-        EXPECT_EQ(r.widened_inputs, 1u);
+        EXPECT_EQ(r.widened_inputs, 2u);  // layer0 and the head
         EXPECT_EQ(r.loaded, models::state_dict(old_model->module()).size());
         old_model->module().eval();
         widened->module().eval();

@@ -24,12 +24,10 @@ bool is_fusion1(std::string_view name) {
     return last == "fusion_layer_1" || last == "image_fusion";
 }
 
-// layer0's weight [C, in, 1] of a model whose input has more channels than the file's (PointDSC
-// with graph features from a checkpoint without them).
+// A first map's weight [C, in, 1] (layer0's, the head's first) of a model whose input has more
+// channels than the file's: PointDSC with graph features from a checkpoint without them.
 bool is_widened_input(const std::string& key, const torch::Tensor& file, const torch::Tensor& model) {
-    const std::string suffix = "layer0.weight";
-    if (key.size() < suffix.size() || key.compare(key.size() - suffix.size(), suffix.size(), suffix))
-        return false;
+    if (key != "encoder.layer0.weight" && key != "classification.0.weight") return false;
     return file.dim() == 3 && model.dim() == 3 && file.size(0) == model.size(0) &&
            file.size(2) == model.size(2) && file.size(1) < model.size(1) &&
            file.scalar_type() == model.scalar_type();
@@ -59,8 +57,8 @@ InitFromWeightsResult init_from_weights(torch::nn::Module& model,
             ++result.loaded;
             const torch::Tensor& file = *given.at(key);
             if (is_widened_input(key, file, tensor)) {
-                // The first map with input channels the file's model did not have: they start
-                // at zero, so the model computes what the file's did until training moves them.
+                // A first map with input channels the file's model did not have: they start at
+                // zero, so the model computes what the file's did until training moves them.
                 torch::Tensor wide = torch::zeros_like(tensor);
                 wide.narrow(1, 0, file.size(1)).copy_(file);
                 for (auto& entry : merged) {

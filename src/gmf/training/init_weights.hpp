@@ -11,8 +11,8 @@
 // gains comes from what the images add (issue 16 item 4: the W arm of the campaign). The zeroed maps
 // still get gradients (their inputs are not zero), so training moves them off zero at once.
 // Likewise a checkpoint without PointDSC's graph features may start a model with them: layer0's
-// weight gets zero columns for the new input channels (models/nn/graph_features.hpp), so again
-// the run starts at the file's outputs.
+// and the head's first weights get zero columns for the new input channels
+// (models/nn/graph_features.hpp), so again the run starts at the file's outputs.
 #pragma once
 
 #include <torch/torch.h>
@@ -29,8 +29,8 @@ struct InitFromWeightsResult {
     std::size_t kept_fresh = 0;       // tensors of GMF parts the file does not have (a GMF
                                       // checkpoint may leave its frozen encoder out)
     std::size_t fusion2_identity = 0; // Fusion-2 layers started as the identity
-    std::size_t widened_inputs = 0;   // layer0 maps given more input channels (graph features),
-                                      // the new ones zero
+    std::size_t widened_inputs = 0;   // first maps given more input channels (PointDSC's graph
+                                      // features: layer0 and the head), the new ones zero
     bool plain_into_gmf() const { return fusion2_identity > 0; }
 };
 

@@ -174,8 +174,9 @@ void PointDSCImpl::reset() {
                                        options.num_layers(), c)
                         .gmf(options.gmf())
                         .texture(options.texture())));
+    const int64_t head_in = c + (options.graph_features() ? kGraphFeatureChannels : 0);
     classification = register_module(
-        "classification", nn::Sequential(nn::Conv1d(nn::Conv1dOptions(c, 32, 1)), nn::ReLU(),
+        "classification", nn::Sequential(nn::Conv1d(nn::Conv1dOptions(head_in, 32, 1)), nn::ReLU(),
                                          nn::Conv1d(nn::Conv1dOptions(32, 32, 1)), nn::ReLU(),
                                          nn::Conv1d(nn::Conv1dOptions(32, 1, 1))));
     reset_parameters();
@@ -237,11 +238,14 @@ PointDSCInference PointDSCImpl::run_network(const BackboneInput& input, torch::T
     validate_texture_input(input, options.texture(), "PointDSC (texture " +
                                                          texture_concat_name(options.texture()) + ")");
     const torch::Tensor plain_corr = texture_corr(input, options.texture()).permute({0, 2, 1});
-    // The graph channels join the input once β exists (each branch below builds its own form).
+    // The graph channels [B, 2, N] join the input once β exists (each branch below builds its own
+    // form of β), and the head's input after the blocks.
     const auto with_graph = [&](const auto& beta) {
         if (!options.graph_features()) return plain_corr;
-        const torch::Tensor g = graph_features(beta, options.graph_feature_options());
-        return torch::cat({plain_corr, g.to(plain_corr.device()).permute({0, 2, 1})}, 1);
+        out.graph_features = graph_features(beta, options.graph_feature_options())
+                                 .to(plain_corr.device())
+                                 .permute({0, 2, 1});
+        return torch::cat({plain_corr, out.graph_features}, 1);
     };
     const torch::Tensor texture_features =
         encoder->texture ? encoder->texture->sample(input) : torch::Tensor();
@@ -282,7 +286,11 @@ PointDSCInference PointDSCImpl::run_network(const BackboneInput& input, torch::T
         out.features = encoder->forward(with_graph(out.compatibility), out.compatibility,
                                         out.image_context, extras, texture_features);
     }
-    out.logits = classification->forward(out.features).squeeze(1);
+    out.logits = classification
+                     ->forward(options.graph_features()
+                                   ? torch::cat({out.features, out.graph_features}, 1)
+                                   : out.features)
+                     .squeeze(1);
     out.normed_features = nn::functional::normalize(
         out.features.permute({0, 2, 1}), nn::functional::NormalizeFuncOptions().p(2).dim(-1));
     return out;

@@ -33,8 +33,9 @@ struct NonLocalNetOptions {
     // widens in_dim, which the caller sets.)
     TORCH_ARG(TextureConcat, texture) = TextureConcat::kNone;
     // Beyond the paper (issue 16 item 6): β's per-row degree and leading eigenvector, standardised
-    // per set (nn/graph_features.hpp), appended to the input as kGraphFeatureChannels more channels
-    // of layer0. Off: the paper's PointDSC. They come from the same β the attention uses (dense,
+    // per set (nn/graph_features.hpp), appended as kGraphFeatureChannels more channels to layer0's
+    // input and to the classification head's (after the blocks, so that the head reads them
+    // directly). Off: the paper's PointDSC. They come from the same β the attention uses (dense,
     // sparse or, when tiled, a sparse copy built for them).
     TORCH_ARG(bool, graph_features) = false;
     TORCH_ARG(GraphFeatureOptions, graph_feature_options) = {};
@@ -129,8 +130,9 @@ struct PointDSCOptions {
     // The paper's concatenation baselines (models/texture_concat.hpp); kNone = PointDSC.
     TORCH_ARG(TextureConcat, texture) = TextureConcat::kNone;
     // Beyond the paper (issue 16 item 6): β's per-row degree and leading eigenvector, standardised
-    // per set (nn/graph_features.hpp), appended to the input as kGraphFeatureChannels more channels
-    // of layer0. Off: the paper's PointDSC. They come from the same β the attention uses (dense,
+    // per set (nn/graph_features.hpp), appended as kGraphFeatureChannels more channels to layer0's
+    // input and to the classification head's (after the blocks, so that the head reads them
+    // directly). Off: the paper's PointDSC. They come from the same β the attention uses (dense,
     // sparse or, when tiled, a sparse copy built for them).
     TORCH_ARG(bool, graph_features) = false;
     TORCH_ARG(GraphFeatureOptions, graph_feature_options) = {};
@@ -145,6 +147,7 @@ struct PointDSCInference {
     torch::Tensor features;                           // F_p [B, C, N]
     torch::Tensor normed_features;                    // [B, N, C] L2-normalised rows of F_p
     torch::Tensor logits;                             // [B, N]
+    torch::Tensor graph_features;                     // [B, 2, N] (graph_features on; else undefined)
     std::vector<SeedSolution> sets;                   // one per batch item
 
     // features, logits, final transform, the reference's labels (before post-refinement).
@@ -178,7 +181,7 @@ class PointDSCImpl : public torch::nn::Cloneable<PointDSCImpl>, public Backbone 
     torch::Tensor sigma;       // [1] learnable σ of the feature similarity
     torch::Tensor sigma_spat;  // [1] σ_d, registered as a frozen parameter like the reference
     NonLocalNet encoder{nullptr};
-    torch::nn::Sequential classification{nullptr};  // Conv1d 128→32, ReLU, 32→32, ReLU, 32→1
+    torch::nn::Sequential classification{nullptr};  // Conv1d 128(+2)→32, ReLU, 32→32, ReLU, 32→1
 
    private:
     // The network on validated input; src_dist gets the [B, N, N] source distances (undefined
