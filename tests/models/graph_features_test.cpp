@@ -53,10 +53,12 @@ TEST(GraphFeatures, SparseEqualsDense) {
         SparseCompatibility::from_points(s.src, s.tgt, torch::full({1}, 0.1f)));
     ASSERT_EQ(dense.sizes(), (std::vector<int64_t>{3, 400, kGraphFeatureChannels}));
     ASSERT_EQ(sparse.sizes(), dense.sizes());
-    EXPECT_LT((dense - sparse).abs().max().item<double>(), 1e-4);
-    // Standardised per set and channel.
-    EXPECT_LT(dense.mean(1).abs().max().item<double>(), 1e-5);
-    EXPECT_NEAR(dense.std(1, false).min().item<double>(), 1.0, 1e-4);
+    EXPECT_LT((dense - sparse).abs().max().item<double>(), 1e-4 * GraphFeatureOptions().gain);
+    // Standardised per set and channel, then at the gain.
+    const double gain = GraphFeatureOptions().gain;
+    EXPECT_LT(dense.mean(1).abs().max().item<double>(), 1e-5 * gain);
+    EXPECT_NEAR(dense.std(1, false).min().item<double>(), gain, 1e-4 * gain);
+    EXPECT_NEAR(dense.std(1, false).max().item<double>(), gain, 1e-4 * gain);
 }
 
 TEST(GraphFeatures, RankTheInliersOfLowInlierSets) {
@@ -77,7 +79,7 @@ TEST(GraphFeatures, InvariantToARigidMotionOfTheSource) {
     const torch::Tensor sigma = torch::full({1}, 0.1f);
     const torch::Tensor a = graph_features(SparseCompatibility::from_points(s.src, s.tgt, sigma));
     const torch::Tensor b = graph_features(SparseCompatibility::from_points(moved, s.tgt, sigma));
-    EXPECT_LT((a - b).abs().max().item<double>(), 1e-3);
+    EXPECT_LT((a - b).abs().max().item<double>(), 1e-3 * GraphFeatureOptions().gain);
 }
 
 TEST(GraphFeatures, AConstantChannelIsZero) {
@@ -94,6 +96,9 @@ TEST(GraphFeatures, AConstantChannelIsZero) {
     EXPECT_THROW(graph_features(torch::ones({2, 3})), InvalidArgument);
     GraphFeatureOptions bad;
     bad.power_iterations = 0;
+    EXPECT_THROW(graph_features(torch::ones({1, 2, 2}), bad), InvalidArgument);
+    bad = GraphFeatureOptions();
+    bad.gain = 0;
     EXPECT_THROW(graph_features(torch::ones({1, 2, 2}), bad), InvalidArgument);
 }
 

@@ -38,6 +38,8 @@ void graph_standardise(std::vector<double>& x) {
 void GraphFeatureOptions::validate() const {
     require(power_iterations > 0, "GraphFeatureOptions.power_iterations = ", power_iterations,
             ": must be positive");
+    require(std::isfinite(gain) && gain > 0, "GraphFeatureOptions.gain = ", gain,
+            ": must be finite and positive");
 }
 
 torch::Tensor graph_features(const torch::Tensor& beta, const GraphFeatureOptions& options) {
@@ -56,7 +58,7 @@ torch::Tensor graph_features(const torch::Tensor& beta, const GraphFeatureOption
         u = u / u.norm(2, 1, true).clamp_min(1e-30);
     }
     const torch::Tensor eig = u.squeeze(-1) * std::sqrt(static_cast<double>(n));
-    return torch::stack({graph_standardise(degree), graph_standardise(eig)}, -1);
+    return torch::stack({graph_standardise(degree), graph_standardise(eig)}, -1) * options.gain;
 }
 
 torch::Tensor graph_features(const SparseCompatibility& beta, const GraphFeatureOptions& options) {
@@ -101,6 +103,10 @@ torch::Tensor graph_features(const SparseCompatibility& beta, const GraphFeature
             for (double& v : u) v *= root_n;
             graph_standardise(degree);
             graph_standardise(u);
+            for (int64_t i = 0; i < n; ++i) {
+                degree[static_cast<size_t>(i)] *= options.gain;
+                u[static_cast<size_t>(i)] *= options.gain;
+            }
             for (int64_t i = 0; i < n; ++i) {
                 op[(b * n + i) * kGraphFeatureChannels + 0] = static_cast<float>(degree[static_cast<size_t>(i)]);
                 op[(b * n + i) * kGraphFeatureChannels + 1] = static_cast<float>(u[static_cast<size_t>(i)]);

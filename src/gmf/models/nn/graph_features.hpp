@@ -14,7 +14,8 @@
 //   0: the degree d_i = Σ_{j≠i} β_ij,
 //   1: the leading eigenvector u of β with its diagonal zeroed (power iteration from the all-ones
 //      vector; β ≥ 0, so u ≥ 0), as √N u_i.
-// A set whose channel is constant (no compatible pair, or N = 1) gets 0 there.
+// Both are then multiplied by GraphFeatureOptions::gain. A set whose channel is constant (no
+// compatible pair, or N = 1) gets 0 there.
 #pragma once
 
 #include <torch/torch.h>
@@ -29,7 +30,13 @@ constexpr int64_t kGraphFeatureChannels = 2;
 
 struct GraphFeatureOptions {
     int64_t power_iterations = 20;  // of the eigenvector; the spectral solver's own use 10
-    void validate() const;          // throws InvalidArgument naming the field
+    // Adam moves a weight by about lr per step whatever its gradient's size, so a channel's effect
+    // on the output grows by about gain × lr per step. A model started from a checkpoint without
+    // these channels (zero columns, training/init_weights.hpp) needed ~10× the steps at gain 1
+    // (docs/training.md "Graph features"). Part of the model: changing it changes what a trained
+    // model computes.
+    double gain = 10.0;
+    void validate() const;  // throws InvalidArgument naming the field
 };
 
 // From β as a dense [B, N, N] tensor (any device and floating dtype; its diagonal is ignored):
