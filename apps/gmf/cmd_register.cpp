@@ -8,21 +8,19 @@
 #include <iostream>
 #include <memory>
 #include <optional>
-#include <nlohmann/json.hpp>
-#include <sstream>
 
 #include "commands.hpp"
 #include "gmf/core/error.hpp"
-#include "gmf/evaluation/metrics.hpp"
 #include "gmf/evaluation/protocol.hpp"
 #include "gmf/io/atomic_file.hpp"
 #include "gmf/io/correspondence_file.hpp"
-#include "gmf/io/image.hpp"
 #include "gmf/io/mapped_file.hpp"
 #include "gmf/io/point_cloud_io.hpp"
 #include "gmf/io/rgbd.hpp"
 #include "gmf/io/sha256.hpp"
+#include "register_report.hpp"
 #include "registration_flags.hpp"
+#include "view_files.hpp"
 
 namespace gmf::app {
 
@@ -55,14 +53,6 @@ std::string apply_preset(const CLI::App& cmd, Args& a) {
     if (cmd.count("--mutual") == 0) a.options.match.mutual = preset == "3dmatch";
     if (cmd.count("--protocol") == 0) a.protocol = dataset;
     return preset;
-}
-
-std::string fixed(double v, int digits) {
-    std::ostringstream s;
-    s.setf(std::ios::fixed);
-    s.precision(digits);
-    s << v;
-    return s.str();
 }
 
 }  // namespace
@@ -136,29 +126,8 @@ void add_register(CLI::App& app) {
         args->options.validate();
         // Images are checked even when the method ignores them, so a bad path fails now and
         // not in a later learned run.
-        PairViews views;
-        if (!args->src_image.empty()) {
-            views.src_image = io::read_color_view(args->src_image);
-            views.src_name = args->src_image;
-        }
-        if (!args->tgt_image.empty()) {
-            views.tgt_image = io::read_color_view(args->tgt_image);
-            views.tgt_name = args->tgt_image;
-        }
-        const auto camera = [](const std::string& intrinsics, const std::string& image,
-                               const ColorImage& im, const char* side) {
-            if (image.empty()) {
-                throw InvalidArgument(std::string("--") + side + "-intrinsics " + intrinsics +
-                                      ": needs --" + side + "-image (K is that image's camera)");
-            }
-            return ViewCamera{io::read_intrinsics(intrinsics, im.width, im.height)};
-        };
-        if (!args->src_intrinsics.empty()) {
-            views.src_camera = camera(args->src_intrinsics, args->src_image, views.src_image, "src");
-        }
-        if (!args->tgt_intrinsics.empty()) {
-            views.tgt_camera = camera(args->tgt_intrinsics, args->tgt_image, views.tgt_image, "tgt");
-        }
+        const PairViews views = read_view_files(
+            {args->src_image, args->tgt_image, args->src_intrinsics, args->tgt_intrinsics});
         const bool fused = args->options.estimator.needs_images;
         if ((!args->src_image.empty() || !args->tgt_image.empty()) && !fused) {
             // Never a silent no-op: the user asked for images to matter.
@@ -214,74 +183,28 @@ void add_register(CLI::App& app) {
                                              r.inlier_probability);
         }
 
-        const auto& o = args->options;
-        nlohmann::json j;
-        j["method"] = o.method;
-        if (!method_choice.empty()) j["method_choice"] = method_choice;
-        if (o.estimator) {
-            j["weights"] = args->learned.weights_used;
-            j["weights_file_sha256"] = weights_sha256;
-            // Whether the final selection ran, and which hypothesis it kept.
-            j["safeguard"] = args->learned.safeguard();
-            if (!r.selected.empty()) j["selected"] = r.selected;
+        RegisterReport report;
+        report.options = &args->options;
+        report.registration = &reg;
+        report.method_choice = method_choice;
+        report.weights_used = args->learned.weights_used;
+        report.weights_file_sha256 = weights_sha256;
+        report.safeguard = args->learned.safeguard();
+        report.fused = fused;
+        report.images = images_given;
+        report.preset = preset;
+        report.correspondences_file = args->corr;
+        report.gt = gt;
+        report.protocol = protocol;
+        report.time_ms = ms;
+        if (!args->json.empty()) {
+            io::write_file_atomic(args->json, register_json(report).dump(2) + "\n");
         }
-        j["gmf"] = fused;  // the images were fused into the decision
-        j["images"] = images_given;
-        j["preset"] = preset;
-        j["options"] = registration_options_json(o);
-        j["options"]["correspondences_file"] = args->corr;
-        nlohmann::json T = nlohmann::json::array();
-        for (int row = 0; row < 4; ++row) {
-            T.push_back({r.T_tgt_src(row, 0), r.T_tgt_src(row, 1), r.T_tgt_src(row, 2),
-                         r.T_tgt_src(row, 3)});
-        }
-        j["transform"] = T;
-        j["valid"] = r.valid;
-        if (!r.valid) j["reason"] = r.reason;
-        std::vector<std::size_t> inliers;
-        for (std::size_t i = 0; i < r.inlier_mask.size(); ++i) {
-            if (r.inlier_mask[i]) inliers.push_back(i);
-        }
-        j["num_correspondences"] = reg.correspondences.size();
-        j["num_inliers"] = inliers.size();
-        j["inliers"] = inliers;
-        std::string errors;
-        if (gt) {
-            const double re = evaluation::rotation_error_deg(r.T_tgt_src.topLeftCorner<3, 3>(),
-                                                             gt->topLeftCorner<3, 3>());
-            const double te = evaluation::translation_error_m(r.T_tgt_src.topRightCorner<3, 1>(),
-                                                              gt->topRightCorner<3, 1>());
-            const bool success =
-                r.valid && re < protocol.max_rotation_deg && te < protocol.max_translation_m;
-            j["protocol"] = protocol.name;
-            j["re_deg"] = re;
-            j["te_cm"] = te * 100.0;
-            j["success"] = success;
-            errors = " | RE " + fixed(re, 2) + "° TE " + fixed(te * 100.0, 1) + " cm: " +
-                     (success ? "success" : "failure") + " (" + protocol.name + ")";
-        }
-        j["time_ms"] = ms;
-        j["time_breakdown_ms"] = {{"descriptors", reg.descriptor_ms},
-                                  {"matching", reg.matching_ms},
-                                  {"estimation", reg.estimation_ms}};
-        if (!args->json.empty()) io::write_file_atomic(args->json, j.dump(2) + "\n");
         if (!r.valid) {
             std::fprintf(stderr, "gmf register: no valid transform: %s\n", r.reason.c_str());
             throw Exit{1};
         }
-        if (!args->quiet) {
-            std::string what = o.method + (method_choice.empty() ? "" : " (auto)");
-            if (o.estimator) {
-                what += " [" + std::filesystem::path(args->learned.weights_used).filename().string() +
-                        (fused ? ", images fused" : ", no images") +
-                        (r.selected.empty() ? "" : ", kept " + r.selected) + "]";
-            }
-            std::printf("%s | %zu %scorrespondences, %zu inliers%s | %s ms\n", what.c_str(),
-                        reg.correspondences.size(),
-                        args->corr.empty() && o.match.mutual ? "mutual " : "", inliers.size(),
-                        errors.c_str(),
-                        fixed(ms, 0).c_str());
-        }
+        if (!args->quiet) std::printf("%s\n", register_summary_line(report).c_str());
     });
 }
 
