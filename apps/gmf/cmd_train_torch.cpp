@@ -11,56 +11,11 @@
 #include <string>
 
 #include "commands.hpp"
+#include "train_cli.hpp"
 #include "gmf/training/learned_estimator.hpp"
 #include "gmf/training/trainer.hpp"
 
 namespace gmf::app {
-
-void add_train(CLI::App& app);
-
-namespace {
-
-std::string train_percent(double v) {
-    char buf[16];
-    std::snprintf(buf, sizeof buf, "%.1f%%", 100 * v);
-    return buf;
-}
-
-std::string train_number(double v, const char* fmt = "%.4f") {
-    if (!std::isfinite(v)) return "-";
-    char buf[32];
-    std::snprintf(buf, sizeof buf, fmt, v);
-    return buf;
-}
-
-// One stderr line per epoch (the bar shows progress within it).
-void print_epoch(const training::EpochRecord& r, int epochs) {
-    std::string line = "epoch " + std::to_string(r.epoch) + "/" + std::to_string(epochs) +
-                       ": loss " + train_number(r.loss);
-    const std::pair<const char*, double> terms[] = {{"bce", r.classification},
-                                                    {"sm", r.spectral_matching},
-                                                    {"t", r.transformation},
-                                                    {"reg", r.regression}};
-    std::string parts;
-    for (const auto& [name, v] : terms) {
-        if (std::isfinite(v)) parts += std::string(parts.empty() ? "" : " ") + name + " " +
-                                       train_number(v);
-    }
-    if (!parts.empty()) line += " (" + parts + ")";
-    line += " lr " + train_number(r.learning_rate, "%.3g");
-    if (r.skipped_steps) line += " skipped " + std::to_string(r.skipped_steps);
-    if (r.validated) {
-        line += " | val RR " + train_percent(r.val_rr) + " IP " + train_percent(r.val_ip) +
-                " IR " + train_percent(r.val_ir) + " F1 " + train_percent(r.val_f1);
-        // Whether the logits rank the inliers first (0.5 = chance; docs/training.md).
-        if (std::isfinite(r.val_weight_auc)) line += " AUC " + train_number(r.val_weight_auc, "%.3f");
-    }
-    line += " | " + train_number(r.train_seconds + r.val_seconds, "%.1f") + " s";
-    if (r.best) line += " [best]";
-    std::fprintf(stderr, "%s\n", line.c_str());
-}
-
-}  // namespace
 
 void add_train(CLI::App& app) {
     struct Args {
@@ -214,37 +169,7 @@ void add_train(CLI::App& app) {
     cmd->add_option("--threads", o.threads, "LibTorch threads (0 = all cores)")
         ->capture_default_str();
     cmd->add_flag("--quiet", a->quiet, "no progress bar or epoch lines");
-    // Scenes made while training (src/gmf/training/synth_stream.hpp); --dataset then gives only
-    // the val split.
-    training::SynthStreamOptions& so = o.stream_options;
-    cmd->add_flag("--stream", o.stream,
-                  "train on synthetic scenes generated while training (no fixed train split; "
-                  "needs --steps-per-epoch)");
-    cmd->add_option("--stream-seed", so.seed, "stream: seed of the scenes")->capture_default_str();
-    cmd->add_option("--stream-pool", so.pool_scenes, "stream: scenes a step samples from")
-        ->capture_default_str();
-    cmd->add_option("--stream-steps-per-scene", so.steps_per_scene,
-                    "stream: steps between one scene entering the pool and the next")
-        ->capture_default_str();
-    cmd->add_option("--stream-benchmark", so.benchmark,
-                    "stream: pairs taken from each scene (overlap class)")
-        ->check(CLI::IsMember({"3DMatch", "3DLoMatch", "all"}))
-        ->capture_default_str();
-    cmd->add_option("--stream-fragments", so.synth.fragments_per_scene,
-                    "stream: fragments per scene")
-        ->capture_default_str();
-    cmd->add_flag("--stream-randomize", so.synth.randomize,
-                  "stream: each scene draws its own difficulty and lighting (gmf synth "
-                  "--randomize)");
-    cmd->add_flag("--stream-lighting-change", so.synth.lighting_change.enabled,
-                  "stream: each fragment lit differently (gmf synth --lighting-change)");
-    cmd->add_option("--stream-photo-textures", so.synth.photo_textures,
-                    "stream: photographs (files or folders) as surface textures (gmf synth "
-                    "--photo-textures)");
-    cmd->add_option("--stream-threads", so.threads, "stream: threads making scenes")
-        ->capture_default_str();
-    cmd->add_option("--stream-dir", so.work_dir,
-                    "stream: scratch folder of the scenes in the pool (default: a temp folder)");
+    add_train_stream_flags(cmd, o);
 
     cmd->callback([a] {
         training::TrainOptions r = a->o;
@@ -281,7 +206,7 @@ void add_train(CLI::App& app) {
         const bool verbose = r.progress;
         const training::TrainResult res =
             training::train(r, [epochs, verbose](const training::EpochRecord& e) {
-                if (verbose) print_epoch(e, epochs);
+                if (verbose) print_epoch_line(e, epochs);
             });
         nlohmann::json j = {{"model", r.model},
                             {"epochs", res.epochs.size()},
