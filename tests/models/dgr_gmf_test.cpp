@@ -36,14 +36,14 @@ DGROptions dgr_gmf_options(bool gmf, int64_t c = kWidth) {
     return DGROptions::from_config(config);
 }
 
-struct GmfDgrBatch {
+struct GMFDgrBatch {
     BackboneInput input;
     torch::Tensor labels;  // [B, N] 0/1
 };
 
 // Set b: p uniform in a cube of side extents[b] (so the sets have different numbers of voxels),
 // q = R p + t for 40% inliers and uniform otherwise; images uniform in [0, 1], 48×64 (6×8 tokens).
-GmfDgrBatch gmf_dgr_batch(const std::vector<double>& extents, int64_t n, uint32_t seed) {
+GMFDgrBatch gmf_dgr_batch(const std::vector<double>& extents, int64_t n, uint32_t seed) {
     std::mt19937 rng(seed);
     std::uniform_real_distribution<double> unit(0.0, 1.0);
     const Eigen::Matrix3d R =
@@ -52,7 +52,7 @@ GmfDgrBatch gmf_dgr_batch(const std::vector<double>& extents, int64_t n, uint32_
     const auto b = static_cast<int64_t>(extents.size());
     torch::Tensor src = torch::empty({b, n, 3});
     torch::Tensor tgt = torch::empty({b, n, 3});
-    GmfDgrBatch out;
+    GMFDgrBatch out;
     out.labels = torch::zeros({b, n});
     for (int64_t i = 0; i < b; ++i) {
         const double e = extents[static_cast<size_t>(i)];
@@ -134,7 +134,7 @@ std::vector<int64_t> sites_per_set(const sparse::SparseTensor& x, int64_t sets) 
     return n;
 }
 
-TEST(DGRGmf, FromConfigScalesFusionTwoWithTheWidth) {
+TEST(DGRGMF, FromConfigScalesFusionTwoWithTheWidth) {
     // C = 128 (ResUNetBN2C): bottleneck 256, Fusion-2 head 128 — the spec's latent 256 / head 128.
     const DGROptions full = dgr_gmf_options(true, 128);
     EXPECT_TRUE(full.gmf().enabled());
@@ -155,7 +155,7 @@ TEST(DGRGmf, FromConfigScalesFusionTwoWithTheWidth) {
                 static_cast<long long>(full_fusion2));
 }
 
-TEST(DGRGmf, GmfOffIsThePlainModel) {
+TEST(DGRGMF, GMFOffIsThePlainModel) {
     // The same network configured by hand (no from_config, GMFOptions untouched) and through
     // from_config with gmf = false: same keys, same initial weights, bit-equal outputs, and
     // images in the input are ignored.
@@ -178,7 +178,7 @@ TEST(DGRGmf, GmfOffIsThePlainModel) {
     EXPECT_FALSE(off->inlier_model->img_encoder);
     EXPECT_FALSE(off->inlier_model->image_fusion);
 
-    GmfDgrBatch batch = gmf_dgr_batch({1.5, 0.8}, 200, 12);
+    GMFDgrBatch batch = gmf_dgr_batch({1.5, 0.8}, 200, 12);
     plain->train();
     off->train();
     torch::NoGradGuard no_grad;
@@ -192,7 +192,7 @@ TEST(DGRGmf, GmfOffIsThePlainModel) {
     EXPECT_TRUE(torch::equal(off->forward(no_images).logits, reference));
 }
 
-TEST(DGRGmf, GmfOnAddsTheEncoderAndBothFusionLayers) {
+TEST(DGRGMF, GMFOnAddsTheEncoderAndBothFusionLayers) {
     torch::manual_seed(21);
     DGR plain(dgr_gmf_options(false));
     DGR on(dgr_gmf_options(true));
@@ -260,7 +260,7 @@ TEST(DGRGmf, GmfOnAddsTheEncoderAndBothFusionLayers) {
 
 // Fusion-2 written out per set on the plain network's bottleneck: the GMF model's stride-8
 // features of set b are perceiver_io(context = F_i[b], queries = set b's rows in site order).
-TEST(DGRGmf, FusionTwoReplacesEachSetsBottleneckWithItsOwnImages) {
+TEST(DGRGMF, FusionTwoReplacesEachSetsBottleneckWithItsOwnImages) {
     torch::manual_seed(31);
     DGR on(dgr_gmf_options(true));
     DGR plain(dgr_gmf_options(false));
@@ -271,7 +271,7 @@ TEST(DGRGmf, FusionTwoReplacesEachSetsBottleneckWithItsOwnImages) {
     load_state_dict(*plain, shared, "the GMF model");
     on->train();
     plain->train();
-    const GmfDgrBatch batch = gmf_dgr_batch({1.5, 0.6}, 250, 32);
+    const GMFDgrBatch batch = gmf_dgr_batch({1.5, 0.6}, 250, 32);
     torch::NoGradGuard no_grad;
     sparse::SparseTensor before;
     plain->forward_detailed(batch.input, [&](const sparse::SparseTensor& s8) {
@@ -310,10 +310,10 @@ TEST(DGRGmf, FusionTwoReplacesEachSetsBottleneckWithItsOwnImages) {
     EXPECT_GT(change, 1e-2);
 }
 
-TEST(DGRGmf, ChangingOneImageChangesTheLogits) {
+TEST(DGRGMF, ChangingOneImageChangesTheLogits) {
     torch::manual_seed(41);
     DGR on(dgr_gmf_options(true));
-    GmfDgrBatch batch = gmf_dgr_batch({1.5, 0.8}, 200, 42);
+    GMFDgrBatch batch = gmf_dgr_batch({1.5, 0.8}, 200, 42);
     torch::NoGradGuard no_grad;
     // Train mode: batch-norm statistics keep every level O(1) (fresh running statistics would
     // shrink the decoder towards final.bias).
@@ -355,8 +355,8 @@ TEST(DGRGmf, ChangingOneImageChangesTheLogits) {
               1e-3);
 }
 
-TEST(DGRGmf, DeterministicWithAFixedSeed) {
-    const GmfDgrBatch batch = gmf_dgr_batch({1.5, 1.0}, 200, 52);
+TEST(DGRGMF, DeterministicWithAFixedSeed) {
+    const GMFDgrBatch batch = gmf_dgr_batch({1.5, 1.0}, 200, 52);
     torch::manual_seed(51);
     DGR a(dgr_gmf_options(true));
     torch::manual_seed(51);
@@ -373,11 +373,11 @@ TEST(DGRGmf, DeterministicWithAFixedSeed) {
     EXPECT_TRUE(torch::equal(la, a->forward(batch.input).logits));  // batch statistics: repeatable
 }
 
-TEST(DGRGmf, BceGradientReachesTheImageEncoder) {
+TEST(DGRGMF, BceGradientReachesTheImageEncoder) {
     torch::manual_seed(61);
     DGR on(dgr_gmf_options(true));
     on->train();
-    const GmfDgrBatch batch = gmf_dgr_batch({1.5, 0.8}, 200, 62);
+    const GMFDgrBatch batch = gmf_dgr_batch({1.5, 0.8}, 200, 62);
     const torch::Tensor logits = on->forward(batch.input).logits;
     torch::binary_cross_entropy_with_logits(logits, batch.labels).backward();
     sparse::ResUNetImpl& net = *on->inlier_model;
@@ -395,9 +395,9 @@ TEST(DGRGmf, BceGradientReachesTheImageEncoder) {
     EXPECT_GT(grad_sum(net.conv1->kernel), 0);  // and through the decoder to the first layer
 }
 
-TEST(DGRGmf, MissingImagesAreNamed) {
+TEST(DGRGMF, MissingImagesAreNamed) {
     DGR on(dgr_gmf_options(true));
-    GmfDgrBatch batch = gmf_dgr_batch({1.0, 1.0}, 50, 72);
+    GMFDgrBatch batch = gmf_dgr_batch({1.0, 1.0}, 50, 72);
     torch::NoGradGuard no_grad;
     BackboneInput in = batch.input;
     in.src_image = torch::Tensor();
@@ -412,13 +412,13 @@ TEST(DGRGmf, MissingImagesAreNamed) {
                 HasSubstr("tgt_image has shape [1, 3, 48, 64], expected [2, 3, H, W]"));
 }
 
-TEST(DGRGmf, InferOnTwoSetsOfDifferentLayouts) {
+TEST(DGRGMF, InferOnTwoSetsOfDifferentLayouts) {
     torch::manual_seed(81);
     DGROptions o = dgr_gmf_options(true);
     o.ransac().max_iterations = 2000;  // the safeguard runs (untrained weights); keep it short
     DGR on(o);
     on->eval();
-    const GmfDgrBatch batch = gmf_dgr_batch({1.6, 0.5}, 300, 82);
+    const GMFDgrBatch batch = gmf_dgr_batch({1.6, 0.5}, 300, 82);
     const BackboneOutput out = on->infer(batch.input);
     EXPECT_EQ(out.T_tgt_src.sizes(), (std::vector<int64_t>{2, 4, 4}));
     EXPECT_EQ(out.logits.sizes(), (std::vector<int64_t>{2, 300}));

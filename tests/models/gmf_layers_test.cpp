@@ -96,7 +96,7 @@ torch::Tensor gmf_fusion_formula(FusionLayerImpl& f, const torch::Tensor& ctx0,
     return x + torch::matmul(h.slice(-1, 0, half) * gelu, l2->weight.t()) + l2->bias;
 }
 
-TEST(GmfFusionLayer, MatchesTheSpecFormulaWithAndWithoutLcpe) {
+TEST(GMFFusionLayer, MatchesTheSpecFormulaWithAndWithoutLcpe) {
     for (const bool lcpe : {false, true}) {
         FusionLayer f(FusionLayerOptions(16, 16).dim_head(8).lcpe(lcpe));
         gmf_randomize(*f, 3);
@@ -109,7 +109,7 @@ TEST(GmfFusionLayer, MatchesTheSpecFormulaWithAndWithoutLcpe) {
     }
 }
 
-TEST(GmfFusionLayer, ParameterNamesAndShapesAreTheReferences) {
+TEST(GMFFusionLayer, ParameterNamesAndShapesAreTheReferences) {
     FusionLayer f(FusionLayerOptions(128, 128).dim_head(64).lcpe(true));
     std::vector<std::pair<std::string, std::vector<int64_t>>> actual;
     for (const auto& [key, t] : state_dict(*f)) actual.emplace_back(key, t.sizes().vec());
@@ -137,7 +137,7 @@ TEST(GmfFusionLayer, ParameterNamesAndShapesAreTheReferences) {
 }
 
 // A single context token gets all the attention: the attention output is to_out(v) for every query.
-TEST(GmfFusionLayer, OneContextTokenGivesEveryQueryItsValue) {
+TEST(GMFFusionLayer, OneContextTokenGivesEveryQueryItsValue) {
     FusionLayer f(FusionLayerOptions(8, 8).dim_head(4));
     gmf_randomize(*f, 5);
     torch::NoGradGuard no_grad;
@@ -150,7 +150,7 @@ TEST(GmfFusionLayer, OneContextTokenGivesEveryQueryItsValue) {
     EXPECT_LT(gmf_max_abs(attn, expected), 1e-6);
 }
 
-TEST(GmfFusionLayer, LcpeIsADepthwiseThreeTapConvolutionAlongTheTokens) {
+TEST(GMFFusionLayer, LcpeIsADepthwiseThreeTapConvolutionAlongTheTokens) {
     LCPE lcpe(2, 3);
     torch::NoGradGuard no_grad;
     lcpe->proj_q->weight.copy_(torch::tensor({1.0f, 2.0f, 3.0f, 0.0f, 1.0f, 0.0f}).view({2, 1, 3}));
@@ -166,7 +166,7 @@ TEST(GmfFusionLayer, LcpeIsADepthwiseThreeTapConvolutionAlongTheTokens) {
     EXPECT_EQ(lcpe->proj_content->weight.sizes(), (std::vector<int64_t>{3, 1, 3}));
 }
 
-TEST(GmfFusionLayer, WrongShapesAreClearErrors) {
+TEST(GMFFusionLayer, WrongShapesAreClearErrors) {
     FusionLayer f(FusionLayerOptions(16, 8));
     EXPECT_THAT(gmf_error_of([&] {
                     f->forward(torch::randn({1, 4, 16}), torch::randn({1, 3, 16}));
@@ -182,7 +182,7 @@ TEST(GmfFusionLayer, WrongShapesAreClearErrors) {
 
 // ---- image encoder ------------------------------------------------------------------------
 
-TEST(GmfImageEncoder, TorchvisionNamesAndTheStrideEightMap) {
+TEST(GMFImageEncoder, TorchvisionNamesAndTheStrideEightMap) {
     ResNet34Layer2 trunk;
     const TensorDict sd = state_dict(*trunk);
     std::map<std::string, std::vector<int64_t>> shapes;
@@ -219,7 +219,7 @@ TEST(GmfImageEncoder, TorchvisionNamesAndTheStrideEightMap) {
 }
 
 // Tokens are the feature map in row-major raster order.
-TEST(GmfImageEncoder, TokensAreTheMapInRasterOrder) {
+TEST(GMFImageEncoder, TokensAreTheMapInRasterOrder) {
     ImageEncoder enc;
     enc->eval();
     torch::NoGradGuard no_grad;
@@ -239,7 +239,7 @@ TensorDict gmf_torchvision_weights(ResNet34Layer2Impl& source) {
     return w;
 }
 
-TEST(GmfImageEncoder, LoadsAPlainDictIgnoringTheLayersBeyondLayer2) {
+TEST(GMFImageEncoder, LoadsAPlainDictIgnoringTheLayersBeyondLayer2) {
     ResNet34Layer2 source;
     gmf_randomize(*source, 11);
     const auto dir = test::scratch_dir();
@@ -254,7 +254,7 @@ TEST(GmfImageEncoder, LoadsAPlainDictIgnoringTheLayersBeyondLayer2) {
 }
 
 // torchvision's own resnet34-333f7ec4.pth has no num_batches_tracked; every other key is needed.
-TEST(GmfImageEncoder, MissingKeysAreErrorsExceptTheBatchCounters) {
+TEST(GMFImageEncoder, MissingKeysAreErrorsExceptTheBatchCounters) {
     ResNet34Layer2 source;
     gmf_randomize(*source, 12);
     TensorDict w;
@@ -305,7 +305,7 @@ void gmf_write_torchscript(const std::filesystem::path& path, const TensorDict& 
     root.save(path.string());
 }
 
-TEST(GmfImageEncoder, LoadsATorchScriptFile) {
+TEST(GMFImageEncoder, LoadsATorchScriptFile) {
     ResNet34Layer2 source;
     gmf_randomize(*source, 13);
     const auto dir = test::scratch_dir();
@@ -322,7 +322,7 @@ TEST(GmfImageEncoder, LoadsATorchScriptFile) {
 }
 
 // torchvision's download is torch.save(OrderedDict): the error says so and prints the export.
-TEST(GmfImageEncoder, AnOrderedDictFileSaysSoAndPrintsTheExport) {
+TEST(GMFImageEncoder, AnOrderedDictFileSaysSoAndPrintsTheExport) {
     const auto dir = test::scratch_dir();
     const auto path = dir / "resnet34-b627a593.pth";
     test::write_torch_save(path,
@@ -345,7 +345,7 @@ TEST(GmfImageEncoder, AnOrderedDictFileSaysSoAndPrintsTheExport) {
                 HasSubstr("absent.pth: no such file"));
 }
 
-TEST(GmfImageEncoder, FrozenEncoderHasNoGradientAndStaysInEvalMode) {
+TEST(GMFImageEncoder, FrozenEncoderHasNoGradientAndStaysInEvalMode) {
     ImageEncoder frozen(ImageEncoderOptions().frozen(true));
     for (const auto& p : frozen->parameters()) EXPECT_FALSE(p.requires_grad());
     frozen->train();
@@ -366,7 +366,7 @@ TEST(GmfImageEncoder, FrozenEncoderHasNoGradientAndStaysInEvalMode) {
 
 // ---- preprocessing ------------------------------------------------------------------------
 
-TEST(GmfImagePreprocessing, EightBitRgbBecomesChwInZeroOne) {
+TEST(GMFImagePreprocessing, EightBitRgbBecomesChwInZeroOne) {
     ColorImage img;
     img.width = 2;
     img.height = 1;
@@ -390,7 +390,7 @@ TEST(GmfImagePreprocessing, EightBitRgbBecomesChwInZeroOne) {
 
 // cv2.resize(INTER_LINEAR): a 4× reduction (640×480 → 160×120) averages source pixels 4i+1 and
 // 4i+2 in each axis; an enlargement clamps at the edges.
-TEST(GmfImagePreprocessing, ResizeIsCv2InterLinear) {
+TEST(GMFImagePreprocessing, ResizeIsCv2InterLinear) {
     const torch::Tensor src = torch::rand({1, 3, 8, 16});
     ImagePreprocessing quarter;
     quarter.width = 4;
@@ -431,7 +431,7 @@ BackboneInput gmf_random_input(int64_t n, uint64_t seed) {
 
 // GMF off builds none of GMF's modules: the plain key set (358) and the plain NonLocal output
 // feat + message (parity_pointdsc checks the numbers against the reference).
-TEST(GmfPointDSCHook, GmfOffIsThePlainBackbone) {
+TEST(GMFPointDSCHook, GMFOffIsThePlainBackbone) {
     torch::manual_seed(21);
     PointDSC plain{PointDSCOptions().evaluation(PointDSCEvaluation::kDense)};
     EXPECT_EQ(state_dict(*plain).size(), 358u);
@@ -451,7 +451,7 @@ TEST(GmfPointDSCHook, GmfOffIsThePlainBackbone) {
                 HasSubstr("GMF is off"));
 }
 
-TEST(GmfPointDSCHook, GmfOnOwnsTheFusionLayersAndNeedsBothImages) {
+TEST(GMFPointDSCHook, GMFOnOwnsTheFusionLayersAndNeedsBothImages) {
     PointDSC model{PointDSCOptions().gmf(GMFOptions().enabled(true))};
     const TensorDict sd = state_dict(*model);
     EXPECT_EQ(sd.size(), 684u);
@@ -475,7 +475,7 @@ TEST(GmfPointDSCHook, GmfOnOwnsTheFusionLayersAndNeedsBothImages) {
 
 // Fusion-2 does not depend on β: the dense and the tiled forms agree with GMF on, and the block
 // output is message + Fusion2(F_i, feat).
-TEST(GmfPointDSCHook, DenseAndTiledFormsAgreeWithGmf) {
+TEST(GMFPointDSCHook, DenseAndTiledFormsAgreeWithGMF) {
     torch::manual_seed(31);
     PointDSC dense{
         PointDSCOptions().gmf(GMFOptions().enabled(true)).evaluation(PointDSCEvaluation::kDense)};
@@ -508,7 +508,7 @@ TEST(GmfPointDSCHook, DenseAndTiledFormsAgreeWithGmf) {
 }
 
 // Training through GMF: gradients reach the image encoder, Fusion-1 and every Fusion-2.
-TEST(GmfPointDSCHook, GradientsReachEveryFusionLayerAndTheEncoder) {
+TEST(GMFPointDSCHook, GradientsReachEveryFusionLayerAndTheEncoder) {
     torch::manual_seed(41);
     PointDSC model{PointDSCOptions().gmf(GMFOptions().enabled(true))};
     model->train();

@@ -42,7 +42,7 @@ PointDSCOptions gmf_parity_options(PointDSCEvaluation evaluation) {
 
 // The fixture and one run of the port on it, shared by the suite: the dense (reference) form and
 // the tiled form, both from the fixture's corr_pos and the PNGs decoded by gmf::io.
-struct GmfParityFixture {
+struct GMFParityFixture {
     std::map<std::string, torch::Tensor> ref;  // case_n1000.pt
     TensorDict weights;                        // weights.pt
     PointDSC model{nullptr};
@@ -52,9 +52,9 @@ struct GmfParityFixture {
     PointDSCInference tiled_run;
 };
 
-const GmfParityFixture& gmf_parity_fixture() {
-    static const std::unique_ptr<GmfParityFixture> fixture = [] {
-        auto f = std::make_unique<GmfParityFixture>();
+const GMFParityFixture& gmf_parity_fixture() {
+    static const std::unique_ptr<GMFParityFixture> fixture = [] {
+        auto f = std::make_unique<GMFParityFixture>();
         const auto dir = gmf_fixture_dir();
         for (auto& [key, tensor] : read_tensor_dict(dir / "case_n1000.pt")) f->ref[key] = tensor;
         f->weights = read_tensor_dict(dir / "weights.pt");
@@ -77,7 +77,7 @@ const GmfParityFixture& gmf_parity_fixture() {
 class parity_gmf : public ::testing::Test {
    protected:
     void SetUp() override { GMF_REQUIRE_DATA(gmf_fixture_dir() / "case_n1000.pt"); }
-    const GmfParityFixture& f() const { return gmf_parity_fixture(); }
+    const GMFParityFixture& f() const { return gmf_parity_fixture(); }
     const torch::Tensor& ref(const std::string& key) const { return f().ref.at(key); }
     PointDSCImpl& model() const { return *f().model.ptr(); }
 
@@ -148,13 +148,13 @@ TEST_F(parity_gmf, FeaturesAndLogitsMatchWithinRtol) {
 // they are matched by seed index; within a row, by neighbour index. The fixture's smallest kNN
 // boundary gap is 1.3e-6 in 2 − 2 f̂ᵢ·f̂ⱼ (diagnostics.json), below what float32 features resolve
 // (the reference's own float32 and float64 runs differ by 1e-5 in corr_features), so a seed's
-// 40-neighbourhood may swap a point lying at the boundary: allowed only within kGmfKnnMargin of
+// 40-neighbourhood may swap a point lying at the boundary: allowed only within kGMFKnnMargin of
 // our own 40th distance, and such seeds' local outputs are not compared.
-constexpr double kGmfKnnMargin = 1e-4;
+constexpr double kGMFKnnMargin = 1e-4;
 // Each seed's hypothesis is a weighted SVD of its 40 neighbours, which amplifies the ~1e-5
 // feature differences of a build whose kernels round differently from the reference's (AVX-512
 // here vs the fixture's AVX2: 1.4e-5 measured); the final transform keeps parity::kTransformAtol.
-constexpr double kGmfSeedTransformAtol = 1e-4;
+constexpr double kGMFSeedTransformAtol = 1e-4;
 
 TEST_F(parity_gmf, SeedsNeighboursAndHypothesesMatch) {
     const SeedSolution& s = f().run.sets.at(0);
@@ -182,7 +182,7 @@ TEST_F(parity_gmf, SeedsNeighboursAndHypothesesMatch) {
             for (int64_t j : diff) {
                 const double gap = std::abs(dist[j].item<double>() - boundary);
                 worst_swap = std::max(worst_swap, gap);
-                EXPECT_LT(gap, kGmfKnnMargin)
+                EXPECT_LT(gap, kGMFKnnMargin)
                     << "seed " << ref_seeds[r] << ": neighbour " << j << " is not at the boundary";
             }
             continue;
@@ -206,7 +206,7 @@ TEST_F(parity_gmf, SeedsNeighboursAndHypothesesMatch) {
         swapped, worst_swap, eig_abs, trans_abs);
     EXPECT_LE(swapped, 2);
     EXPECT_LT(eig_abs, 1e-4);
-    EXPECT_LT(trans_abs, kGmfSeedTransformAtol);
+    EXPECT_LT(trans_abs, kGMFSeedTransformAtol);
     EXPECT_EQ(s.power_iterations, 10);  // diagnostics.json
 }
 

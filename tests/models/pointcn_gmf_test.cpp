@@ -67,7 +67,7 @@ int64_t cngmf_fusion_count(int64_t cq, int64_t cc, int64_t d, bool lcpe) {
 
 // The two backbones behind one interface: a model with `layers` blocks of `channels`, built after
 // torch::manual_seed(seed).
-struct CnGmfCase {
+struct CnGMFCase {
     std::string who;           // the name validate_gmf_images reports
     std::string block_prefix;  // the plain block's key, "blocks.PointCN_layer_" / "ResNet_block_"
     std::function<std::shared_ptr<Backbone>(int64_t layers, int64_t channels, const GMFOptions&,
@@ -75,7 +75,7 @@ struct CnGmfCase {
         make;
 };
 
-CnGmfCase cngmf_pointcn_case() {
+CnGMFCase cngmf_pointcn_case() {
     return {"PointCN (GMF)", "blocks.PointCN_layer_",
             [](int64_t layers, int64_t channels, const GMFOptions& gmf, uint64_t seed) {
                 torch::manual_seed(seed);
@@ -84,7 +84,7 @@ CnGmfCase cngmf_pointcn_case() {
             }};
 }
 
-CnGmfCase cngmf_regnet3d_case() {
+CnGMFCase cngmf_regnet3d_case() {
     return {"3DRegNet (GMF)", "blocks.ResNet_block_",
             [](int64_t layers, int64_t channels, const GMFOptions& gmf, uint64_t seed) {
                 torch::manual_seed(seed);
@@ -97,7 +97,7 @@ GMFOptions cngmf_on() { return GMFOptions().enabled(true); }
 
 // (1) GMF off: the same keys, shapes and values as the default (plain) model built from the same
 // seed, nothing of GMF's, and the same outputs bit for bit.
-void cngmf_check_off_is_plain(const CnGmfCase& c, size_t expected_entries) {
+void cngmf_check_off_is_plain(const CnGMFCase& c, size_t expected_entries) {
     const auto plain = c.make(2, 16, GMFOptions(), 5);
     const auto off = c.make(2, 16, GMFOptions().enabled(false).lcpe(false).dim_head(8), 5);
     const TensorDict a = state_dict(plain->module());
@@ -127,7 +127,7 @@ void cngmf_check_off_is_plain(const CnGmfCase& c, size_t expected_entries) {
 
 // (2) GMF on adds exactly image_encoder, fusion_layer_1 and blocks.fusion_layer_2_i (i < layers),
 // keeps every plain key with its shape, and adds `expected_added` parameters.
-void cngmf_check_added_modules(const CnGmfCase& c, int64_t layers, int64_t channels,
+void cngmf_check_added_modules(const CnGMFCase& c, int64_t layers, int64_t channels,
                                const GMFOptions& gmf, int64_t expected_added) {
     const auto off = c.make(layers, channels, GMFOptions(), 1);
     const auto on = c.make(layers, channels, gmf, 1);
@@ -160,7 +160,7 @@ void cngmf_check_added_modules(const CnGmfCase& c, int64_t layers, int64_t chann
 
 // (3) With GMF on the images matter (logits, and `extra` such as the regression), and the output
 // is a function of the seed and the input: the same again, and the same from a second model.
-void cngmf_check_images_matter(const CnGmfCase& c) {
+void cngmf_check_images_matter(const CnGMFCase& c) {
     const auto a = c.make(2, 16, cngmf_on(), 11);
     const auto b = c.make(2, 16, cngmf_on(), 11);
     a->module().eval();
@@ -188,7 +188,7 @@ void cngmf_check_images_matter(const CnGmfCase& c) {
 }
 
 // (4) The BCE of the logits trains the image encoder, Fusion-1 and every Fusion-2.
-void cngmf_check_bce_reaches_encoder(const CnGmfCase& c) {
+void cngmf_check_bce_reaches_encoder(const CnGMFCase& c) {
     const auto model = c.make(2, 16, cngmf_on(), 21);
     model->module().train();
     const BackboneInput in = cngmf_input(2, 64, 22);
@@ -223,7 +223,7 @@ std::string cngmf_error_of(const std::function<void()>& f) {
 }
 
 // (5) Missing images are InvalidArgument naming the backbone and the field.
-void cngmf_check_missing_images(const CnGmfCase& c) {
+void cngmf_check_missing_images(const CnGMFCase& c) {
     const auto model = c.make(2, 16, cngmf_on(), 31);
     model->module().eval();
     torch::NoGradGuard no_grad;
@@ -242,7 +242,7 @@ void cngmf_check_missing_images(const CnGmfCase& c) {
 }
 
 // (6) infer() with GMF on: B = 2, N = 64, 64×48 images.
-BackboneOutput cngmf_check_infer(const CnGmfCase& c) {
+BackboneOutput cngmf_check_infer(const CnGMFCase& c) {
     const auto model = c.make(2, 16, cngmf_on(), 41);
     model->module().eval();
     torch::NoGradGuard no_grad;
@@ -265,7 +265,7 @@ BackboneOutput cngmf_check_infer(const CnGmfCase& c) {
 // ---- pointcn --------------------------------------------------------------------------------
 
 // Plain pointcn, 2 blocks of 16: layer0 (2) + 2 × [conv (2), BN (2 + 3 buffers)] + head (6).
-TEST(PointCNGmf, GmfOffIsThePlainModel) {
+TEST(PointCNGMF, GMFOffIsThePlainModel) {
     cngmf_check_off_is_plain(cngmf_pointcn_case(), 2 + 2 * 7 + 6);
     BackboneConfig config;
     EXPECT_FALSE(PointCNOptions::from_config(config).gmf().enabled());
@@ -277,10 +277,10 @@ TEST(PointCNGmf, GmfOffIsThePlainModel) {
 // less the 3,200 BN statistics), Fusion-1 231,424, each Fusion-2 232,448 (the README's 13 fusion
 // layers of GMF_PointDSC: 231,424 + 12 × 232,448 = 3,020,800) → 4,368,704 added to the plain
 // 207,329 (layer0 896, 12 × 16,768 blocks, head 5,217).
-TEST(PointCNGmf, GmfOnAddsTheEncoderFusion1AndOneFusion2PerBlock) {
+TEST(PointCNGMF, GMFOnAddsTheEncoderFusion1AndOneFusion2PerBlock) {
     EXPECT_EQ(cngmf_fusion_count(128, 128, 64, false), 231424);
     EXPECT_EQ(cngmf_fusion_count(128, 128, 64, true), 232448);
-    const CnGmfCase c = cngmf_pointcn_case();
+    const CnGMFCase c = cngmf_pointcn_case();
     cngmf_check_added_modules(c, 12, 128, cngmf_on(), 1347904 + 231424 + 12 * 232448);
     EXPECT_EQ(cngmf_parameter_count(c.make(12, 128, GMFOptions(), 1)->module()), 207329);
     EXPECT_EQ(cngmf_parameter_count(c.make(12, 128, cngmf_on(), 1)->module()), 4576033);
@@ -293,15 +293,15 @@ TEST(PointCNGmf, GmfOnAddsTheEncoderFusion1AndOneFusion2PerBlock) {
                               1347904 + 202752 + 2 * 5856);
 }
 
-TEST(PointCNGmf, ImagesChangeTheLogitsAndEqualInputsGiveEqualOutputs) {
+TEST(PointCNGMF, ImagesChangeTheLogitsAndEqualInputsGiveEqualOutputs) {
     cngmf_check_images_matter(cngmf_pointcn_case());
 }
 
-TEST(PointCNGmf, BceGradientReachesTheImageEncoder) {
+TEST(PointCNGMF, BceGradientReachesTheImageEncoder) {
     cngmf_check_bce_reaches_encoder(cngmf_pointcn_case());
 }
 
-TEST(PointCNGmf, MissingImagesAreErrorsNamingTheField) {
+TEST(PointCNGMF, MissingImagesAreErrorsNamingTheField) {
     cngmf_check_missing_images(cngmf_pointcn_case());
     PointCN plain(PointCNOptions().num_layers(1).num_channels(8));
     EXPECT_THAT(cngmf_error_of([&] {
@@ -310,10 +310,10 @@ TEST(PointCNGmf, MissingImagesAreErrorsNamingTheField) {
                 HasSubstr("GMF is off (PointCNOptions.gmf)"));
 }
 
-TEST(PointCNGmf, InferWorksWithGmf) { cngmf_check_infer(cngmf_pointcn_case()); }
+TEST(PointCNGMF, InferWorksWithGMF) { cngmf_check_infer(cngmf_pointcn_case()); }
 
 // F_i is the Fusion-1 of the two images, and each block's output is Fusion2(F_i, block(feat)).
-TEST(PointCNGmf, EachBlockIsFollowedByItsFusion2) {
+TEST(PointCNGMF, EachBlockIsFollowedByItsFusion2) {
     torch::manual_seed(51);
     PointCN model(PointCNOptions().num_layers(2).num_channels(16).gmf(cngmf_on()));
     model->eval();
@@ -333,7 +333,7 @@ TEST(PointCNGmf, EachBlockIsFollowedByItsFusion2) {
 
 // clone() relinks the per-block handles into the copy (a ModuleDict's clone replaces its
 // elements): the copy computes the same and shares no block with the original.
-TEST(PointCNGmf, CloneComputesTheSameWithItsOwnBlocks) {
+TEST(PointCNGMF, CloneComputesTheSameWithItsOwnBlocks) {
     torch::manual_seed(61);
     PointCN model(PointCNOptions().num_layers(2).num_channels(16).gmf(cngmf_on()));
     auto copy = std::dynamic_pointer_cast<PointCNImpl>(model->clone());
@@ -356,7 +356,7 @@ TEST(PointCNGmf, CloneComputesTheSameWithItsOwnBlocks) {
 
 // Plain 3dregnet, 2 blocks of 16: layer0 (2) + 2 × [2 convs (4), 2 BNs (4 + 6 buffers)] +
 // classification (2) + regression conv, fc, out (6).
-TEST(RegNet3DGmf, GmfOffIsThePlainModel) {
+TEST(RegNet3DGMF, GMFOffIsThePlainModel) {
     cngmf_check_off_is_plain(cngmf_regnet3d_case(), 2 + 2 * 14 + 2 + 6);
     BackboneConfig config;
     EXPECT_FALSE(RegNet3DOptions::from_config(config).gmf().enabled());
@@ -366,23 +366,23 @@ TEST(RegNet3DGmf, GmfOffIsThePlainModel) {
 
 // Full size: the same 4,368,704 added to the plain 1,824,599 (layer0 896, 12 × 33,536 blocks,
 // classification 129, regression conv 80, fc 8·11·63·256 + 256 = 1,419,520, out 1,542).
-TEST(RegNet3DGmf, GmfOnAddsTheEncoderFusion1AndOneFusion2PerBlock) {
-    const CnGmfCase c = cngmf_regnet3d_case();
+TEST(RegNet3DGMF, GMFOnAddsTheEncoderFusion1AndOneFusion2PerBlock) {
+    const CnGMFCase c = cngmf_regnet3d_case();
     cngmf_check_added_modules(c, 12, 128, cngmf_on(), 1347904 + 231424 + 12 * 232448);
     EXPECT_EQ(cngmf_parameter_count(c.make(12, 128, GMFOptions(), 1)->module()), 1824599);
     EXPECT_EQ(cngmf_parameter_count(c.make(12, 128, cngmf_on(), 1)->module()), 6193303);
     cngmf_check_added_modules(c, 2, 16, cngmf_on().dim_head(8), 1347904 + 202752 + 2 * 6432);
 }
 
-TEST(RegNet3DGmf, ImagesChangeTheLogitsAndTheRegression) {
+TEST(RegNet3DGMF, ImagesChangeTheLogitsAndTheRegression) {
     cngmf_check_images_matter(cngmf_regnet3d_case());
 }
 
-TEST(RegNet3DGmf, BceGradientReachesTheImageEncoder) {
+TEST(RegNet3DGMF, BceGradientReachesTheImageEncoder) {
     cngmf_check_bce_reaches_encoder(cngmf_regnet3d_case());
 }
 
-TEST(RegNet3DGmf, MissingImagesAreErrorsNamingTheField) {
+TEST(RegNet3DGMF, MissingImagesAreErrorsNamingTheField) {
     cngmf_check_missing_images(cngmf_regnet3d_case());
     RegNet3D plain(RegNet3DOptions().num_blocks(2).num_channels(8));
     EXPECT_THAT(cngmf_error_of([&] {
@@ -391,13 +391,13 @@ TEST(RegNet3DGmf, MissingImagesAreErrorsNamingTheField) {
                 HasSubstr("GMF is off (RegNet3DOptions.gmf)"));
 }
 
-TEST(RegNet3DGmf, InferWorksWithGmf) {
+TEST(RegNet3DGMF, InferWorksWithGMF) {
     const BackboneOutput out = cngmf_check_infer(cngmf_regnet3d_case());
     EXPECT_TRUE(torch::equal(out.T_tgt_src, out.T_regressed));  // RegNet3DSolver::kRegression
 }
 
 // Each ResNet block is followed by its Fusion-2, and the regression pools the fused features.
-TEST(RegNet3DGmf, EachBlockIsFollowedByItsFusion2BeforeThePool) {
+TEST(RegNet3DGMF, EachBlockIsFollowedByItsFusion2BeforeThePool) {
     torch::manual_seed(71);
     RegNet3D model(RegNet3DOptions().num_blocks(2).num_channels(16).gmf(cngmf_on()));
     model->eval();
@@ -421,7 +421,7 @@ TEST(RegNet3DGmf, EachBlockIsFollowedByItsFusion2BeforeThePool) {
         out.T_regressed, regnet3d_pose_to_transform(model->regression_out->forward(g), in)));
 }
 
-TEST(RegNet3DGmf, CloneComputesTheSameWithItsOwnBlocks) {
+TEST(RegNet3DGMF, CloneComputesTheSameWithItsOwnBlocks) {
     torch::manual_seed(81);
     RegNet3D model(RegNet3DOptions().num_blocks(2).num_channels(16).gmf(cngmf_on()));
     auto copy = std::dynamic_pointer_cast<RegNet3DImpl>(model->clone());

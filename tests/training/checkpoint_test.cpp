@@ -182,7 +182,7 @@ TEST(Checkpoint, GraphFeaturesRoundTripAndOldMetaHasNone) {
                      .graph_features);
 }
 
-TEST(Checkpoint, TheGmfSwitchBuildsGmfPointDSCAndRoundTrips) {
+TEST(Checkpoint, TheGMFSwitchBuildsGMFPointDSCAndRoundTrips) {
     const fs::path dir = test::scratch_dir();
     models::BackboneConfig c = checkpoint_test_config();
     c.gmf = true;
