@@ -79,7 +79,7 @@ torch::Tensor gmf_fusion_formula(FusionLayerImpl& f, const torch::Tensor& ctx0,
     };
     const torch::Tensor xn = ln(x, pa.norm);
     const torch::Tensor cn = ln(ctx, pa.norm_context);
-    const int64_t d = pa.fn->dim_head;
+    const int64_t d = pa.fn->options.dim_head();
     const torch::Tensor q = torch::matmul(xn, pa.fn->to_q->weight.t());
     const torch::Tensor kv = torch::matmul(cn, pa.fn->to_kv->weight.t());
     const torch::Tensor k = kv.slice(-1, 0, d);
@@ -151,7 +151,7 @@ TEST(GMFFusionLayer, OneContextTokenGivesEveryQueryItsValue) {
 }
 
 TEST(GMFFusionLayer, LcpeIsADepthwiseThreeTapConvolutionAlongTheTokens) {
-    LCPE lcpe(2, 3);
+    LCPE lcpe(FusionLayerOptions(2, 3));
     torch::NoGradGuard no_grad;
     lcpe->proj_q->weight.copy_(torch::tensor({1.0f, 2.0f, 3.0f, 0.0f, 1.0f, 0.0f}).view({2, 1, 3}));
     lcpe->proj_q->bias.copy_(torch::tensor({0.5f, -1.0f}));

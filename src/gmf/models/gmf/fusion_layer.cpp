@@ -64,14 +64,13 @@ void FusionLayerOptions::validate() const {
 
 // ---- attention ----------------------------------------------------------------------------
 
-FusionAttentionImpl::FusionAttentionImpl(int64_t query_dim_, int64_t context_dim_, int64_t heads_,
-                                         int64_t dim_head_)
-    : query_dim(query_dim_), context_dim(context_dim_), heads(heads_), dim_head(dim_head_) {
+FusionAttentionImpl::FusionAttentionImpl(const FusionLayerOptions& options_) : options(options_) {
     reset();
 }
 
 void FusionAttentionImpl::reset() {
-    const int64_t inner = heads * dim_head;
+    const int64_t query_dim = options.query_dim(), context_dim = options.context_dim();
+    const int64_t inner = options.heads() * options.dim_head();
     to_q = register_module("to_q", nn::Linear(nn::LinearOptions(query_dim, inner).bias(false)));
     to_kv =
         register_module("to_kv", nn::Linear(nn::LinearOptions(context_dim, 2 * inner).bias(false)));
@@ -81,6 +80,7 @@ void FusionAttentionImpl::reset() {
 }
 
 torch::Tensor FusionAttentionImpl::forward(const torch::Tensor& x, const torch::Tensor& context) {
+    const int64_t heads = options.heads(), dim_head = options.dim_head();
     const int64_t b = x.size(0);
     const int64_t n = x.size(1);
     const int64_t m = context.size(1);
@@ -111,11 +111,13 @@ torch::Tensor GEGLUImpl::forward(const torch::Tensor& x) {
     return halves[0] * torch::gelu(halves[1]);  // approximate = "none": the erf form, as F.gelu
 }
 
-FusionFeedForwardImpl::FusionFeedForwardImpl(int64_t dim_, int64_t mult_) : dim(dim_), mult(mult_) {
+FusionFeedForwardImpl::FusionFeedForwardImpl(const FusionLayerOptions& options_)
+    : options(options_) {
     reset();
 }
 
 void FusionFeedForwardImpl::reset() {
+    const int64_t dim = options.query_dim(), mult = options.ff_mult();
     net = register_module("net", nn::Sequential(nn::Linear(dim, dim * mult * 2), GEGLU(),
                                                 nn::Linear(dim * mult, dim)));
 }
@@ -134,8 +136,7 @@ PreNormAttentionImpl::PreNormAttentionImpl(const FusionLayerOptions& options_) :
 
 void PreNormAttentionImpl::reset() {
     // The reference's PreNorm assigns fn, norm, norm_context in this order (= state_dict order).
-    fn = register_module("fn", FusionAttention(options.query_dim(), options.context_dim(),
-                                               options.heads(), options.dim_head()));
+    fn = register_module("fn", FusionAttention(options));
     norm = register_module("norm", nn::LayerNorm(nn::LayerNormOptions({options.query_dim()})));
     norm_context = register_module("norm_context",
                                    nn::LayerNorm(nn::LayerNormOptions({options.context_dim()})));
@@ -148,14 +149,14 @@ torch::Tensor PreNormAttentionImpl::forward(const torch::Tensor& x, const torch:
     return fn->forward(q, norm_context->forward(context));
 }
 
-PreNormFeedForwardImpl::PreNormFeedForwardImpl(int64_t dim_, int64_t mult_)
-    : dim(dim_), mult(mult_) {
+PreNormFeedForwardImpl::PreNormFeedForwardImpl(const FusionLayerOptions& options_)
+    : options(options_) {
     reset();
 }
 
 void PreNormFeedForwardImpl::reset() {
-    fn = register_module("fn", FusionFeedForward(dim, mult));
-    norm = register_module("norm", nn::LayerNorm(nn::LayerNormOptions({dim})));
+    fn = register_module("fn", FusionFeedForward(options));
+    norm = register_module("norm", nn::LayerNorm(nn::LayerNormOptions({options.query_dim()})));
 }
 
 torch::Tensor PreNormFeedForwardImpl::forward(const torch::Tensor& x) {
@@ -164,8 +165,8 @@ torch::Tensor PreNormFeedForwardImpl::forward(const torch::Tensor& x) {
 
 // ---- LCPE ---------------------------------------------------------------------------------
 
-LCPEImpl::LCPEImpl(int64_t query_dim_, int64_t context_dim_, int64_t kernel_size_)
-    : query_dim(query_dim_), context_dim(context_dim_), kernel_size(kernel_size_) {
+LCPEImpl::LCPEImpl(const FusionLayerOptions& options_, int64_t kernel_size_)
+    : options(options_), kernel_size(kernel_size_) {
     reset();
 }
 
@@ -178,8 +179,8 @@ void LCPEImpl::reset() {
         return nn::Conv1d(
             nn::Conv1dOptions(c, c, kernel_size).stride(1).padding(kernel_size / 2).groups(c));
     };
-    proj_q = register_module("proj_q", depthwise(query_dim));
-    proj_content = register_module("proj_content", depthwise(context_dim));
+    proj_q = register_module("proj_q", depthwise(options.query_dim()));
+    proj_content = register_module("proj_content", depthwise(options.context_dim()));
 }
 
 torch::Tensor LCPEImpl::encode_query(const torch::Tensor& q) { return lcpe_branch(proj_q, q); }
@@ -208,11 +209,11 @@ void FusionLayerImpl::reset() {
     options.validate();
     cpe = nullptr;
     if (options.lcpe()) {
-        cpe = register_module("cpe", LCPE(options.query_dim(), options.context_dim()));
+        cpe = register_module("cpe", LCPE(options));
     }
     cross_attend_blocks = register_module("cross_attend_blocks", nn::ModuleList());
     cross_attend_blocks->push_back(PreNormAttention(options));
-    cross_attend_blocks->push_back(PreNormFeedForward(options.query_dim(), options.ff_mult()));
+    cross_attend_blocks->push_back(PreNormFeedForward(options));
     // After the reference's modules, so their state_dict order is unchanged.
     pixel_pe = nullptr;
     if (options.pixel_pe_dim() > 0) {

@@ -41,15 +41,18 @@ struct FusionQueryExtras {
     torch::Tensor inverse;  // [B, N] int64
 };
 
-// Multi-head cross-attention without biases on q/kv (reference `Attention`).
+// The parts of a fusion layer each take the layer's options and read what they need of them.
+
+// Multi-head cross-attention without biases on q/kv (reference `Attention`): query_dim,
+// context_dim, heads, dim_head.
 class FusionAttentionImpl : public torch::nn::Cloneable<FusionAttentionImpl> {
    public:
-    FusionAttentionImpl(int64_t query_dim, int64_t context_dim, int64_t heads, int64_t dim_head);
+    explicit FusionAttentionImpl(const FusionLayerOptions& options);
     void reset() override;
     // x [B, N, C_q] (normalised), context [B, M, C_c] (normalised) -> [B, N, C_q].
     torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& context);
 
-    int64_t query_dim, context_dim, heads, dim_head;
+    FusionLayerOptions options;
     torch::nn::Linear to_q{nullptr};
     torch::nn::Linear to_kv{nullptr};
     torch::nn::Linear to_out{nullptr};
@@ -64,14 +67,15 @@ class GEGLUImpl : public torch::nn::Cloneable<GEGLUImpl> {
 };
 TORCH_MODULE(GEGLU);
 
-// Reference `FeedForward`: net = [Linear(C, 2·mult·C), GEGLU, Linear(mult·C, C)].
+// Reference `FeedForward`: net = [Linear(C, 2·mult·C), GEGLU, Linear(mult·C, C)], C = query_dim,
+// mult = ff_mult.
 class FusionFeedForwardImpl : public torch::nn::Cloneable<FusionFeedForwardImpl> {
    public:
-    FusionFeedForwardImpl(int64_t dim, int64_t mult);
+    explicit FusionFeedForwardImpl(const FusionLayerOptions& options);
     void reset() override;
     torch::Tensor forward(const torch::Tensor& x);
 
-    int64_t dim, mult;
+    FusionLayerOptions options;
     torch::nn::Sequential net{nullptr};
 };
 TORCH_MODULE(FusionFeedForward);
@@ -95,11 +99,11 @@ TORCH_MODULE(PreNormAttention);
 // Reference `PreNorm(FeedForward)`: fn(norm(x)).
 class PreNormFeedForwardImpl : public torch::nn::Cloneable<PreNormFeedForwardImpl> {
    public:
-    PreNormFeedForwardImpl(int64_t dim, int64_t mult);
+    explicit PreNormFeedForwardImpl(const FusionLayerOptions& options);
     void reset() override;
     torch::Tensor forward(const torch::Tensor& x);
 
-    int64_t dim, mult;
+    FusionLayerOptions options;
     FusionFeedForward fn{nullptr};
     torch::nn::LayerNorm norm{nullptr};
 };
@@ -108,9 +112,10 @@ TORCH_MODULE(PreNormFeedForward);
 // LCPE (reference `ConvPosEnc`): depthwise Conv1d(k = 3, padding 1, bias) + residual along the
 // token axis, with separate weights for the queries (proj_q) and the context (proj_content). The
 // "neighbourhood" is index order: correspondence order for F_p, raster order for image tokens.
+// Widths query_dim and context_dim; the kernel is the reference's 3.
 class LCPEImpl : public torch::nn::Cloneable<LCPEImpl> {
    public:
-    LCPEImpl(int64_t query_dim, int64_t context_dim, int64_t kernel_size = 3);
+    explicit LCPEImpl(const FusionLayerOptions& options, int64_t kernel_size = 3);
     void reset() override;
     // One branch: t [B, L, C] -> t + conv(t) [B, L, C].
     torch::Tensor encode_query(const torch::Tensor& q);
@@ -120,7 +125,8 @@ class LCPEImpl : public torch::nn::Cloneable<LCPEImpl> {
                                const torch::Tensor& inverse);
     torch::Tensor encode_context(const torch::Tensor& context);
 
-    int64_t query_dim, context_dim, kernel_size;
+    FusionLayerOptions options;
+    int64_t kernel_size;
     torch::nn::Conv1d proj_q{nullptr};
     torch::nn::Conv1d proj_content{nullptr};
 };
