@@ -12,27 +12,13 @@
 #include "gmf/models/nn/geometry.hpp"
 #include "gmf/models/nn/graph_features.hpp"
 #include "gmf/models/nn/sparse_attention_function.hpp"
+#include "cube_correspondences.hpp"
 
 namespace gmf::models {
 namespace {
 
-struct GraphSet {
-    torch::Tensor src, tgt, labels;  // [B, N, 3], [B, N, 3], [B, N] 0/1
-};
-
-// Sources in a 3 m cube; a share `inliers` of the targets are the rigidly moved sources (1 cm
-// noise), the rest uniform in a rotated cube: the inlier ratios and extents of 3DMatch-like sets.
-GraphSet graph_set(int64_t batch, int64_t n, double inliers, uint64_t seed) {
-    torch::manual_seed(seed);
-    const torch::Tensor src = torch::rand({batch, n, 3}) * 3;
-    const torch::Tensor R = std::get<0>(torch::linalg::qr(torch::randn({3, 3})));
-    const torch::Tensor t = torch::rand({3}) * 2 - 1;
-    torch::Tensor tgt = (torch::rand({batch, n, 3}) * 3).matmul(R.t()) + t;
-    const torch::Tensor inlier = torch::rand({batch, n}) < inliers;
-    const torch::Tensor moved = src.matmul(R.t()) + t + 0.01 * torch::randn({batch, n, 3});
-    tgt = torch::where(inlier.unsqueeze(-1), moved, tgt);
-    return {src, tgt, inlier.to(torch::kFloat32)};
-}
+using GraphSet = test_sets::CubeCorrespondences;
+constexpr auto graph_set = test_sets::cube_correspondences;
 
 torch::Tensor graph_beta(const GraphSet& s) {
     return spatial_compatibility(pairwise_distance(s.src), pairwise_distance(s.tgt),

@@ -16,27 +16,13 @@
 #include "gmf/models/nn/geometry.hpp"
 #include "gmf/models/nn/nonlocal_block.hpp"
 #include "gmf/models/nn/sparse_attention_function.hpp"
+#include "cube_correspondences.hpp"
 
 namespace gmf::models {
 namespace {
 
-// The parity fixture's recipe: a 3 m cube, a rigid motion, `inliers` of the set with 1 cm noise,
-// the outliers uniform in the moved cube (~8 % β > 0 at 10 % inliers).
-struct Points {
-    torch::Tensor src, tgt, labels;  // [B, n, 3], [B, n, 3], [B, n]
-};
-
-Points cube_points(int64_t batch, int64_t n, double inliers, uint64_t seed) {
-    torch::manual_seed(seed);
-    const torch::Tensor src = torch::rand({batch, n, 3}) * 3;
-    const torch::Tensor R = std::get<0>(torch::linalg::qr(torch::randn({3, 3})));
-    const torch::Tensor t = torch::rand({3}) * 2 - 1;
-    torch::Tensor tgt = (torch::rand({batch, n, 3}) * 3).matmul(R.t()) + t;
-    const torch::Tensor inlier = torch::rand({batch, n}) < inliers;
-    const torch::Tensor moved = src.matmul(R.t()) + t + 0.01 * torch::randn({batch, n, 3});
-    tgt = torch::where(inlier.unsqueeze(-1), moved, tgt);
-    return {src, tgt, inlier.to(torch::kFloat32)};
-}
+using Points = test_sets::CubeCorrespondences;
+constexpr auto cube_points = test_sets::cube_correspondences;
 
 torch::Tensor cube_beta(int64_t batch, int64_t n, double inliers, uint64_t seed) {
     const Points p = cube_points(batch, n, inliers, seed);
