@@ -94,6 +94,12 @@ void trainer_check_resume(const nlohmann::json& stored, const nlohmann::json& gi
         return k == "out" || k == "cache_dir" || k == "epochs" || k == "resume" ||
                k == "progress" || k == "threads";
     };
+    const auto is_variant = [](const std::string& k) {
+        for (const auto& item : trainer_variant_defaults()) {
+            if (item.first == k) return true;
+        }
+        return false;
+    };
     // The variants are written only when not the default: compare them with defaults filled in.
     for (const auto& [key, def] : trainer_variant_defaults()) {
         const nlohmann::json a = stored.contains(key) ? stored[key] : def;
@@ -106,10 +112,7 @@ void trainer_check_resume(const nlohmann::json& stored, const nlohmann::json& gi
     }
     for (const auto& [key, value] : given.items()) {
         if (is_free(key)) continue;
-        if (key == "texture_concat" || key == "gmf_lcpe_order" || key == "gmf_pixel_pe" ||
-            key == "graph_features") {
-            continue;
-        }
+        if (is_variant(key)) continue;  // compared above, with their defaults filled in
         // Runs from before GMF existed have no "gmf" and were trained without it.
         if (key == "gmf" && !stored.contains(key) && value == false) continue;
         if (key == "image_augment" && !stored.contains(key) && value == "none") continue;
