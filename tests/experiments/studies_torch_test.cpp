@@ -2,7 +2,7 @@
 // The studies as library calls (experiments/studies.hpp, timing.hpp) on a small fragment dataset
 // with views: their typed rows, comparisons and the details the report draws, the models they
 // train within a budget and reuse, and their errors. The CLI's own tests
-// (tests/training/experiment_cli_test.cpp) check the files and the printed tables.
+// (tests/apps/experiment_cli_torch_test.cpp) check the files and the printed tables.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 

@@ -33,6 +33,9 @@ inline Diff diff(const torch::Tensor& actual, const torch::Tensor& expected) {
     return d;
 }
 
+// max |a − b| / max |b| alone (the parity tests' measure), for the tests that compare two forms.
+inline double normwise(const torch::Tensor& a, const torch::Tensor& b) { return diff(a, b).normwise; }
+
 // The values of an integer tensor (seeds, labels), flattened.
 inline std::vector<int64_t> ints(const torch::Tensor& t) {
     const torch::Tensor c = t.detach().cpu().to(torch::kInt64).contiguous().reshape({-1});

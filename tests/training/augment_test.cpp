@@ -4,7 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "gmf/core/error.hpp"
-#include "training_fixtures.hpp"
+#include "training/training_fixtures.hpp"
 
 namespace gmf::training {
 namespace {

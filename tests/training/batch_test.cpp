@@ -10,7 +10,7 @@
 #include "gmf/correspondence/labels.hpp"
 #include "gmf/models/nn/geometry.hpp"
 
-#include "training_fixtures.hpp"
+#include "training/training_fixtures.hpp"
 
 namespace gmf::training {
 namespace {

@@ -16,7 +16,7 @@
 #include "gmf/training/learned_estimator.hpp"
 #include "gmf/training/trainer.hpp"
 #include "test_data.hpp"
-#include "training_fixtures.hpp"
+#include "training/training_fixtures.hpp"
 
 namespace gmf::training {
 namespace {

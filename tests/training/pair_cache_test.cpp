@@ -9,7 +9,7 @@
 #include "gmf/data/datasets/descriptor_cache.hpp"
 #include "gmf/pipeline/register_pair.hpp"
 #include "test_data.hpp"
-#include "training_fixtures.hpp"
+#include "training/training_fixtures.hpp"
 
 namespace gmf::training {
 namespace {

@@ -12,7 +12,7 @@
 #include "gmf/training/synth_stream.hpp"
 #include "gmf/training/trainer.hpp"
 #include "test_data.hpp"
-#include "training_fixtures.hpp"
+#include "training/training_fixtures.hpp"
 
 namespace gmf::training {
 namespace {

@@ -14,7 +14,7 @@
 #include "gmf/core/error.hpp"
 #include "gmf/training/checkpoint.hpp"
 #include "test_data.hpp"
-#include "training_fixtures.hpp"
+#include "training/training_fixtures.hpp"
 
 namespace gmf::training {
 namespace {

@@ -121,7 +121,7 @@ struct PointDSCOptions {
     // kAuto with gradients recorded on the CPU (training): the NonLocal attention goes through the
     // exact sparse autograd Function (sparse_attention_function.hpp), which visits only the β > 0
     // entries forward and backward and equals the dense form to float rounding (values and
-    // gradients; tests/models/sparse_attention_function_test.cpp). β itself, the SM loss's M and
+    // gradients; tests/models/nn/sparse_attention_function_test.cpp). β itself, the SM loss's M and
     // kDense (the reference's form) stay dense; false: the N×N softmax, as the reference trains.
     TORCH_ARG(bool, sparse_training) = true;
     // GMF-PointDSC when enabled (both images then required in BackboneInput). Fusion-2 does not

@@ -5,7 +5,7 @@
 // for pairwise_distance and spatial_compatibility (geometry.hpp) do: ‖x_i − x_j‖ =
 // sqrt(fma(dz, dz, fma(dy, dy, dx·dx))) on CPUs with AVX2 + FMA (torch's norm kernel fuses there),
 // sqrt((dx² + dy²) + dz²) elsewhere, and β = max(1 − (d^P − d^Q)² / σ_d², 0) step by step, so a
-// tiled result equals the dense one bit for bit (tests/models/nonlocal_tiled_test.cpp checks it).
+// tiled result equals the dense one bit for bit (tests/models/nn/nonlocal_tiled_test.cpp checks it).
 // Torch-free: raw float arrays only.
 #pragma once
 

@@ -19,7 +19,7 @@
 #include "gmf/models/gmf/gmf.hpp"
 #include "gmf/models/state_dict.hpp"
 #include "test_data.hpp"
-#include "torch_save_bytes.hpp"
+#include "models/torch_save_bytes.hpp"
 
 namespace gmf::models {
 namespace {

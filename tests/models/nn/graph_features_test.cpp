@@ -12,7 +12,7 @@
 #include "gmf/models/nn/geometry.hpp"
 #include "gmf/models/nn/graph_features.hpp"
 #include "gmf/models/nn/sparse_attention_function.hpp"
-#include "cube_correspondences.hpp"
+#include "models/cube_correspondences.hpp"
 
 namespace gmf::models {
 namespace {

@@ -16,6 +16,7 @@
 #include "gmf/models/nn/pair_kernels.hpp"
 #include "gmf/models/nn/sparse_attention_kernel.hpp"
 #include "gmf/models/nn/tiled_attention.hpp"
+#include "models/parity_util.hpp"
 
 namespace gmf::models {
 namespace {
@@ -44,11 +45,7 @@ torch::Tensor dense_beta(const TiledCase& c, double sigma_d) {
                                  torch::full({1}, sigma_d, torch::kFloat32));
 }
 
-// max |a − b| / max |b|, the parity test's measure.
-double normwise(const torch::Tensor& a, const torch::Tensor& b) {
-    const torch::Tensor x = a.to(torch::kFloat64), y = b.to(torch::kFloat64);
-    return ((x - y).abs().max() / y.abs().max()).item<double>();
-}
+using parity::normwise;
 
 TEST(PairKernels, DistanceAndCompatibilityRowsAreTheDenseEntriesBitForBit) {
     const TiledCase c = cube_case(1, 301, 1);  // 301: the vector loops' scalar tails run too

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // The PointDSC backbone and the backbone interface on small inputs (no fixture; parity is in
-// pointdsc_parity_test.cpp).
+// backbones/pointdsc_parity_test.cpp).
 #include "gmf/models/backbones/pointdsc.hpp"
 
 #include <gmock/gmock.h>

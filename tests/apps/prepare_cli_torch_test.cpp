@@ -9,7 +9,7 @@
 
 #include "gmf/io/atomic_file.hpp"
 #include "test_data.hpp"
-#include "training_fixtures.hpp"
+#include "training/training_fixtures.hpp"
 
 namespace gmf::training {
 namespace {

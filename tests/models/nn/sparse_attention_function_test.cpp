@@ -16,7 +16,8 @@
 #include "gmf/models/nn/geometry.hpp"
 #include "gmf/models/nn/nonlocal_block.hpp"
 #include "gmf/models/nn/sparse_attention_function.hpp"
-#include "cube_correspondences.hpp"
+#include "models/cube_correspondences.hpp"
+#include "models/parity_util.hpp"
 
 namespace gmf::models {
 namespace {
@@ -30,11 +31,7 @@ torch::Tensor cube_beta(int64_t batch, int64_t n, double inliers, uint64_t seed)
                                  torch::full({1}, 0.1f));
 }
 
-// max |a − b| / max |b|.
-double normwise(const torch::Tensor& a, const torch::Tensor& b) {
-    const torch::Tensor x = a.to(torch::kFloat64), y = b.to(torch::kFloat64);
-    return ((x - y).abs().max() / y.abs().max()).item<double>();
-}
+using parity::normwise;
 
 struct AttentionResult {
     torch::Tensor out, dq, dk, dv;

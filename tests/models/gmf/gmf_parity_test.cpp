@@ -21,7 +21,7 @@
 #include "gmf/models/backbones/pointdsc.hpp"
 #include "gmf/models/gmf/gmf.hpp"
 #include "gmf/models/state_dict.hpp"
-#include "parity_util.hpp"
+#include "models/parity_util.hpp"
 #include "test_data.hpp"
 
 namespace gmf::models {
