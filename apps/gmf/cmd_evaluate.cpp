@@ -2,12 +2,12 @@
 // `gmf evaluate`: a method over every pair of a benchmark (pipeline/evaluate_dataset.hpp), its
 // table on stdout and everything in --json; `gmf evaluate merge` is cmd_evaluate_merge.cpp.
 #include <CLI/CLI.hpp>
-#include <algorithm>
 #include <cstdio>
 #include <memory>
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "evaluate_report.hpp"
 #include "gmf/core/shard.hpp"
 #include "gmf/data/datasets/fragment_dataset.hpp"
 #include "gmf/evaluation/report.hpp"
@@ -139,36 +139,13 @@ void add_evaluate(CLI::App& app) {
             eopt.render_missing_views = args->texture_missing == "render";
             selected->clear();
             const auto result = pipeline::evaluate_dataset(ds, eopt);
-            std::string label = args->options.method;
-            if (args->options.estimator.needs_images) label += "+gmf";
-            if (safeguard) label += " (safeguard)";
-            if (perturbation.kind != data::PerturbationKind::none) {
-                label += " [" + args->perturb_view + " " + perturbation.to_string() + "]";
-            }
-            if (args->options.method == "ransac" && !args->options.estimator) {
-                label += "-" + std::to_string(args->options.ransac.max_iterations / 1000) + "k";
-            }
-            label += " / " + b;
+            const EvaluateRun run{&args->options,    safeguard, perturbation, args->perturb_view, b,
+                                  eopt.protocol.name, &result,  *selected};
+            const std::string label = evaluate_label(run);
             rows.push_back({label, result.summary});
             evaluation::add_repeated_rows(label, result.pairs, &rows);
-            nlohmann::json bj = evaluation::summary_json(result.summary);
-            bj["label"] = label;
-            bj["protocol"] = eopt.protocol.name;
-            bj["seconds"] = result.seconds;
-            bj["rendered_views"] = result.rendered_views;
-            bj["errors"] = result.errors;
+            per_bench[b] = evaluate_benchmark_json(run);
             errors += result.errors;
-            if (args->options.estimator) {
-                nlohmann::json sj;
-                sj["safeguard"] = safeguard;
-                if (safeguard) {
-                    for (const char* k : {"learned", "ransac", "sc2pcr", "none"}) {
-                        sj[k] = std::count(selected->begin(), selected->end(), k);
-                    }
-                }
-                bj["selection"] = sj;
-            }
-            per_bench[b] = bj;
             all_pairs.insert(all_pairs.end(), result.pairs.begin(), result.pairs.end());
             all_benchmarks.insert(all_benchmarks.end(), result.pairs.size(), b);
             all_rss.insert(all_rss.end(), result.rss_mib.begin(), result.rss_mib.end());

@@ -79,6 +79,11 @@ void add_train(CLI::App& app) {
                              "weight of the transformation loss (default 0)");
     a->w_reg = cmd->add_option("--w-reg", o.losses.regression,
                                "weight of 3DRegNet's regression loss (default: 3dregnet 1, else 0)");
+    cmd->add_option("--hard-negative-weight", o.losses.hard_negative,
+                    "beyond the paper: each hard negative (a ground-truth outlier that is an inlier "
+                    "of the set's strongest wrong SC²-PCR hypothesis; training/hard_negatives.hpp) "
+                    "counts 1 + this in the BCE; 0 = the paper's BCE")
+        ->capture_default_str();
     a->balanced = cmd->add_flag("--balanced-bce{true},--plain-bce{false}",
                                 o.losses.balanced_classification,
                                 "class-balanced BCE (default: 3dregnet balanced, else plain)");

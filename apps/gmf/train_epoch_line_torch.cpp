@@ -40,6 +40,7 @@ void print_epoch_line(const training::EpochRecord& r, int epochs) {
     if (!parts.empty()) line += " (" + parts + ")";
     line += " lr " + train_number(r.learning_rate, "%.3g");
     if (r.skipped_steps) line += " skipped " + std::to_string(r.skipped_steps);
+    if (r.hard_negative_sets) line += " hard-negative sets " + std::to_string(r.hard_negative_sets);
     if (r.validated) {
         line += " | val RR " + train_percent(r.val_rr) + " IP " + train_percent(r.val_ip) +
                 " IR " + train_percent(r.val_ir) + " F1 " + train_percent(r.val_f1);

@@ -9,6 +9,7 @@
 #include "gmf/training/checkpoint.hpp"
 #include "gmf/training/encoder_init.hpp"
 #include "gmf/training/gmf_timing.hpp"
+#include "gmf/training/hard_negatives.hpp"
 #include "gmf/training/image_cache.hpp"
 #include "gmf/training/image_token_cache.hpp"
 #include "gmf/training/inference.hpp"

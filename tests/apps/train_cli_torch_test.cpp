@@ -71,6 +71,36 @@ TEST(TrainCli, TrainsWritesTheRunAndReportsBadInput) {
     EXPECT_THAT(data.out, HasSubstr("missing: no such dataset folder"));
 }
 
+// --hard-negative-weight (training/hard_negatives.hpp): recorded in the run's options only when on,
+// counted per epoch, checked on --resume, and refused when negative.
+TEST(TrainCli, HardNegativeWeightIsRecordedCountedAndCheckedOnResume) {
+    const fs::path dir = test::scratch_dir();
+    fixtures::write_fragment_dataset(dir / "data", {"train", "val"});
+    const std::string common = " --model pointcn --out " + (dir / "run").string() + " --dataset " +
+                               (dir / "data").string() +
+                               " --layers 1 --channels 8 --batch-size 2 --correspondences 64 "
+                               "--val-correspondences 64 --threads 1 --quiet";
+    const TrainCliRun ok = train_cli_run(common + " --epochs 1 --hard-negative-weight 4");
+    ASSERT_EQ(ok.code, 0) << ok.out;
+    std::ifstream f(dir / "run" / "log.json");
+    const auto log = nlohmann::json::parse(f);
+    EXPECT_EQ(log["options"]["hard_negative_weight"], 4.0);
+    ASSERT_EQ(log["epochs"].size(), 1u);
+    EXPECT_TRUE(log["epochs"][0]["hard_negative_sets"].is_number_unsigned());
+    EXPECT_LE(log["epochs"][0]["hard_negative_sets"].get<std::size_t>(),
+              2 * log["epochs"][0]["steps"].get<std::size_t>());
+    const TrainCliRun other = train_cli_run(common + " --epochs 2 --resume");
+    EXPECT_EQ(other.code, 2);
+    EXPECT_THAT(other.out, HasSubstr("--resume: option 'hard_negative_weight'"));
+    const TrainCliRun same = train_cli_run(common + " --epochs 2 --resume --hard-negative-weight 4");
+    EXPECT_EQ(same.code, 0) << same.out;
+    const TrainCliRun bad = train_cli_run(" --model pointcn --out " + (dir / "r2").string() +
+                                          " --dataset " + (dir / "data").string() +
+                                          " --hard-negative-weight -1 --quiet");
+    EXPECT_EQ(bad.code, 2);
+    EXPECT_THAT(bad.out, HasSubstr("hard_negative"));
+}
+
 // The trained checkpoint drives `gmf evaluate --model` and `gmf register --method` (issue 3 item 6):
 // the command's transform is the library's on the same correspondences, and misuse is one line.
 TEST(TrainCli, EvaluateAndRegisterUseTheTrainedWeights) {

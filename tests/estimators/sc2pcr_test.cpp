@@ -44,6 +44,41 @@ TEST(SC2PCR, RecoversTransformAtFivePercentInliers) {
     EXPECT_LT(test::rotation_error_deg(guided.T_tgt_src, T), 1.0);
 }
 
+TEST(SC2PCR, HypothesesAreWhatItChoosesFrom) {
+    Rng rng(1);
+    const Eigen::Matrix4d T = test::random_rigid(rng, M_PI, 2.0);
+    const Correspondences c = test::make_correspondences(2, 3000, 150, T, 0.01);
+    const std::vector<SC2PCRHypothesis> h = sc2pcr_hypotheses(c);
+    ASSERT_EQ(h.size(), 600u);  // every seed's consensus set fixes a transform here
+    const auto best = std::max_element(h.begin(), h.end(), [](const auto& a, const auto& b) {
+        return a.inliers < b.inliers;
+    });
+    // The best one, refined, is sc2pcr's answer: before the refit it is already close.
+    const RegistrationResult r = sc2pcr(c);
+    ASSERT_TRUE(r.valid) << r.reason;
+    EXPECT_LT(test::rotation_error_deg(best->T_tgt_src, r.T_tgt_src), 1.0);
+    EXPECT_LT(test::translation_error_m(best->T_tgt_src, r.T_tgt_src), 0.05);
+    EXPECT_GE(best->inliers, 150u);
+    EXPECT_LT(best->inliers, 200u);
+    // One hypothesis per seed, each seed a distinct row; many outlier seeds fit few inliers (the
+    // others' second-order neighbours lead them to the inliers' motion).
+    std::vector<std::size_t> seeds;
+    std::size_t weak = 0;
+    for (const auto& x : h) {
+        seeds.push_back(x.seed);
+        weak += x.seed >= 150 && x.inliers < 20;
+    }
+    std::sort(seeds.begin(), seeds.end());
+    EXPECT_EQ(std::unique(seeds.begin(), seeds.end()), seeds.end());
+    EXPECT_LT(seeds.back(), c.size());
+    EXPECT_GT(weak, 100u);
+    // Too few correspondences: none, as sc2pcr says invalid.
+    Correspondences two;
+    two.src = {c.src[0], c.src[1]};
+    two.tgt = {c.tgt[0], c.tgt[1]};
+    EXPECT_TRUE(sc2pcr_hypotheses(two).empty());
+}
+
 TEST(SC2PCR, DeterministicForAnyThreadCountAndThinsLargeSets) {
     Rng rng(4);
     const Eigen::Matrix4d T = test::random_rigid(rng, M_PI, 2.0);

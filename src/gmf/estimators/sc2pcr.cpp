@@ -336,10 +336,18 @@ std::vector<std::uint32_t> nms_seeds(const Graph& g, const std::vector<double>& 
     return order;
 }
 
-}  // namespace
+// Everything the final choice needs: the worked-on correspondences, their graph and every seed's
+// hypothesis; `reason` says why there are none (too few, degenerate) before any seed ran.
+struct SC2Search {
+    Points pts;
+    std::vector<std::size_t> used;  // input row of each correspondence worked on
+    std::vector<std::uint32_t> seeds;
+    std::vector<Hypothesis> hypotheses;
+    std::string reason;
+};
 
-RegistrationResult sc2pcr(const Correspondences& c, const SC2PCROptions& options,
-                          const std::vector<double>* extra_seed_scores) {
+SC2Search sc2_search(const Correspondences& c, const SC2PCROptions& options,
+              const std::vector<double>* extra_seed_scores) {
     options.validate();
     validate_correspondences(c, "sc2pcr");
     if (extra_seed_scores) {
@@ -355,32 +363,28 @@ RegistrationResult sc2pcr(const Correspondences& c, const SC2PCROptions& options
             }
         }
     }
-    RegistrationResult result;
-    result.inlier_mask.assign(c.size(), 0);
+    SC2Search out;
     if (c.size() < 3) {
-        result.reason = "sc2pcr: " + std::to_string(c.size()) +
-                        " correspondences; need at least 3";
-        return result;
+        out.reason = "sc2pcr: " + std::to_string(c.size()) + " correspondences; need at least 3";
+        return out;
     }
     for (const auto& [pts, which] : {std::pair{&c.src, "source"}, std::pair{&c.tgt, "target"}}) {
         const std::string why = geometry::point_set_degeneracy(*pts, which);
         if (!why.empty()) {
-            result.reason = "sc2pcr: " + why;
-            return result;
+            out.reason = "sc2pcr: " + why;
+            return out;
         }
     }
     const float d = float(options.compatibility_threshold > 0 ? options.compatibility_threshold
                                                               : options.inlier_threshold);
-    const double refine_tau =
-        options.refine_threshold > 0 ? options.refine_threshold : options.inlier_threshold;
 
     // At most max_correspondences, evenly spread over the input order.
     const std::size_t n = std::min(c.size(), options.max_correspondences);
-    Points pts;
+    Points& pts = out.pts;
     for (auto* v : {&pts.px, &pts.py, &pts.pz, &pts.qx, &pts.qy, &pts.qz}) v->resize(n);
-    std::vector<std::size_t> used(n);  // input row of each correspondence worked on
+    out.used.resize(n);
     for (std::size_t k = 0; k < n; ++k) {
-        const std::size_t i = used[k] = k * c.size() / n;
+        const std::size_t i = out.used[k] = k * c.size() / n;
         pts.px[k] = float(c.src[i].x());
         pts.py[k] = float(c.src[i].y());
         pts.pz[k] = float(c.src[i].z());
@@ -393,44 +397,73 @@ RegistrationResult sc2pcr(const Correspondences& c, const SC2PCROptions& options
     // Seeds: the leading eigenvector of the soft first-order matrix (its diagonal is 1), local
     // maxima within the NMS radius first, strongest first.
     const std::vector<double> score = leading_eigenvector(
-        n, options.power_iterations, [&](const std::vector<double>& v, std::vector<double>& out) {
+        n, options.power_iterations, [&](const std::vector<double>& v, std::vector<double>& o) {
 #pragma omp parallel for schedule(dynamic, 64)
             for (std::int64_t si = 0; si < std::int64_t(n); ++si) {
                 const auto i = std::size_t(si);
                 double s = v[i];
                 for (std::size_t e = 0; e < g.compatible[i].size(); ++e)
                     s += double(g.soft[i][e]) * v[g.compatible[i][e]];
-                out[i] = s;
+                o[i] = s;
             }
         });
     const std::size_t num_seeds =
         std::max<std::size_t>(1, std::size_t(double(n) * options.seed_ratio));
-    std::vector<std::uint32_t> seeds = nms_seeds(g, score, num_seeds);
+    out.seeds = nms_seeds(g, score, num_seeds);
     if (extra_seed_scores) {
         // Seeds of the caller's scores too (a learned classifier's), the ones not already in.
         std::vector<double> extra(n);
-        for (std::size_t k = 0; k < n; ++k) extra[k] = (*extra_seed_scores)[used[k]];
+        for (std::size_t k = 0; k < n; ++k) extra[k] = (*extra_seed_scores)[out.used[k]];
         std::vector<std::uint8_t> taken(n, 0);
-        for (std::uint32_t i : seeds) taken[i] = 1;
+        for (std::uint32_t i : out.seeds) taken[i] = 1;
         for (std::uint32_t i : nms_seeds(g, extra, num_seeds))
-            if (!taken[i]) seeds.push_back(i);
+            if (!taken[i]) out.seeds.push_back(i);
     }
 
-    std::vector<Hypothesis> hypotheses(seeds.size());
+    out.hypotheses.resize(out.seeds.size());
 #pragma omp parallel for schedule(dynamic, 4)
-    for (std::int64_t s = 0; s < std::int64_t(seeds.size()); ++s) {
-        hypotheses[std::size_t(s)] = seed_hypothesis(pts, g, seeds[std::size_t(s)], options, d);
+    for (std::int64_t s = 0; s < std::int64_t(out.seeds.size()); ++s) {
+        out.hypotheses[std::size_t(s)] =
+            seed_hypothesis(pts, g, out.seeds[std::size_t(s)], options, d);
     }
-    result.iterations = int(seeds.size());
+    return out;
+}
+
+}  // namespace
+
+std::vector<SC2PCRHypothesis> sc2pcr_hypotheses(const Correspondences& c,
+                                                const SC2PCROptions& options,
+                                                const std::vector<double>* extra_seed_scores) {
+    const SC2Search s = sc2_search(c, options, extra_seed_scores);
+    std::vector<SC2PCRHypothesis> out;
+    for (std::size_t k = 0; k < s.hypotheses.size(); ++k) {
+        if (!s.hypotheses[k].valid) continue;
+        out.push_back({s.hypotheses[k].T, s.hypotheses[k].inliers, s.used[s.seeds[k]]});
+    }
+    return out;
+}
+
+RegistrationResult sc2pcr(const Correspondences& c, const SC2PCROptions& options,
+                          const std::vector<double>* extra_seed_scores) {
+    const SC2Search s = sc2_search(c, options, extra_seed_scores);
+    RegistrationResult result;
+    result.inlier_mask.assign(c.size(), 0);
+    if (!s.reason.empty()) {
+        result.reason = s.reason;
+        return result;
+    }
+    result.iterations = int(s.seeds.size());
     const Hypothesis* best = nullptr;
-    for (const Hypothesis& h : hypotheses) {
+    for (const Hypothesis& h : s.hypotheses) {
         if (h.valid && (!best || h.inliers > best->inliers)) best = &h;
     }
     if (!best) {
         result.reason = "sc2pcr: no seed's consensus set fixes a transform";
         return result;
     }
-    result.T_tgt_src = refine(pts, best->T, refine_tau, options.refine_iterations);
+    const double refine_tau =
+        options.refine_threshold > 0 ? options.refine_threshold : options.inlier_threshold;
+    result.T_tgt_src = refine(s.pts, best->T, refine_tau, options.refine_iterations);
     result.inlier_mask = correspondence::inlier_labels(c, result.T_tgt_src, options.inlier_threshold);
     result.num_inliers =
         std::size_t(std::count(result.inlier_mask.begin(), result.inlier_mask.end(), 1));

@@ -23,6 +23,7 @@
 // bits.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstddef>
 #include <vector>
 
@@ -63,5 +64,23 @@ struct SC2PCROptions {
 // never the eigenvector's answer. A count other than c.size() or a non-finite score throws.
 RegistrationResult sc2pcr(const Correspondences& c, const SC2PCROptions& options = {},
                           const std::vector<double>* extra_seed_scores = nullptr);
+
+// One seed's hypothesis, before the final choice: its weighted Kabsch fit (not refined) and its
+// inlier count at inlier_threshold over the correspondences SC²-PCR works on (at most
+// max_correspondences of them); `seed` is the seed's row in the input.
+struct SC2PCRHypothesis {
+    Eigen::Matrix4d T_tgt_src = Eigen::Matrix4d::Identity();
+    std::size_t inliers = 0;
+    std::size_t seed = 0;
+};
+
+// Every hypothesis sc2pcr chooses from (the seeds whose consensus set fixes a transform), in seed
+// order: for callers that judge them otherwise, e.g. training's hard negatives
+// (training/hard_negatives.hpp). The same checks and throws as sc2pcr; fewer than 3
+// correspondences or a degenerate set give none.
+std::vector<SC2PCRHypothesis> sc2pcr_hypotheses(const Correspondences& c,
+                                                const SC2PCROptions& options = {},
+                                                const std::vector<double>* extra_seed_scores =
+                                                    nullptr);
 
 }  // namespace gmf::estimators

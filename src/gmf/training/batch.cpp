@@ -131,6 +131,44 @@ TrainingBatch make_batch(const std::vector<const PairSample*>& pairs,
     return batch;
 }
 
+std::size_t attach_hard_negatives(TrainingBatch* batch, const HardNegativeOptions& options) {
+    const torch::Tensor src = batch->input.src.to(torch::kCPU).contiguous();
+    const torch::Tensor tgt = batch->input.tgt.to(torch::kCPU).contiguous();
+    const torch::Tensor T = batch->T_gt.to(torch::kCPU).contiguous();
+    const int64_t b = src.size(0), n = src.size(1);
+    torch::Tensor mask = torch::zeros({b, n}, torch::kFloat32);
+    const auto s = src.accessor<float, 3>();
+    const auto q = tgt.accessor<float, 3>();
+    const auto Ta = T.accessor<float, 3>();
+    auto m = mask.accessor<float, 2>();
+    const auto y = batch->labels.to(torch::kCPU).contiguous();
+    const auto ya = y.accessor<float, 2>();
+    std::size_t sets = 0;
+    for (int64_t k = 0; k < b; ++k) {
+        Correspondences c;
+        c.reserve(static_cast<std::size_t>(n));
+        for (int64_t i = 0; i < n; ++i) {
+            c.src.emplace_back(s[k][i][0], s[k][i][1], s[k][i][2]);
+            c.tgt.emplace_back(q[k][i][0], q[k][i][1], q[k][i][2]);
+        }
+        Eigen::Matrix4d T_gt;
+        for (int r = 0; r < 4; ++r)
+            for (int col = 0; col < 4; ++col) T_gt(r, col) = Ta[k][r][col];
+        const HardNegatives h = hard_negatives(c, T_gt, options);
+        // The batch's labels were computed in double before the float copy; a row on τ's edge
+        // that they call an inlier is never weighted as a negative.
+        std::size_t marked = 0;
+        for (int64_t i = 0; i < n; ++i) {
+            const bool hard = h.mask[static_cast<std::size_t>(i)] && ya[k][i] == 0.0f;
+            m[k][i] = hard ? 1.0f : 0.0f;
+            marked += hard;
+        }
+        sets += marked > 0;
+    }
+    batch->hard_negatives = mask.to(batch->labels.device());
+    return sets;
+}
+
 void attach_images(TrainingBatch* batch, const std::vector<const PairSample*>& pairs,
                    ImageCache& images, const data::ImagePerturbation& augment, Rng* rng,
                    ImageTokenCache* tokens) {

@@ -11,6 +11,7 @@
 #include "gmf/core/rng.hpp"
 #include "gmf/models/backbone.hpp"
 #include "gmf/training/augment.hpp"
+#include "gmf/training/hard_negatives.hpp"
 #include "gmf/training/image_cache.hpp"
 #include "gmf/training/image_token_cache.hpp"
 #include "gmf/training/pair_cache.hpp"
@@ -22,6 +23,9 @@ struct TrainingBatch {
     torch::Tensor labels;         // [B, N] float32, 1 = inlier
     torch::Tensor T_gt;           // [B, 4, 4] float32, after augmentation
     std::vector<bool> swapped;    // per set: the augmentation exchanged source and target
+    // [B, N] float32, 1 = a hard negative (training/hard_negatives.hpp); undefined unless
+    // attach_hard_negatives filled it.
+    torch::Tensor hard_negatives;
 };
 
 // `n` indices into a set of `size` correspondences, ascending (the set's order survives, spec §3):
@@ -68,6 +72,11 @@ TrainingBatch make_batch(const std::vector<const PairSample*>& pairs,
 void attach_images(TrainingBatch* batch, const std::vector<const PairSample*>& pairs,
                    ImageCache& images, const data::ImagePerturbation& augment = {},
                    Rng* rng = nullptr, ImageTokenCache* tokens = nullptr);
+
+// Fills batch->hard_negatives from each set's correspondences as the batch holds them (after the
+// augmentation, against its T_gt): a rigid motion of a set changes no hypothesis' inliers, so this
+// is the set's hard negatives. Returns how many sets had any. Draws nothing.
+std::size_t attach_hard_negatives(TrainingBatch* batch, const HardNegativeOptions& options);
 
 // Ground-truth labels of one set: ‖T p − q‖ < τ, as a [1, N] float32 tensor.
 torch::Tensor inlier_label_tensor(const Correspondences& c, const Eigen::Matrix4d& T_tgt_src,

@@ -13,6 +13,10 @@ struct LossWeights {
     double transformation = 0.0;     // T (spec §5: 0 by default; paper Table 4 varies it)
     double regression = 0.0;         // 3DRegNet's regression loss
     bool balanced_classification = false;
+    // Beyond the paper (training/hard_negatives.hpp): each hard negative of a set counts
+    // 1 + hard_negative times in the BCE (its entry's weight; the mean is still over all B·N
+    // entries). 0 = off, the paper's BCE.
+    double hard_negative = 0.0;
 
     // dgr: BCE + its Procrustes loss (the transformation term; losses.hpp);
     // PointDSC: BCE + SM; pointcn (GMF's 3DRegNet): BCE only; 3dregnet: balanced BCE +

@@ -39,14 +39,20 @@ void require_weight(double w, const std::string& field) {
 }  // namespace
 
 torch::Tensor classification_loss(const torch::Tensor& logits, const torch::Tensor& labels,
-                                  bool balanced) {
+                                  bool balanced, const torch::Tensor& weights) {
     check_labels(labels, logits, "classification_loss");
     const torch::Tensor y = labels.to(logits.scalar_type());
-    if (!balanced) return torch::binary_cross_entropy_with_logits(logits, y);
-    const torch::Tensor per = torch::binary_cross_entropy_with_logits(
+    torch::Tensor w;
+    if (weights.defined()) {
+        check_labels(weights, logits, "classification_loss (weights)");
+        w = weights.to(logits.scalar_type());
+    }
+    if (!balanced) return torch::binary_cross_entropy_with_logits(logits, y, w);
+    torch::Tensor per = torch::binary_cross_entropy_with_logits(
         logits, y, {}, {}, at::Reduction::None);  // [B, N]
-    const torch::Tensor pos = (per * y).sum(1) / torch::clamp_min(y.sum(1), 1.0);
-    const torch::Tensor neg = (per * (1 - y)).sum(1) / torch::clamp_min((1 - y).sum(1), 1.0);
+    const torch::Tensor wy = w.defined() ? w * y : y, wn = w.defined() ? w * (1 - y) : 1 - y;
+    const torch::Tensor pos = (per * wy).sum(1) / torch::clamp_min(wy.sum(1), 1.0);
+    const torch::Tensor neg = (per * wn).sum(1) / torch::clamp_min(wn.sum(1), 1.0);
     return (0.5 * pos + 0.5 * neg).mean();
 }
 
@@ -115,6 +121,7 @@ void LossWeights::validate() const {
     require_weight(spectral_matching, "spectral_matching");
     require_weight(transformation, "transformation");
     require_weight(regression, "regression");
+    require_weight(hard_negative, "hard_negative");
     if (classification + spectral_matching + transformation + regression <= 0) {
         throw InvalidArgument("LossWeights: every weight is 0; nothing would be trained");
     }
@@ -123,8 +130,17 @@ void LossWeights::validate() const {
 LossTerms compute_losses(const models::BackboneOutput& out, const torch::Tensor& T,
                          const models::BackboneInput& input, const torch::Tensor& labels,
                          const LossWeights& weights, const std::string& model,
-                         const torch::Tensor& T_gt, const torch::Tensor& weight_sum) {
+                         const torch::Tensor& T_gt, const torch::Tensor& weight_sum,
+                         const torch::Tensor& hard_negatives) {
     weights.validate();
+    torch::Tensor bce_weights;
+    if (weights.hard_negative > 0) {
+        if (!hard_negatives.defined()) {
+            throw InvalidArgument("the hard-negative weight needs the batch's hard negatives "
+                                  "(training::attach_hard_negatives)");
+        }
+        bce_weights = 1 + weights.hard_negative * hard_negatives.to(out.logits.scalar_type());
+    }
     LossTerms terms;
     terms.total = torch::zeros({}, out.logits.options());
     const auto add = [&terms](double w, const torch::Tensor& term, double* value) {
@@ -133,7 +149,7 @@ LossTerms compute_losses(const models::BackboneOutput& out, const torch::Tensor&
     };
     if (weights.classification > 0) {
         add(weights.classification,
-            classification_loss(out.logits, labels, weights.balanced_classification),
+            classification_loss(out.logits, labels, weights.balanced_classification, bce_weights),
             &terms.classification);
     }
     if (weights.spectral_matching > 0) {

@@ -18,8 +18,9 @@ namespace gmf::training {
 // mean over all B·N entries (PointDSC's default, `balanced` false). Balanced (3DRegNet's form):
 // per set 0.5·mean over inliers + 0.5·mean over outliers (each count at least 1), then the mean
 // over the batch.
+// `weights` [B, N], when defined, weigh each entry's BCE (a weighted mean in the balanced form).
 torch::Tensor classification_loss(const torch::Tensor& logits, const torch::Tensor& labels,
-                                  bool balanced = false);
+                                  bool balanced = false, const torch::Tensor& weights = {});
 
 // Spectral-matching loss: MSE between the feature similarity M [B, N, N] and
 // 1[i and j both inliers] with a zero diagonal (M's diagonal is zero too), over all entries.
@@ -61,10 +62,12 @@ struct LossTerms {
 // dgr, whose term is procrustes_loss against T_gt (the batch's ground truth) over the sets whose
 // `weight_sum` (Σ of DGR's own clipped weights per set, training_weight_sum in
 // train_transform.hpp) passes; both are needed then. Throws InvalidArgument when a weighted
-// term's input is missing (e.g. SM on a backbone without M).
+// term's input is missing (e.g. SM on a backbone without M). `hard_negatives` [B, N] (1 = a hard
+// negative, TrainingBatch::hard_negatives) is needed when weights.hard_negative > 0.
 LossTerms compute_losses(const models::BackboneOutput& out, const torch::Tensor& T,
                          const models::BackboneInput& input, const torch::Tensor& labels,
                          const LossWeights& weights, const std::string& model,
-                         const torch::Tensor& T_gt = {}, const torch::Tensor& weight_sum = {});
+                         const torch::Tensor& T_gt = {}, const torch::Tensor& weight_sum = {},
+                         const torch::Tensor& hard_negatives = {});
 
 }  // namespace gmf::training

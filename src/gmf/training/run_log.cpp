@@ -41,6 +41,7 @@ nlohmann::json epoch_json(const EpochRecord& r) {
             {"regression", run_log_number(r.regression)},
             {"steps", r.steps},
             {"skipped_steps", r.skipped_steps},
+            {"hard_negative_sets", r.hard_negative_sets},
             {"step_losses", steps},
             {"validated", r.validated},
             {"val_pairs", r.val_pairs},
@@ -70,6 +71,9 @@ EpochRecord epoch_from_json(const nlohmann::json& j, const std::string& source) 
         r.regression = run_log_read_number(j, "regression");
         r.steps = j.at("steps").get<std::size_t>();
         r.skipped_steps = j.at("skipped_steps").get<std::size_t>();
+        if (j.contains("hard_negative_sets")) {
+            r.hard_negative_sets = j.at("hard_negative_sets").get<std::size_t>();
+        }
         for (const auto& v : j.at("step_losses")) {
             r.step_losses.push_back(v.is_null() ? std::numeric_limits<double>::quiet_NaN()
                                                 : v.get<double>());
@@ -98,7 +102,7 @@ std::string epochs_csv(const std::vector<EpochRecord>& epochs) {
     std::string s =
         "epoch,learning_rate,loss,classification,spectral_matching,transformation,regression,"
         "steps,skipped_steps,val_pairs,val_invalid,val_RR,val_scene_RR,val_RE_deg,val_TE_cm,"
-        "val_IP,val_IR,val_F1,best,train_seconds,val_seconds,val_weight_AUC\n";
+        "val_IP,val_IR,val_F1,best,train_seconds,val_seconds,val_weight_AUC,hard_negative_sets\n";
     for (const EpochRecord& r : epochs) {
         const auto v = [&r](double x) { return r.validated ? run_log_cell(x) : std::string(); };
         s += std::to_string(r.epoch) + "," + run_log_cell(r.learning_rate) + "," +
@@ -111,7 +115,7 @@ std::string epochs_csv(const std::vector<EpochRecord>& epochs) {
              v(r.val_scene_rr) + "," + v(r.val_re_deg) + "," + v(r.val_te_m * 100) + "," +
              v(r.val_ip) + "," + v(r.val_ir) + "," + v(r.val_f1) + "," + (r.best ? "1" : "0") +
              "," + run_log_cell(r.train_seconds) + "," + run_log_cell(r.val_seconds) + "," +
-             v(r.val_weight_auc) + "\n";
+             v(r.val_weight_auc) + "," + std::to_string(r.hard_negative_sets) + "\n";
     }
     return s;
 }

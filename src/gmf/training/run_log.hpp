@@ -24,6 +24,9 @@ struct EpochRecord {
     double regression = std::numeric_limits<double>::quiet_NaN();
     std::size_t steps = 0;          // optimiser steps taken
     std::size_t skipped_steps = 0;  // batches whose loss or gradient was not finite
+    // Sets (pairs of a batch) that had hard negatives (training/hard_negatives.hpp), summed over
+    // the epoch; 0 when the hard-negative weight is off.
+    std::size_t hard_negative_sets = 0;
     std::vector<double> step_losses;
     // Validation (spec §6 metrics in [0, 1], RE in degrees, TE in metres); validated false when
     // the run has no validation split.

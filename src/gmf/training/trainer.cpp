@@ -65,6 +65,7 @@ const std::vector<std::pair<std::string, nlohmann::json>>& trainer_variant_defau
         {"gmf_pixel_pe", false},
         {"graph_features", false},
         {"min_inlier_ratio", 0.0},
+        {"hard_negative_weight", 0.0},
         {"image_encoder_weights", ""},
         {"freeze_image_encoder", false},
         {"regnet3d_solver", "regression"}};
@@ -312,6 +313,7 @@ nlohmann::json TrainOptions::to_json() const {
                                      {"gmf_pixel_pe", gmf_pixel_pe},
                                      {"graph_features", graph_features},
                                      {"min_inlier_ratio", min_inlier_ratio},
+                                     {"hard_negative_weight", losses.hard_negative},
                                      {"image_encoder_weights", image_encoder_weights.string()},
                                      {"freeze_image_encoder", freeze_image_encoder},
                                      {"regnet3d_solver", regnet3d_solver}};
@@ -606,13 +608,19 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
             if (config.needs_images()) {
                 attach_images(&batch, pairs, *images, options.image_augment, &rng, tokens.get());
             }
+            if (options.losses.hard_negative > 0) {
+                HardNegativeOptions hard = options.hard_negatives;
+                hard.search.inlier_threshold = options.inlier_threshold;
+                rec.hard_negative_sets += attach_hard_negatives(&batch, hard);
+            }
             const models::BackboneOutput out = backbone->forward(batch.input);
             const torch::Tensor T = options.losses.transformation > 0
                                         ? training_transform(*backbone, batch.input, out)
                                         : torch::Tensor();
             const LossTerms terms =
                 compute_losses(out, T, batch.input, batch.labels, options.losses, options.model,
-                               batch.T_gt, training_weight_sum(*backbone, out));
+                               batch.T_gt, training_weight_sum(*backbone, out),
+                               batch.hard_negatives);
             optimizer->zero_grad();
             const double total = terms.total.item<double>();
             bool ok = std::isfinite(total);

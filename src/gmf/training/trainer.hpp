@@ -22,6 +22,7 @@
 #include "gmf/training/loss_weights.hpp"
 #include "gmf/training/pair_cache.hpp"
 #include "gmf/training/run_log.hpp"
+#include "gmf/training/hard_negatives.hpp"
 #include "gmf/training/synth_stream.hpp"
 
 namespace gmf::training {
@@ -83,7 +84,8 @@ struct TrainOptions {
     double weight_decay = 1e-6;              // Adam 1e-6, SGD 1e-4
     double momentum = 0.8;                   // SGD only
     double lr_decay = 0.99;                  // lr of epoch e = learning_rate · lr_decay^(e−1)
-    LossWeights losses;
+    LossWeights losses;  // losses.hard_negative > 0: attach_hard_negatives on every batch
+    HardNegativeOptions hard_negatives;  // its search's τ is set to inlier_threshold
     AugmentOptions augment;
     std::size_t val_correspondences = 1000;  // per val pair; 0 = all
     // 3dregnet: the solver validation scores with, hence the one best.pt is picked by: regression
