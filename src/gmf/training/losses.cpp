@@ -48,7 +48,7 @@ torch::Tensor classification_loss(const torch::Tensor& logits, const torch::Tens
         w = weights.to(logits.scalar_type());
     }
     if (!balanced) return torch::binary_cross_entropy_with_logits(logits, y, w);
-    torch::Tensor per = torch::binary_cross_entropy_with_logits(
+    const torch::Tensor per = torch::binary_cross_entropy_with_logits(
         logits, y, {}, {}, at::Reduction::None);  // [B, N]
     const torch::Tensor wy = w.defined() ? w * y : y, wn = w.defined() ? w * (1 - y) : 1 - y;
     const torch::Tensor pos = (per * wy).sum(1) / torch::clamp_min(wy.sum(1), 1.0);

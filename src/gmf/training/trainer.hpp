@@ -19,10 +19,10 @@
 #include "gmf/data/image_perturbation.hpp"
 #include "gmf/geometry/fpfh.hpp"
 #include "gmf/training/augment.hpp"
+#include "gmf/training/hard_negatives.hpp"
 #include "gmf/training/loss_weights.hpp"
 #include "gmf/training/pair_cache.hpp"
 #include "gmf/training/run_log.hpp"
-#include "gmf/training/hard_negatives.hpp"
 #include "gmf/training/synth_stream.hpp"
 
 namespace gmf::training {
