@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
-// Registers two scans with gmf's classical pipeline (FPFH -> matches -> RANSAC) and prints the
-// transform that maps the source into the target's frame; with a ground-truth pose, its errors.
+// Registers two scans with gmf's classical pipeline (FPFH -> matches -> RANSAC -> free-space
+// verification) and prints the transform that maps the source into the target's frame; with a
+// ground-truth pose, its errors.
 //   register_pair SRC.ply TGT.ply [GT_T_tgt_src.txt]
 #include <cstdio>
 #include <exception>
@@ -16,6 +17,7 @@ int main(int argc, char** argv) try {
 
     gmf::pipeline::RegisterOptions options;  // 5 cm voxel, FPFH, RANSAC-50k at 10 cm, seed 0
     options.match.mutual = true;             // mutual matches, as `gmf register` for RGB-D scans
+    options.free_space.enabled = true;       // and its free-space verification (docs/sc2pcr.md)
     const auto r = gmf::pipeline::register_clouds(src, tgt, options);
 
     const Eigen::Matrix4d& T = r.result.T_tgt_src;

@@ -26,6 +26,7 @@ int main(int argc, char** argv) try {
     gmf::pipeline::RegisterOptions options;
     options.method = learned.model;
     options.match.mutual = true;  // mutual matches, as `gmf register` for RGB-D scans
+    options.free_space.enabled = true;  // and its free-space verification (docs/sc2pcr.md)
     options.estimator = gmf::training::make_learned_estimator(learned);
 
     const auto r = gmf::pipeline::register_clouds(gmf::io::read_point_cloud(argv[1]),

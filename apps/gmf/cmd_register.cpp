@@ -5,7 +5,6 @@
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
-#include <iostream>
 #include <memory>
 #include <optional>
 
@@ -51,6 +50,12 @@ std::string apply_preset(const CLI::App& cmd, Args& a) {
     // faster (docs/training.md "Which correspondences each method should get"). LiDAR scans keep
     // the reference's plain nearest neighbours: nothing here measures mutual matching on KITTI.
     if (cmd.count("--mutual") == 0) a.options.match.mutual = preset == "3dmatch";
+    // Given --corr, the clouds may be any (the correspondences carry the geometry), and
+    // --selection pure asks for the paper's form alone: no free space then.
+    if (cmd.count("--free-space") == 0) {
+        a.options.free_space.enabled =
+            preset == "3dmatch" && a.corr.empty() && a.learned.selection != "pure";
+    }
     if (cmd.count("--protocol") == 0) a.protocol = dataset;
     return preset;
 }
@@ -111,7 +116,9 @@ void add_register(CLI::App& app) {
                          "radii 0.6 and 1.5, τ 0.6, unless given",
                          "default: mutual with the 3dmatch preset (measured best on the real "
                          "pairs, docs/training.md), every nearest neighbour with kitti");
-    add_estimator_flags(cmd, args->options, args->learned);
+    add_estimator_flags(cmd, args->options, args->learned,
+                        "default: on with the 3dmatch preset (not with --corr or --selection "
+                        "pure), off with kitti");
     cmd->callback([args, cmd] {
         const std::string preset = apply_preset(*cmd, *args);
         const auto protocol = evaluation::Protocol::for_dataset(args->protocol);
@@ -126,22 +133,11 @@ void add_register(CLI::App& app) {
         args->options.validate();
         // Images are checked even when the method ignores them, so a bad path fails now and
         // not in a later learned run.
-        const PairViews views = read_view_files(
-            {args->src_image, args->tgt_image, args->src_intrinsics, args->tgt_intrinsics});
+        const ViewFiles files{args->src_image, args->tgt_image, args->src_intrinsics,
+                              args->tgt_intrinsics};
+        const PairViews views = read_view_files(files);
         const bool fused = args->options.estimator.needs_images;
-        if ((!args->src_image.empty() || !args->tgt_image.empty()) && !fused) {
-            // Never a silent no-op: the user asked for images to matter.
-            std::cerr << "gmf register: warning: --method " << args->options.method
-                      << (method_choice.empty() ? "" : " (auto)")
-                      << (args->options.estimator ? " (this model was trained without images)"
-                                                  : "")
-                      << " does not read images; --src-image/--tgt-image only checked\n";
-        }
-        if (fused && !views.has_images()) {
-            throw InvalidArgument("--method " + args->options.method +
-                                  ": this model was trained with GMF and fuses the two views; "
-                                  "give --src-image and --tgt-image");
-        }
+        check_views_for_method(files, views, args->options, !method_choice.empty());
         // Read before the registration runs: a bad --gt file should not cost one.
         std::optional<Eigen::Matrix4d> gt;
         if (!args->gt.empty()) gt = io::read_pose(args->gt);
@@ -154,20 +150,16 @@ void add_register(CLI::App& app) {
         const PointCloud tgt = read_registration_cloud(args->tgt);
         pipeline::PairRegistration reg;
         if (!args->corr.empty()) {
-            reg.correspondences = io::read_correspondences(args->corr);
+            Correspondences c = io::read_correspondences(args->corr);
             // Too few to define a rigid transform is bad input, not an algorithmic failure.
-            if (reg.correspondences.size() < 3) {
-                throw InvalidArgument(args->corr + ": " +
-                                      std::to_string(reg.correspondences.size()) +
+            if (c.size() < 3) {
+                throw InvalidArgument(args->corr + ": " + std::to_string(c.size()) +
                                       " correspondences; a rigid transform needs at least 3");
             }
-            const auto e0 = std::chrono::steady_clock::now();
-            reg.result = with_cloud_name(args->corr, [&] {
-                return pipeline::estimate_transform(reg.correspondences, args->options, views);
+            reg = with_cloud_name(args->corr, [&] {
+                return pipeline::register_correspondences(std::move(c), src, tgt, args->options,
+                                                          views);
             });
-            reg.estimation_ms = std::chrono::duration<double, std::milli>(
-                                    std::chrono::steady_clock::now() - e0)
-                                    .count();
         } else {
             reg = with_cloud_name(args->src + " -> " + args->tgt, [&] {
                 return pipeline::register_clouds(src, tgt, args->options, views);

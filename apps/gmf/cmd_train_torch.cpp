@@ -117,51 +117,15 @@ void add_train(CLI::App& app) {
         ->capture_default_str();
     cmd->add_option("--cache", a->cache,
                     "correspondence cache folder, shareable between runs (default RUN_DIR/cache)");
-    cmd->add_option("--image-encoder-weights", o.image_encoder_weights,
-                    "start the ResNet34 image encoder (--gmf on, --texture-concat features) from "
-                    "a torchvision resnet34 file or another gmf model's encoder (a checkpoint or "
-                    "a shipped model)");  // existence: TrainOptions::validate (not on --resume)
-    cmd->add_flag("--freeze-image-encoder", o.freeze_image_encoder,
-                  "do not train the image encoder (its BatchNorms keep their statistics)");
     cmd->add_option("--gmf", a->gmf,
                     "GMF image fusion (spec §3): on needs each fragment's cloud_bin_<k>.color.png")
         ->check(CLI::IsMember({"on", "off"}))
         ->capture_default_str();
-    cmd->add_flag("--gmf-no-fusion1{false}", o.gmf_fusion1,
-                  "ablation (with --gmf on): no Fusion-1; Fusion-2 attends to the target image's "
-                  "tokens directly");
-    cmd->add_flag("--gmf-no-lcpe{false}", o.gmf_lcpe,
-                  "ablation (with --gmf on): no LCPE before the Fusion-2 layers");
-    cmd->add_option("--texture-concat", o.texture_concat,
-                    "the paper's concatenation baselines (with --gmf off; pointdsc, pointcn): "
-                    "rgb = [x y z r g b] per end point (12-d input), features = ResNet34-layer2 "
-                    "features at both end points' pixels concatenated to F_p; needs the views "
-                    "and camera-intrinsics.txt")
-        ->check(CLI::IsMember({"none", "rgb", "features"}))
-        ->capture_default_str();
-    cmd->add_option("--gmf-lcpe-order", o.gmf_lcpe_order,
-                    "with --gmf on (pointdsc, pointcn): the order LCPE convolves the "
-                    "correspondences in: index (the paper) or morton (Z-order of the source points)")
-        ->check(CLI::IsMember({"index", "morton"}))
-        ->capture_default_str();
-    cmd->add_flag("--gmf-pixel-pe", o.gmf_pixel_pe,
-                  "with --gmf on (pointdsc, pointcn): a sinusoidal encoding of each "
-                  "correspondence's two pixels added to Fusion-2's queries; needs "
-                  "camera-intrinsics.txt");
-    cmd->add_flag("--graph-features", o.graph_features,
-                  "beyond the paper (pointdsc): two more input channels, the degree and the "
-                  "leading eigenvector of each row of the spatial compatibility beta, "
-                  "standardised per set (docs/training.md \"Graph features\")");
     cmd->add_option("--image-augment", a->image_augment,
                     "with --gmf on: perturb one view of each training pair: none, even[:MIN-MAX], "
                     "uneven[:MIN-MAX], random[:A], salt[:FRACTION], gaussian[:SIGMA]")
         ->capture_default_str();
-    cmd->add_option("--layers", o.num_layers, "network blocks")->capture_default_str();
-    cmd->add_option("--channels", o.num_channels, "feature width")->capture_default_str();
-    cmd->add_option("--sigma-d", o.sigma_d, "σ_d of the spatial compatibility [m]")
-        ->capture_default_str();
-    cmd->add_option("--inlier-threshold", o.inlier_threshold, "τ of labels and solvers [m]")
-        ->capture_default_str();
+    add_train_model_flags(cmd, o);
     cmd->add_option("--voxel", o.fpfh.voxel_size, "FPFH voxel size [m]")->capture_default_str();
     cmd->add_option("--normal-radius", o.fpfh.normal_radius, "normal radius [m]")
         ->capture_default_str();

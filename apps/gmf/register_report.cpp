@@ -87,6 +87,19 @@ nlohmann::json register_json(const RegisterReport& report) {
         j["te_cm"] = e.te_m * 100.0;
         j["success"] = e.success;
     }
+    if (o.free_space.enabled) {
+        const pipeline::FreeSpaceVerification& v = reg.free_space;
+        nlohmann::json f = {{"ran", v.ran}};
+        if (v.ran) {
+            f["changed"] = v.changed;
+            f["candidates"] = v.candidates;
+            f["violation"] = v.violation;
+            f["estimate_violation"] = v.estimate_violation;
+        } else {
+            f["skipped"] = v.skipped;
+        }
+        j["free_space"] = f;
+    }
     j["time_ms"] = report.time_ms;
     j["time_breakdown_ms"] = {{"descriptors", reg.descriptor_ms},
                               {"matching", reg.matching_ms},
@@ -104,6 +117,7 @@ std::string register_summary_line(const RegisterReport& report) {
                 (report.fused ? ", images fused" : ", no images") +
                 (r.selected.empty() ? "" : ", kept " + r.selected) + "]";
     }
+    if (reg.free_space.changed) what += " (re-chosen by free space)";
     std::string errors;
     if (report.gt) {
         const GroundTruthErrors e = errors_against(report);

@@ -41,7 +41,10 @@ inline void add_descriptor_flags(CLI::App* cmd, pipeline::RegisterOptions& o,
 
 // The estimator flags; a learned --method is bound to its --weights by bind_learned_method in the
 // callback (loading a model is too slow and too fallible for a parse-time check).
-inline void add_estimator_flags(CLI::App* cmd, pipeline::RegisterOptions& o, LearnedFlags& learned) {
+// `free_space_note` says what --free-space defaults to in this subcommand.
+inline void add_estimator_flags(CLI::App* cmd, pipeline::RegisterOptions& o, LearnedFlags& learned,
+                                const std::string& free_space_note =
+                                    "default: off (the methods' own forms)") {
     std::string names;
     std::vector<std::string> accepted = all_method_names();
     for (const auto& n : accepted) names += (names.empty() ? "" : ", ") + n;
@@ -92,6 +95,11 @@ inline void add_estimator_flags(CLI::App* cmd, pipeline::RegisterOptions& o, Lea
     cmd->add_option("--inlier-threshold", o.ransac.inlier_threshold,
                     "inlier distance of the estimators [m]")
         ->capture_default_str();
+    cmd->add_flag("--free-space,!--no-free-space", o.free_space.enabled,
+                  "beyond the paper: re-choose the estimate among SC²-PCR's hypotheses with at "
+                  "least half the most inliers, by how little each puts one cloud into the space "
+                  "the other's reference camera saw through (clouds in their cameras' frames, "
+                  "as RGB-D fragments are; docs/sc2pcr.md); " + free_space_note);
     cmd->add_flag("--icp", o.icp, "refine with point-to-plane ICP on the full clouds");
 }
 
@@ -107,6 +115,7 @@ inline nlohmann::json registration_options_json(const pipeline::RegisterOptions&
             {"iterations", o.ransac.max_iterations},
             {"confidence", o.ransac.confidence},
             {"inlier_threshold_m", o.ransac.inlier_threshold},
+            {"free_space", o.free_space.enabled},
             {"icp", o.icp}};
 }
 

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-// The parts of `gmf train` (cmd_train_torch.cpp) in their own files: the flags of the scene
-// stream, and the line printed after each epoch.
+// The parts of `gmf train` (cmd_train_torch.cpp) in their own files: the flags of the network
+// and of the scene stream, and the line printed after each epoch.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -8,6 +8,10 @@
 #include "gmf/training/trainer.hpp"
 
 namespace gmf::app {
+
+// The network's flags (--layers, --channels, --sigma-d, --inlier-threshold, the image encoder,
+// --gmf-*, --texture-concat, --graph-features), bound to `options`.
+void add_train_model_flags(CLI::App* cmd, training::TrainOptions& options);
 
 // --stream and its --stream-* flags, bound to options.stream / options.stream_options.
 void add_train_stream_flags(CLI::App* cmd, training::TrainOptions& options);

@@ -46,6 +46,15 @@ void print_epoch_line(const training::EpochRecord& r, int epochs) {
                 " IR " + train_percent(r.val_ir) + " F1 " + train_percent(r.val_f1);
         // Whether the logits rank the inliers first (0.5 = chance; docs/training.md).
         if (std::isfinite(r.val_weight_auc)) line += " AUC " + train_number(r.val_weight_auc, "%.3f");
+        // The same against the strongest wrong hypothesis' false matches, and on the pairs where
+        // that hypothesis outvotes the truth (below 0.5: the model prefers the wrong set).
+        if (std::isfinite(r.val_hard_auc)) {
+            line += " hard " + train_number(r.val_hard_auc, "%.3f");
+            if (r.val_outvoted) {
+                line += " (" + train_number(r.val_hard_auc_outvoted, "%.3f") + " on " +
+                        std::to_string(r.val_outvoted) + " outvoted)";
+            }
+        }
     }
     line += " | " + train_number(r.train_seconds + r.val_seconds, "%.1f") + " s";
     if (r.best) line += " [best]";

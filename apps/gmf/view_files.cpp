@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "view_files.hpp"
 
+#include <iostream>
+
 #include "gmf/core/error.hpp"
 #include "gmf/io/image.hpp"
 #include "gmf/io/rgbd.hpp"
@@ -32,6 +34,22 @@ PairViews read_view_files(const ViewFiles& files) {
         views.tgt_camera = camera(files.tgt_intrinsics, files.tgt_image, views.tgt_image, "tgt");
     }
     return views;
+}
+
+void check_views_for_method(const ViewFiles& files, const PairViews& views,
+                            const pipeline::RegisterOptions& options, bool auto_chosen) {
+    const bool fused = options.estimator.needs_images;
+    if ((!files.src_image.empty() || !files.tgt_image.empty()) && !fused) {
+        std::cerr << "gmf register: warning: --method " << options.method
+                  << (auto_chosen ? " (auto)" : "")
+                  << (options.estimator ? " (this model was trained without images)" : "")
+                  << " does not read images; --src-image/--tgt-image only checked\n";
+    }
+    if (fused && !views.has_images()) {
+        throw InvalidArgument("--method " + options.method +
+                              ": this model was trained with GMF and fuses the two views; "
+                              "give --src-image and --tgt-image");
+    }
 }
 
 }  // namespace gmf::app

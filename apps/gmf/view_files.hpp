@@ -7,6 +7,7 @@
 #include <string>
 
 #include "gmf/core/pair_views.hpp"
+#include "gmf/pipeline/register_pair.hpp"
 
 namespace gmf::app {
 
@@ -17,5 +18,11 @@ struct ViewFiles {
 
 // FormatError / IoError naming the file; InvalidArgument for intrinsics without their image.
 PairViews read_view_files(const ViewFiles& files);
+
+// Images given to a method that does not read them are a warning on stderr, never a silent no-op
+// (the user asked for them to matter); a method that fuses the views without both of them is
+// InvalidArgument. `auto_chosen`: the method came from `auto` (the warning says so).
+void check_views_for_method(const ViewFiles& files, const PairViews& views,
+                            const pipeline::RegisterOptions& options, bool auto_chosen);
 
 }  // namespace gmf::app

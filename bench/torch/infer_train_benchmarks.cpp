@@ -14,7 +14,6 @@
 #include "bench_common.hpp"
 #include "gmf/models/backbones/dgr.hpp"
 #include "gmf/training/losses.hpp"
-#include "gmf/training/train_transform.hpp"
 #include "gmf/training/trainer.hpp"
 #include "modes.hpp"
 
@@ -154,11 +153,11 @@ double train_step(TrainFixture& f) {
     f.optimizer->zero_grad();
     const BackboneOutput out = f.model->forward(f.input);
     const torch::Tensor T = f.losses.transformation > 0
-                                ? gmf::training::training_transform(*f.model, f.input, out)
+                                ? f.model->training_transform(f.input, out)
                                 : torch::Tensor();
     const gmf::training::LossTerms terms =
         gmf::training::compute_losses(out, T, f.input, f.labels, f.losses, f.model_name, f.T_gt,
-                                      gmf::training::training_weight_sum(*f.model, out));
+                                      f.model->training_weight_sum(out));
     terms.total.backward();
     f.optimizer->step();
     return terms.total.item<double>();

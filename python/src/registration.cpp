@@ -34,6 +34,7 @@ struct Registration {
     bool valid = false;
     std::string reason, method, method_choice, selected, weights;
     bool safeguard = false;
+    bool free_space_changed = false;  // free-space verification replaced the method's estimate
     py::dict time_ms;
 };
 
@@ -112,7 +113,7 @@ Registration register_pair(const py::object& src_object, const py::object& tgt_o
                            std::optional<double> feature_radius, std::optional<bool> mutual,
                            std::size_t max_correspondences, std::uint64_t seed, int iterations,
                            double confidence, std::optional<double> inlier_threshold, bool icp,
-                           int threads,
+                           std::optional<bool> free_space, int threads,
                            const std::string& device, const py::object& correspondences,
                            const py::object& src_intrinsics, const py::object& tgt_intrinsics) {
     if (gmf != "auto" && gmf != "on" && gmf != "off")
@@ -135,6 +136,13 @@ Registration register_pair(const py::object& src_object, const py::object& tgt_o
     options.ransac.max_iterations = iterations;
     options.ransac.confidence = confidence;
     options.icp = icp;
+    // As `gmf register`: free-space verification for RGB-D fragments; given correspondences come
+    // without clouds, so there it cannot run.
+    options.free_space.enabled =
+        correspondences.is_none() && free_space.value_or(preset == "3dmatch" && selection != "pure");
+    if (free_space.value_or(false) && !correspondences.is_none()) {
+        throw InvalidArgument("free_space=True: needs the clouds, and correspondences= replaces them");
+    }
 
     Registration out;
     const bool images_given = !src_image.is_none() && !tgt_image.is_none();
@@ -216,6 +224,7 @@ Registration register_pair(const py::object& src_object, const py::object& tgt_o
     out.reason = r.reason;
     out.method = method;
     out.selected = r.selected;
+    out.free_space_changed = reg.free_space.changed;
     out.time_ms["descriptors"] = reg.descriptor_ms;
     out.time_ms["matching"] = reg.matching_ms;
     out.time_ms["estimation"] = reg.estimation_ms;
@@ -246,6 +255,8 @@ void bind_registration(py::module_& m) {
                       "a learned method's final selection: 'learned', 'ransac' or 'sc2pcr'")
         .def_readonly("weights", &Registration::weights, "a learned method's weights file")
         .def_readonly("safeguard", &Registration::safeguard, "whether the final selection ran")
+        .def_readonly("free_space_changed", &Registration::free_space_changed,
+                      "whether free-space verification replaced the method's estimate")
         .def_readonly("time_ms", &Registration::time_ms,
                       "dict: descriptors, matching, estimation, total [ms]")
         .def("__repr__", [](const Registration& r) {
@@ -261,7 +272,8 @@ void bind_registration(py::module_& m) {
           py::arg("feature_radius") = py::none(), py::arg("mutual") = py::none(),
           py::arg("max_correspondences") = 0, py::arg("seed") = 0,
           py::arg("iterations") = 50000, py::arg("confidence") = 0.999,
-          py::arg("inlier_threshold") = py::none(), py::arg("icp") = false, py::arg("threads") = 0,
+          py::arg("inlier_threshold") = py::none(), py::arg("icp") = false,
+          py::arg("free_space") = py::none(), py::arg("threads") = 0,
           py::arg("device") = "cpu", py::arg("correspondences") = py::none(),
           py::arg("src_intrinsics") = py::none(), py::arg("tgt_intrinsics") = py::none(),
           "Registers src onto tgt (gmf.PointCloud or (N, 3) arrays) as `gmf register` does: "
@@ -273,6 +285,8 @@ void bind_registration(py::module_& m) {
           "60 cm); voxel, normal_radius, feature_radius and inlier_threshold override it. "
           "mutual: None = the preset's (mutual nearest neighbours for 3dmatch, measured best on "
           "real pairs; every nearest neighbour for kitti), True / False to choose. "
+          "free_space: None = the preset's (on for 3dmatch: the estimate re-chosen among SC²-PCR's "
+          "hypotheses by the clouds' free space, docs/sc2pcr.md; off for kitti). "
           "correspondences: an (K, 6) array to use instead of FPFH matches. Returns a "
           "gmf.Registration.");
     m.def(

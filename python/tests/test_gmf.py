@@ -139,9 +139,13 @@ def test_fpfh_and_match_feed_register(synth_pair):
     # register matches mutually by default (the 3dmatch preset, as `gmf register`).
     corr = np.hstack([sk[mutual[:, 0]], tk[mutual[:, 1]]])
     given = gmf.register(None, None, method="ransac", correspondences=corr)
-    whole = gmf.register(s, t, method="ransac")
+    # Given correspondences come without clouds, so free-space verification cannot run there.
+    whole = gmf.register(s, t, method="ransac", free_space=False)
     np.testing.assert_array_equal(whole.src_indices, mutual[:, 0])
     np.testing.assert_allclose(given.transform, whole.transform, rtol=0, atol=1e-12)
+    assert not given.free_space_changed
+    with pytest.raises(ValueError, match="free_space=True"):
+        gmf.register(None, None, method="ransac", correspondences=corr, free_space=True)
     every = gmf.register(s, t, method="ransac", mutual=False)
     np.testing.assert_array_equal(every.src_indices, pairs[:, 0])
 

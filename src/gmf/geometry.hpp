@@ -7,6 +7,7 @@
 #include "gmf/geometry/descriptor_scan.hpp"
 #include "gmf/geometry/fpfh.hpp"
 #include "gmf/geometry/fpfh_json.hpp"
+#include "gmf/geometry/free_space.hpp"
 #include "gmf/geometry/kdtree.hpp"
 #include "gmf/geometry/normals.hpp"
 #include "gmf/geometry/point_render.hpp"

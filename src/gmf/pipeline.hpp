@@ -5,6 +5,7 @@
 #pragma once
 
 #include "gmf/pipeline/evaluate_dataset.hpp"
+#include "gmf/pipeline/free_space_verification.hpp"
 #include "gmf/pipeline/keypoint_cache.hpp"
 #include "gmf/pipeline/method_choice.hpp"
 #include "gmf/pipeline/prepare_dataset.hpp"

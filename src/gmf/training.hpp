@@ -21,6 +21,5 @@
 #include "gmf/training/pair_cache.hpp"
 #include "gmf/training/run_log.hpp"
 #include "gmf/training/synth_stream.hpp"
-#include "gmf/training/train_transform.hpp"
 #include "gmf/training/trainer.hpp"
 #include "gmf/training/validation.hpp"

@@ -87,6 +87,9 @@ TEST(TrainCli, HardNegativeWeightIsRecordedCountedAndCheckedOnResume) {
     EXPECT_EQ(log["options"]["hard_negative_weight"], 4.0);
     ASSERT_EQ(log["epochs"].size(), 1u);
     EXPECT_TRUE(log["epochs"][0]["hard_negative_sets"].is_number_unsigned());
+    // Validation records the hard AUC beside the weight AUC (null where no pair has one).
+    EXPECT_TRUE(log["epochs"][0].contains("val_hard_AUC"));
+    EXPECT_TRUE(log["epochs"][0]["val_outvoted"].is_number_unsigned());
     EXPECT_LE(log["epochs"][0]["hard_negative_sets"].get<std::size_t>(),
               2 * log["epochs"][0]["steps"].get<std::size_t>());
     const TrainCliRun other = train_cli_run(common + " --epochs 2 --resume");

@@ -78,6 +78,29 @@ TEST(Protocol, SummaryAveragesErrorsOverSuccessesAndRecallPerScene) {
     EXPECT_NE(md.find("| x | 6 | 50.00 | 62.50 | 4.00 | 6.67 |"), std::string::npos) << md;
 }
 
+// The hard AUC is averaged over the pairs that have one, and separately over the outvoted ones;
+// a classical row (no AUC at all) writes none of its keys.
+TEST(Protocol, HardAUCIsAveragedOverThePairsThatHaveOne) {
+    std::vector<PairResult> rs = {pair("A", 2, 0.1), pair("A", 2, 0.1), pair("B", 2, 0.1)};
+    rs[0].hard_auc = 0.9;
+    rs[1].hard_auc = 0.2;
+    rs[1].outvoted = true;
+    rs[2].outvoted = true;  // no AUC: counts nowhere
+    const auto s = summarize(rs);
+    EXPECT_NEAR(s.hard_auc, 0.55, 1e-12);
+    EXPECT_NEAR(s.hard_auc_outvoted, 0.2, 1e-12);
+    EXPECT_EQ(s.outvoted, 1u);
+    const auto j = summary_json(s);
+    EXPECT_NEAR(j["hard_AUC"].get<double>(), 0.55, 1e-12);
+    EXPECT_EQ(j["outvoted_pairs"], 1);
+    const auto pj = pair_json(rs[1]);
+    EXPECT_EQ(pj["hard_auc"].get<double>(), 0.2);
+    EXPECT_TRUE(pj["outvoted"].get<bool>());
+    const auto none = summary_json(summarize({pair("A", 2, 0.1)}));
+    EXPECT_FALSE(none.contains("hard_AUC"));
+    EXPECT_FALSE(none.contains("hard_AUC_outvoted"));
+}
+
 TEST(Protocol, NoSuccessGivesNullErrors) {
     std::vector<PairResult> rs = {pair("A", 40, 0)};
     score_pair(rs[0], Protocol::for_dataset("3DMatch"));

@@ -8,6 +8,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cmath>
 
 #include "estimators/test_scene.hpp"
 #include "gmf/core/error.hpp"
@@ -89,6 +90,25 @@ TEST(HardNegatives, ARigidMotionOfTheSourceChangesNothing) {
     const HardNegatives a = hard_negatives(s.c, s.T_gt);
     const HardNegatives b = hard_negatives(moved, s.T_gt * M.inverse());
     EXPECT_EQ(a.mask, b.mask);
+}
+
+// The hard AUC ranks the true inliers against the planted false set only: scores that put that
+// set first give 0 however the random outliers are scored, and the reverse gives 1.
+TEST(HardNegatives, HardAUCSeesOnlyTheTruthAndTheFalseSet) {
+    const PlantedSet s = planted(30);
+    const HardNegatives h = hard_negatives(s.c, s.T_gt);
+    const std::vector<std::uint8_t> truth = correspondence::inlier_labels(s.c, s.T_gt, 0.10);
+    std::vector<double> prefers_false(s.c.size()), prefers_truth(s.c.size());
+    for (std::size_t i = 0; i < s.c.size(); ++i) {
+        const double random_outlier = double(i % 7) / 7.0;  // anywhere: they are left out
+        prefers_false[i] = truth[i] ? 0.5 : h.mask[i] ? 0.9 : random_outlier;
+        prefers_truth[i] = truth[i] ? 0.5 : h.mask[i] ? 0.1 : random_outlier;
+    }
+    EXPECT_EQ(hard_auc(prefers_false, truth, h), 0.0);
+    EXPECT_EQ(hard_auc(prefers_truth, truth, h), 1.0);
+    EXPECT_TRUE(std::isnan(hard_auc(prefers_truth, truth, hard_negatives(planted(0).c, s.T_gt))));
+    prefers_truth.pop_back();
+    EXPECT_THROW(hard_auc(prefers_truth, truth, h), InvalidArgument);
 }
 
 TEST(HardNegatives, BadOptionsAreNamed) {

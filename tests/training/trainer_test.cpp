@@ -156,6 +156,13 @@ TEST(Trainer, ResumeContinuesExactlyAsTheUninterruptedRun) {
         EXPECT_LE(e.val_weight_auc, 1.0);
     }
     EXPECT_EQ(resumed.epochs[2].val_weight_auc, straight.epochs[2].val_weight_auc);
+    // So is the hard AUC (against the strongest wrong hypothesis' false matches), where the val
+    // pairs have such a hypothesis.
+    const auto same_or_both_nan = [](double a, double b) {
+        return a == b || (std::isnan(a) && std::isnan(b));
+    };
+    EXPECT_TRUE(same_or_both_nan(resumed.epochs[2].val_hard_auc, straight.epochs[2].val_hard_auc));
+    EXPECT_EQ(resumed.epochs[2].val_outvoted, straight.epochs[2].val_outvoted);
     const auto ws = read_checkpoint(straight.last).weights;
     const auto wr = read_checkpoint(resumed.last).weights;
     for (size_t i = 0; i < ws.size(); ++i) EXPECT_TRUE(torch::equal(ws[i].second, wr[i].second));

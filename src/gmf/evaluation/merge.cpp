@@ -59,6 +59,10 @@ PairResult pair_from_json(const json& j, const Protocol& protocol, const std::st
     r.num_correspondences = get<std::size_t>(j, "num_correspondences", name);
     r.time_ms = get<double>(j, "time_ms", name);
     if (j.contains("weight_auc")) r.weight_auc = get<double>(j, "weight_auc", name);
+    if (j.contains("hard_auc")) {
+        r.hard_auc = get<double>(j, "hard_auc", name);
+        r.outvoted = get<bool>(j, "outvoted", name);
+    }
     r.T_tgt_src = matrix(j, "transform", name);
     r.T_gt = matrix(j, "T_gt", name);
     const auto input = get<std::size_t>(j, "input_inliers", name);

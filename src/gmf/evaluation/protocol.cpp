@@ -62,8 +62,8 @@ Summary summarize(const std::vector<PairResult>& results) {
     s.pairs = results.size();
     if (results.empty()) return s;
     std::map<std::string, std::pair<std::size_t, std::size_t>> per_scene;  // successes, pairs
-    double auc_sum = 0.0;
-    std::size_t auc_pairs = 0;
+    double auc_sum = 0.0, hard_sum = 0.0, outvoted_sum = 0.0;
+    std::size_t auc_pairs = 0, hard_pairs = 0;
     for (const auto& r : results) {
         auto& sc = per_scene[r.scene];
         ++sc.second;
@@ -84,8 +84,18 @@ Summary summarize(const std::vector<PairResult>& results) {
             auc_sum += r.weight_auc;
             ++auc_pairs;
         }
+        if (std::isfinite(r.hard_auc)) {
+            hard_sum += r.hard_auc;
+            ++hard_pairs;
+            if (r.outvoted) {
+                outvoted_sum += r.hard_auc;
+                ++s.outvoted;
+            }
+        }
     }
     if (auc_pairs) s.weight_auc = auc_sum / double(auc_pairs);
+    if (hard_pairs) s.hard_auc = hard_sum / double(hard_pairs);
+    if (s.outvoted) s.hard_auc_outvoted = outvoted_sum / double(s.outvoted);
     const double n = double(s.pairs);
     s.rr = double(s.successes) / n;
     if (s.successes) {

@@ -49,12 +49,32 @@ struct PairResult {
     // ranking_auc of a learned method's inlier probabilities against the ground-truth labels;
     // NaN for a method that gives none (the classical ones).
     double weight_auc = std::numeric_limits<double>::quiet_NaN();
+    // The same probabilities ranking the true inliers against the false matches of the strongest
+    // wrong SC²-PCR hypothesis alone (training::hard_auc); NaN where not measured or none exists.
+    // `outvoted`: that wrong hypothesis has at least as many inliers as the truth, so the
+    // most-inliers pick fails unless the model's scores break the tie.
+    double hard_auc = std::numeric_limits<double>::quiet_NaN();
+    bool outvoted = false;
     bool repeated = false;            // synthetic pairs whose overlap holds repeated geometry
     double overlap = -1.0;            // from gt_overlap.log / pairs.csv; -1 when unknown
     // The pair could not be processed (a fragment file unreadable, its descriptors failing):
     // `reason` holds the error; it counts as a failure and the evaluation goes on.
     bool error = false;
 };
+
+// A PairResult holding the identity and ground truth of a pair record that has them
+// (data::FragmentPair, training::PairSample), its results still to fill.
+template <typename Pair>
+PairResult pair_result_for(const Pair& p) {
+    PairResult r;
+    r.scene = p.scene;
+    r.i = p.i;
+    r.j = p.j;
+    r.T_gt = p.T_gt;
+    r.repeated = p.repeated;
+    r.overlap = p.overlap;
+    return r;
+}
 
 // Fills the error fields and `success` of `r` from r.T_tgt_src and r.T_gt.
 void score_pair(PairResult& r, const Protocol& p);
@@ -73,6 +93,10 @@ struct Summary {
     std::size_t invalid = 0;  // pairs where the method returned no transform
     // Mean weight_auc over the pairs that have one; NaN when none has.
     double weight_auc = std::numeric_limits<double>::quiet_NaN();
+    // Mean hard_auc over the pairs that have one, and over the outvoted ones of those.
+    double hard_auc = std::numeric_limits<double>::quiet_NaN();
+    double hard_auc_outvoted = std::numeric_limits<double>::quiet_NaN();
+    std::size_t outvoted = 0;  // pairs with a hard_auc that are outvoted
 };
 
 Summary summarize(const std::vector<PairResult>& results);

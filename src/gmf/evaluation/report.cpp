@@ -57,6 +57,11 @@ nlohmann::json summary_json(const Summary& s) {
     j["mean_time_ms"] = s.mean_time_ms;
     // Only where a learned method gave inlier probabilities (a classical row has none).
     if (std::isfinite(s.weight_auc)) j["weight_AUC"] = s.weight_auc;
+    if (std::isfinite(s.hard_auc)) {
+        j["hard_AUC"] = s.hard_auc;
+        j["outvoted_pairs"] = s.outvoted;
+        if (s.outvoted) j["hard_AUC_outvoted"] = s.hard_auc_outvoted;
+    }
     return j;
 }
 
@@ -78,6 +83,10 @@ nlohmann::json pair_json(const PairResult& r) {
     j["num_correspondences"] = r.num_correspondences;
     j["time_ms"] = r.time_ms;
     if (std::isfinite(r.weight_auc)) j["weight_auc"] = r.weight_auc;
+    if (std::isfinite(r.hard_auc)) {
+        j["hard_auc"] = r.hard_auc;
+        j["outvoted"] = r.outvoted;
+    }
     j["repeated"] = r.repeated;
     if (r.overlap >= 0) j["overlap"] = r.overlap;
     j["transform"] = matrix_json(r.T_tgt_src);

@@ -203,6 +203,10 @@ torch::Tensor inlier_weights(const torch::Tensor& logits) {
     return torch::relu(torch::tanh(logits));
 }
 
+torch::Tensor Backbone::training_transform(const BackboneInput& input, const BackboneOutput& out) {
+    return weighted_svd_transform(input, out.logits);
+}
+
 torch::Tensor weighted_svd_transform(const BackboneInput& input, const torch::Tensor& logits) {
     return backbone_weighted_kabsch(input.src, input.tgt, inlier_weights(logits));
 }

@@ -74,6 +74,19 @@ struct BackboneOutput {
     std::vector<SolverStatus> status;  // per set; an invalid set has T = identity
 };
 
+// Which transform 3DRegNet's infer() returns.
+enum class RegNet3DSolver {
+    kRegression,   // the regression head's pose (3DRegNet's own estimate)
+    kWeightedSVD,  // weighted Procrustes with the classifier's weights (below)
+};
+
+// Test-time choices that are not weights (no checkpoint holds them). Each backbone takes the ones
+// it has and ignores the rest, so that callers set them without knowing the backbone.
+struct InferenceOptions {
+    bool dgr_safeguard = true;  // DGR (s.g): RANSAC where the weights' sum is small (dgr.hpp)
+    RegNet3DSolver regnet3d_solver = RegNet3DSolver::kRegression;
+};
+
 class Backbone {
    public:
     virtual ~Backbone() = default;
@@ -83,6 +96,21 @@ class Backbone {
     virtual BackboneOutput infer(const BackboneInput& input) = 0;
     // The torch module: parameters, train()/eval(), to(device), state_dict loading.
     virtual torch::nn::Module& module() = 0;
+
+    // The options above as this backbone holds them (its own fields; the others at their
+    // defaults), and setting them.
+    virtual InferenceOptions inference_options() const { return {}; }
+    virtual void configure_inference(const InferenceOptions& /*options*/) {}
+
+    // Training (spec §5). The transform T [B, 4, 4] that the transformation loss differentiates
+    // through, from forward(input)'s output: by default the logit-weighted SVD
+    // (weighted_svd_transform below); PointDSC its train-time hypothesis, 3DRegNet its regressed
+    // pose when that is its solver, DGR its own weighting's Procrustes.
+    virtual torch::Tensor training_transform(const BackboneInput& input,
+                                             const BackboneOutput& out);
+    // Σ of the weights per set [B] that decides which sets the Procrustes loss counts (DGR's
+    // clipped weights, detached); undefined for backbones whose loss counts every set.
+    virtual torch::Tensor training_weight_sum(const BackboneOutput& /*out*/) { return {}; }
 };
 
 // Dataset-level settings every backbone understands; each maps them to its own options.

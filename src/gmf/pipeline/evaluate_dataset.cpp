@@ -140,6 +140,19 @@ EvaluateResult evaluate_dataset(const data::FragmentDataset& dataset,
     };
 
     ViewCache view_cache(options);
+    // Free-space verification's view of each fragment, read once per scene like the descriptors.
+    std::map<std::filesystem::path, FreeSpaceView> free_space_views;
+    const auto free_space_view = [&](const std::filesystem::path& cloud,
+                                     const std::optional<ViewCamera>& camera) -> const FreeSpaceView& {
+        auto it = free_space_views.find(cloud);
+        if (it == free_space_views.end()) {
+            it = free_space_views
+                     .emplace(cloud, make_free_space_view(io::read_point_cloud(cloud),
+                                                          options.registration.free_space, camera))
+                     .first;
+        }
+        return it->second;
+    };
     const auto& pairs = dataset.pairs();
     Progress progress("evaluate " + options.registration.method, pairs.size(), options.progress);
     std::size_t successes = 0;
@@ -148,17 +161,12 @@ EvaluateResult evaluate_dataset(const data::FragmentDataset& dataset,
         // Pairs come scene by scene: a cache of this call keeps one scene's descriptors, so memory
         // stays flat over a long dataset (scripts/soak). A shared cache (options.keypoints) is
         // kept whole for the caller's next call.
-        if (!options.keypoints && p.scene != scene) {
-            cache->clear();
+        if (p.scene != scene) {
+            if (!options.keypoints) cache->clear();
+            free_space_views.clear();
             scene = p.scene;
         }
-        evaluation::PairResult r;
-        r.scene = p.scene;
-        r.i = p.i;
-        r.j = p.j;
-        r.T_gt = p.T_gt;
-        r.repeated = p.repeated;
-        r.overlap = p.overlap;
+        evaluation::PairResult r = evaluation::pair_result_for(p);
 
         try {
             RegisterOptions ro = options.registration;
@@ -176,8 +184,19 @@ EvaluateResult evaluate_dataset(const data::FragmentDataset& dataset,
                 Rng rng = Rng(ro.seed).fork(0x7065727475ULL);  // its own stream, the pair's seed
                 data::perturb_one_view(&views, options.view_perturbation, options.perturbed_view, rng);
             }
+            // Reading and rendering the clouds is not the method's time, as descriptors are not.
+            const FreeSpaceView* src_view =
+                ro.free_space.enabled ? &free_space_view(p.src_cloud, views.src_camera) : nullptr;
+            const FreeSpaceView* tgt_view =
+                ro.free_space.enabled ? &free_space_view(p.tgt_cloud, views.tgt_camera) : nullptr;
             const auto t0 = std::chrono::steady_clock::now();
-            const auto est = estimate_transform(c, ro, views);
+            auto est = estimate_transform(c, ro, views);
+            if (ro.free_space.enabled) {
+                out.free_space_changes +=
+                    verify_free_space(*src_view, *tgt_view, c, ro.free_space, ro.sc2pcr_search(),
+                                      ro.ransac.inlier_threshold, ro.ransac.refine_iterations, &est)
+                        .changed;
+            }
             r.time_ms =
                 std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
                     .count();

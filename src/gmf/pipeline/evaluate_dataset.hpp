@@ -57,6 +57,8 @@ struct EvaluateResult {
     double seconds = 0.0;
     std::size_t rendered_views = 0;  // fragments whose view was rendered (texture-missing mode)
     std::size_t errors = 0;          // pairs with PairResult::error
+    // With registration.free_space on: the pairs whose estimate it replaced.
+    std::size_t free_space_changes = 0;
     // The process's resident memory after each pair, in MiB (scripts/soak watches it for growth).
     std::vector<double> rss_mib;
     std::vector<PairDetail> details;  // the first EvaluateOptions::detailed_pairs pairs

@@ -14,8 +14,7 @@ namespace gmf::pipeline {
 
 namespace {
 double ms_since(std::chrono::steady_clock::time_point t0) {
-    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
-        .count();
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 }  // namespace
 
@@ -40,6 +39,13 @@ void RegisterOptions::validate() const {
     fpfh.validate();
     ransac.validate();
     sc2pcr.validate();
+    free_space.validate();
+}
+
+estimators::SC2PCROptions RegisterOptions::sc2pcr_search() const {
+    estimators::SC2PCROptions so = sc2pcr;
+    so.inlier_threshold = ransac.inlier_threshold;
+    return so;
 }
 
 const std::vector<std::string>& method_names() {
@@ -65,11 +71,7 @@ estimators::RegistrationResult estimate_transform(const Correspondences& c,
         ro.seed = options.seed;
         return estimators::ransac(c, ro);
     }
-    if (options.method == "sc2pcr") {
-        estimators::SC2PCROptions so = options.sc2pcr;
-        so.inlier_threshold = options.ransac.inlier_threshold;
-        return estimators::sc2pcr(c, so);
-    }
+    if (options.method == "sc2pcr") return estimators::sc2pcr(c, options.sc2pcr_search());
     if (options.method == "fgr") return estimators::fgr(c, options.fgr);
     return estimators::svd_all(c, options.ransac.inlier_threshold);
 }
@@ -85,21 +87,23 @@ Correspondences match_keypoints(const geometry::Keypoints& src, const geometry::
     return c;
 }
 
-PairRegistration register_clouds(const PointCloud& src, const PointCloud& tgt,
-                                 const RegisterOptions& options, const PairViews& views) {
-    options.validate();
-    PairRegistration out;
-    auto t0 = std::chrono::steady_clock::now();
-    const auto src_kp = geometry::fpfh_keypoints(src, options.fpfh);
-    const auto tgt_kp = geometry::fpfh_keypoints(tgt, options.fpfh);
-    out.descriptor_ms = ms_since(t0);
+namespace {
 
-    t0 = std::chrono::steady_clock::now();
-    out.correspondences = match_keypoints(src_kp, tgt_kp, options);
-    out.matching_ms = ms_since(t0);
-
-    t0 = std::chrono::steady_clock::now();
+// The last steps of both entry points: out->result and out->estimation_ms from
+// out->correspondences.
+void register_estimate_and_refine(const PointCloud& src, const PointCloud& tgt,
+                                  const RegisterOptions& options, const PairViews& views,
+                                  PairRegistration* out_ptr) {
+    PairRegistration& out = *out_ptr;
+    const auto t0 = std::chrono::steady_clock::now();
     out.result = estimate_transform(out.correspondences, options, views);
+    if (options.free_space.enabled) {
+        out.free_space = verify_free_space(
+            make_free_space_view(src, options.free_space, views.src_camera),
+            make_free_space_view(tgt, options.free_space, views.tgt_camera), out.correspondences,
+            options.free_space, options.sc2pcr_search(), options.ransac.inlier_threshold,
+            options.ransac.refine_iterations, &out.result);
+    }
     if (options.icp && out.result.valid) {
         const auto refined =
             estimators::icp_refine(src, tgt, out.result.T_tgt_src, options.icp_options);
@@ -113,6 +117,33 @@ PairRegistration register_clouds(const PointCloud& src, const PointCloud& tgt,
         }
     }
     out.estimation_ms = ms_since(t0);
+}
+
+}  // namespace
+
+PairRegistration register_clouds(const PointCloud& src, const PointCloud& tgt,
+                                 const RegisterOptions& options, const PairViews& views) {
+    options.validate();
+    PairRegistration out;
+    auto t0 = std::chrono::steady_clock::now();
+    const auto src_kp = geometry::fpfh_keypoints(src, options.fpfh);
+    const auto tgt_kp = geometry::fpfh_keypoints(tgt, options.fpfh);
+    out.descriptor_ms = ms_since(t0);
+
+    t0 = std::chrono::steady_clock::now();
+    out.correspondences = match_keypoints(src_kp, tgt_kp, options);
+    out.matching_ms = ms_since(t0);
+    register_estimate_and_refine(src, tgt, options, views, &out);
+    return out;
+}
+
+PairRegistration register_correspondences(Correspondences correspondences, const PointCloud& src,
+                                          const PointCloud& tgt, const RegisterOptions& options,
+                                          const PairViews& views) {
+    options.validate();
+    PairRegistration out;
+    out.correspondences = std::move(correspondences);
+    register_estimate_and_refine(src, tgt, options, views, &out);
     return out;
 }
 

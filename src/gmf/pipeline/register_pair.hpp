@@ -18,6 +18,7 @@
 #include "gmf/estimators/registration_result.hpp"
 #include "gmf/estimators/sc2pcr.hpp"
 #include "gmf/geometry/fpfh.hpp"
+#include "gmf/pipeline/free_space_verification.hpp"
 
 namespace gmf::pipeline {
 
@@ -30,6 +31,10 @@ struct RegisterOptions {
     estimators::FGROptions fgr;
     // Its inlier threshold is ransac.inlier_threshold (one τ for every estimator).
     estimators::SC2PCROptions sc2pcr;
+    // Beyond the paper: re-choose the estimate among SC²-PCR's hypotheses by the clouds' free
+    // space (free_space_verification.hpp), before ICP. Off here (the methods' own forms);
+    // `gmf register` turns it on for RGB-D fragments.
+    FreeSpaceVerificationOptions free_space;
     bool icp = false;                           // refine the estimate with ICP on the full clouds
     estimators::ICPOptions icp_options;
     std::uint64_t seed = 0;                     // sampling and RANSAC
@@ -42,6 +47,9 @@ struct RegisterOptions {
     // a 0.3 m voxel (radii 0.6 / 1.5 m), τ = 0.6 m and SC²-PCR's refits at 1.2 m (its
     // authors' KITTI setting). InvalidArgument for other names.
     static RegisterOptions for_dataset(const std::string& name);
+    // sc2pcr with the one τ (ransac.inlier_threshold): what `method` sc2pcr runs, and the
+    // hypotheses free-space verification chooses among.
+    estimators::SC2PCROptions sc2pcr_search() const;
 
     void validate() const;
 };
@@ -66,7 +74,8 @@ struct PairRegistration {
     estimators::RegistrationResult result;
     double descriptor_ms = 0.0;  // voxel + normals + FPFH, both clouds
     double matching_ms = 0.0;
-    double estimation_ms = 0.0;  // estimator (+ ICP)
+    double estimation_ms = 0.0;  // estimator (+ free-space verification + ICP)
+    FreeSpaceVerification free_space;  // ran = false unless options.free_space.enabled
 };
 
 // The whole pipeline on raw clouds; T_tgt_src in the result maps src into tgt (q ≈ R p + t).
@@ -74,5 +83,13 @@ struct PairRegistration {
 PairRegistration register_clouds(const PointCloud& src, const PointCloud& tgt,
                                  const RegisterOptions& options = {},
                                  const PairViews& views = {});
+
+// The same from putative correspondences given by the caller (a `gmf match` file, another
+// matcher's) instead of FPFH matches: the estimator, then ICP on the clouds when options.icp.
+// descriptor_ms and matching_ms stay 0.
+PairRegistration register_correspondences(Correspondences correspondences, const PointCloud& src,
+                                          const PointCloud& tgt,
+                                          const RegisterOptions& options = {},
+                                          const PairViews& views = {});
 
 }  // namespace gmf::pipeline

@@ -59,4 +59,22 @@ HardNegatives hard_negatives(const Correspondences& c, const Eigen::Matrix4d& T_
     return out;
 }
 
+double hard_auc(const std::vector<double>& scores, const std::vector<std::uint8_t>& truth,
+                const HardNegatives& hard) {
+    if (scores.size() != truth.size() || hard.mask.size() != truth.size()) {
+        throw InvalidArgument("hard_auc: " + std::to_string(scores.size()) + " scores, " +
+                              std::to_string(truth.size()) + " labels and " +
+                              std::to_string(hard.mask.size()) + " hard-negative flags");
+    }
+    std::vector<double> kept;
+    std::vector<std::uint8_t> labels;
+    for (std::size_t i = 0; i < truth.size(); ++i) {
+        if (truth[i] || hard.mask[i]) {
+            kept.push_back(scores[i]);
+            labels.push_back(truth[i]);
+        }
+    }
+    return evaluation::ranking_auc(kept, labels);
+}
+
 }  // namespace gmf::training

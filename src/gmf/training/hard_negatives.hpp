@@ -43,4 +43,11 @@ struct HardNegatives {
 HardNegatives hard_negatives(const Correspondences& c, const Eigen::Matrix4d& T_gt_tgt_src,
                              const HardNegativeOptions& options = {});
 
+// The "hard AUC" (docs/training.md "Where RR is lost"): how well `scores` rank the ground-truth
+// inliers (`truth`) above the hard negatives alone, the false matches the solver must outvote;
+// every other outlier is left out. 0.5 is chance; below it, the model prefers the wrong set. NaN
+// when either side is empty. Sizes must agree (InvalidArgument otherwise).
+double hard_auc(const std::vector<double>& scores, const std::vector<std::uint8_t>& truth,
+                const HardNegatives& hard);
+
 }  // namespace gmf::training

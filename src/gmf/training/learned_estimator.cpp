@@ -13,7 +13,6 @@
 #include "gmf/core/pair_views.hpp"
 #include "gmf/estimators/safeguard.hpp"
 #include "gmf/models/backbone.hpp"
-#include "gmf/models/backbones/dgr.hpp"
 #include "gmf/models/backbones/regnet3d.hpp"
 #include "gmf/models/gmf/image_preprocessing.hpp"
 #include "gmf/training/checkpoint.hpp"
@@ -107,12 +106,10 @@ CorrespondenceEstimator make_learned_estimator(const LearnedEstimatorOptions& op
                               ", but --gmf " + (*options.gmf ? "on" : "off") +
                               " was asked for (omit --gmf to use it as trained)");
     }
-    if (auto* dgr = dynamic_cast<models::DGRImpl*>(backbone.get())) {
-        dgr->options.safeguard(options.dgr_safeguard);
-    }
-    if (auto* regnet = dynamic_cast<models::RegNet3DImpl*>(backbone.get())) {
-        regnet->options.solver(*models::regnet3d_solver_from_name(options.regnet3d_solver));
-    }
+    models::InferenceOptions inference;
+    inference.dgr_safeguard = options.dgr_safeguard;
+    inference.regnet3d_solver = *models::regnet3d_solver_from_name(options.regnet3d_solver);
+    backbone->configure_inference(inference);
     backbone->module().to(device);
     models::ImagePreprocessing preprocessing;
     preprocessing.width = options.image_width;

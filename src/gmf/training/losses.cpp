@@ -168,7 +168,7 @@ LossTerms compute_losses(const models::BackboneOutput& out, const torch::Tensor&
         if (model == "dgr") {
             if (!T_gt.defined() || !weight_sum.defined()) {
                 throw InvalidArgument("DGR's Procrustes loss needs the batch's ground truth T_gt "
-                                      "and each set's weight sum (training_weight_sum)");
+                                      "and each set's weight sum (Backbone::training_weight_sum)");
             }
             add(weights.transformation, procrustes_loss(T, T_gt, weight_sum),
                 &terms.transformation);

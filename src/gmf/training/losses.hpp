@@ -57,11 +57,10 @@ struct LossTerms {
 };
 
 // The weighted sum for one batch. `T` is the transform the transformation loss differentiates
-// through (training/train_transform.hpp), needed only when weights.transformation > 0. The
+// through (models::Backbone::training_transform), needed only when weights.transformation > 0. The
 // transformation term is each backbone's reference form: the inlier residual above, except for
 // dgr, whose term is procrustes_loss against T_gt (the batch's ground truth) over the sets whose
-// `weight_sum` (Σ of DGR's own clipped weights per set, training_weight_sum in
-// train_transform.hpp) passes; both are needed then. Throws InvalidArgument when a weighted
+// `weight_sum` (Σ of DGR's own clipped weights per set, Backbone::training_weight_sum) passes; both are needed then. Throws InvalidArgument when a weighted
 // term's input is missing (e.g. SM on a backbone without M). `hard_negatives` [B, N] (1 = a hard
 // negative, TrainingBatch::hard_negatives) is needed when weights.hard_negative > 0.
 LossTerms compute_losses(const models::BackboneOutput& out, const torch::Tensor& T,

@@ -54,6 +54,9 @@ nlohmann::json epoch_json(const EpochRecord& r) {
             {"val_IR", r.val_ir},
             {"val_F1", r.val_f1},
             {"val_weight_AUC", run_log_number(r.val_weight_auc)},
+            {"val_hard_AUC", run_log_number(r.val_hard_auc)},
+            {"val_hard_AUC_outvoted", run_log_number(r.val_hard_auc_outvoted)},
+            {"val_outvoted", r.val_outvoted},
             {"best", r.best},
             {"train_seconds", r.train_seconds},
             {"val_seconds", r.val_seconds}};
@@ -89,6 +92,11 @@ EpochRecord epoch_from_json(const nlohmann::json& j, const std::string& source) 
         r.val_ir = j.at("val_IR").get<double>();
         r.val_f1 = j.at("val_F1").get<double>();
         if (j.contains("val_weight_AUC")) r.val_weight_auc = run_log_read_number(j, "val_weight_AUC");
+        if (j.contains("val_hard_AUC")) {
+            r.val_hard_auc = run_log_read_number(j, "val_hard_AUC");
+            r.val_hard_auc_outvoted = run_log_read_number(j, "val_hard_AUC_outvoted");
+            r.val_outvoted = j.at("val_outvoted").get<std::size_t>();
+        }
         r.best = j.at("best").get<bool>();
         r.train_seconds = j.at("train_seconds").get<double>();
         r.val_seconds = j.at("val_seconds").get<double>();
@@ -102,7 +110,8 @@ std::string epochs_csv(const std::vector<EpochRecord>& epochs) {
     std::string s =
         "epoch,learning_rate,loss,classification,spectral_matching,transformation,regression,"
         "steps,skipped_steps,val_pairs,val_invalid,val_RR,val_scene_RR,val_RE_deg,val_TE_cm,"
-        "val_IP,val_IR,val_F1,best,train_seconds,val_seconds,val_weight_AUC,hard_negative_sets\n";
+        "val_IP,val_IR,val_F1,best,train_seconds,val_seconds,val_weight_AUC,hard_negative_sets,"
+        "val_hard_AUC,val_hard_AUC_outvoted,val_outvoted\n";
     for (const EpochRecord& r : epochs) {
         const auto v = [&r](double x) { return r.validated ? run_log_cell(x) : std::string(); };
         s += std::to_string(r.epoch) + "," + run_log_cell(r.learning_rate) + "," +
@@ -115,7 +124,9 @@ std::string epochs_csv(const std::vector<EpochRecord>& epochs) {
              v(r.val_scene_rr) + "," + v(r.val_re_deg) + "," + v(r.val_te_m * 100) + "," +
              v(r.val_ip) + "," + v(r.val_ir) + "," + v(r.val_f1) + "," + (r.best ? "1" : "0") +
              "," + run_log_cell(r.train_seconds) + "," + run_log_cell(r.val_seconds) + "," +
-             v(r.val_weight_auc) + "," + std::to_string(r.hard_negative_sets) + "\n";
+             v(r.val_weight_auc) + "," + std::to_string(r.hard_negative_sets) + "," +
+             v(r.val_hard_auc) + "," + v(r.val_hard_auc_outvoted) + "," +
+             (r.validated ? std::to_string(r.val_outvoted) : "") + "\n";
     }
     return s;
 }

@@ -38,6 +38,12 @@ struct EpochRecord {
     // How well the logits rank the val inliers above the outliers (evaluation::ranking_auc,
     // mean over pairs; 0.5 = chance); NaN in logs written before it was recorded.
     double val_weight_auc = std::numeric_limits<double>::quiet_NaN();
+    // The same logits ranking the true inliers against the strongest wrong hypothesis' false
+    // matches (evaluation::Summary::hard_auc), over all val pairs and over the `val_outvoted`
+    // ones where that hypothesis has at least the truth's inliers; NaN where not measured.
+    double val_hard_auc = std::numeric_limits<double>::quiet_NaN();
+    double val_hard_auc_outvoted = std::numeric_limits<double>::quiet_NaN();
+    std::size_t val_outvoted = 0;
     bool best = false;  // best.pt was written after this epoch
     double train_seconds = 0, val_seconds = 0;
 };

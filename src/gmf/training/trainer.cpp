@@ -26,7 +26,6 @@
 #include "gmf/training/inference.hpp"
 #include "gmf/training/init_weights.hpp"
 #include "gmf/training/losses.hpp"
-#include "gmf/training/train_transform.hpp"
 #include "gmf/training/validation.hpp"
 
 namespace gmf::training {
@@ -559,9 +558,9 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
     models::Backbone& val_model = *backbone;
     // The solver is an inference option (not saved): it changes what validation scores, not the
     // training step, whose losses read the logits and the regressed pose either way.
-    if (auto* regnet = dynamic_cast<models::RegNet3DImpl*>(backbone.get())) {
-        regnet->options.solver(*models::regnet3d_solver_from_name(options.regnet3d_solver));
-    }
+    models::InferenceOptions inference = backbone->inference_options();
+    inference.regnet3d_solver = *models::regnet3d_solver_from_name(options.regnet3d_solver);
+    backbone->configure_inference(inference);
 
     for (int epoch = result.start_epoch + 1; epoch <= options.epochs; ++epoch) {
         EpochRecord rec;
@@ -615,11 +614,11 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
             }
             const models::BackboneOutput out = backbone->forward(batch.input);
             const torch::Tensor T = options.losses.transformation > 0
-                                        ? training_transform(*backbone, batch.input, out)
+                                        ? backbone->training_transform(batch.input, out)
                                         : torch::Tensor();
             const LossTerms terms =
                 compute_losses(out, T, batch.input, batch.labels, options.losses, options.model,
-                               batch.T_gt, training_weight_sum(*backbone, out),
+                               batch.T_gt, backbone->training_weight_sum(out),
                                batch.hard_negatives);
             optimizer->zero_grad();
             const double total = terms.total.item<double>();
@@ -672,6 +671,9 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
             rec.val_ir = s.ir;
             rec.val_f1 = s.f1;
             rec.val_weight_auc = s.weight_auc;
+            rec.val_hard_auc = s.hard_auc;
+            rec.val_hard_auc_outvoted = s.hard_auc_outvoted;
+            rec.val_outvoted = s.outvoted;
             rec.val_seconds = trainer_seconds_since(t_val);
             // A full tie goes to the later epoch: it has trained longer, and an early run whose
             // val RR and F1 are still 0 would otherwise keep epoch 1's weights forever.

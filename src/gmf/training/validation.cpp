@@ -8,7 +8,6 @@
 #include "gmf/core/rng.hpp"
 #include "gmf/correspondence/labels.hpp"
 #include "gmf/correspondence/sampling.hpp"
-#include "gmf/models/backbones/dgr.hpp"
 #include "gmf/training/inference.hpp"
 
 namespace gmf::training {
@@ -19,17 +18,14 @@ std::vector<evaluation::PairResult> validate_backbone(models::Backbone& backbone
                                                       Progress* progress) {
     options.protocol.validate();
     // The safeguard is an inference option of the model: set for this call, restored after it.
-    struct SafeguardScope {
-        models::DGRImpl* dgr;
-        bool previous;
-        ~SafeguardScope() {
-            if (dgr) dgr->options.safeguard(previous);
-        }
-    } scope{dynamic_cast<models::DGRImpl*>(&backbone), false};
-    if (scope.dgr) {
-        scope.previous = scope.dgr->options.safeguard();
-        scope.dgr->options.safeguard(options.dgr_safeguard);
-    }
+    struct InferenceScope {
+        models::Backbone& backbone;
+        models::InferenceOptions previous;
+        ~InferenceScope() { backbone.configure_inference(previous); }
+    } scope{backbone, backbone.inference_options()};
+    models::InferenceOptions inference = scope.previous;
+    inference.dgr_safeguard = options.dgr_safeguard;
+    backbone.configure_inference(inference);
     std::vector<evaluation::PairResult> out;
     const Rng base(options.seed ^ 0x76616c6964ULL);  // its own stream: not the training draws
     for (std::size_t k = 0; k < pairs.size(); ++k) {
@@ -39,13 +35,7 @@ std::vector<evaluation::PairResult> validate_backbone(models::Backbone& backbone
             Rng rng = base.fork(k);
             c = correspondence::sample_correspondences(c, options.num_correspondences, rng);
         }
-        evaluation::PairResult r;
-        r.scene = p.scene;
-        r.i = p.i;
-        r.j = p.j;
-        r.T_gt = p.T_gt;
-        r.repeated = p.repeated;
-        r.overlap = p.overlap;
+        evaluation::PairResult r = evaluation::pair_result_for(p);
         const auto labels =
             correspondence::inlier_labels(c, p.T_gt, options.protocol.inlier_threshold_m);
         r.num_correspondences = c.size();
@@ -79,6 +69,13 @@ std::vector<evaluation::PairResult> validate_backbone(models::Backbone& backbone
                                                     : std::vector<std::uint8_t>(labels.size(), 0),
             labels);
         r.weight_auc = evaluation::ranking_auc(est.inlier_probability, labels);
+        if (options.hard_auc && est.inlier_probability.size() == labels.size()) {
+            HardNegativeOptions hard = options.hard;
+            hard.search.inlier_threshold = options.protocol.inlier_threshold_m;
+            const HardNegatives h = hard_negatives(c, p.T_gt, hard);
+            r.hard_auc = hard_auc(est.inlier_probability, labels, h);
+            r.outvoted = h.count && h.wrong_inliers >= h.true_inliers;
+        }
         evaluation::score_pair(r, options.protocol);
         out.push_back(std::move(r));
         if (progress) progress->tick(1);

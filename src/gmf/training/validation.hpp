@@ -10,6 +10,7 @@
 
 #include "gmf/evaluation/protocol.hpp"
 #include "gmf/models/backbone.hpp"
+#include "gmf/training/hard_negatives.hpp"
 #include "gmf/training/image_cache.hpp"
 #include "gmf/training/pair_cache.hpp"
 
@@ -33,6 +34,11 @@ struct ValidationOptions {
     // best.pt measures the safeguard's RANSAC whenever the classifier's Σw is small, not the
     // network (found 2026-12-18: 72.7% val RR while the weights had collapsed to 0).
     bool dgr_safeguard = false;
+    // The hard AUC of each pair (PairResult::hard_auc; docs/training.md "Where RR is lost"): the
+    // strongest wrong SC²-PCR hypothesis of its set, whatever its strength, its search at the
+    // protocol's τ. About 0.2 s a pair of 1,000; only for models that give probabilities.
+    bool hard_auc = true;
+    HardNegativeOptions hard{estimators::SC2PCROptions{}, 15.0, 0.30, 0.0};
 };
 
 // One PairResult per pair (dataset order). `progress`, when given, gets one tick per pair.

@@ -196,6 +196,28 @@ BackboneOutput DGRImpl::infer(const BackboneInput& input) {
     return out;
 }
 
+InferenceOptions DGRImpl::inference_options() const {
+    InferenceOptions o;
+    o.dgr_safeguard = options.safeguard();
+    return o;
+}
+
+void DGRImpl::configure_inference(const InferenceOptions& o) { options.safeguard(o.dgr_safeguard); }
+
+torch::Tensor DGRImpl::training_transform(const BackboneInput& input, const BackboneOutput& out) {
+    const torch::Tensor w = weights(out.logits);
+    std::vector<torch::Tensor> per_set;
+    for (int64_t b = 0; b < input.batch_size(); ++b) {
+        per_set.push_back(weighted_procrustes_torch(input.src[b], input.tgt[b], w[b])
+                              .to(input.src.scalar_type()));
+    }
+    return torch::stack(per_set);
+}
+
+torch::Tensor DGRImpl::training_weight_sum(const BackboneOutput& out) {
+    return weights(out.logits.detach()).sum(1);
+}
+
 torch::Tensor weighted_procrustes_torch(const torch::Tensor& src, const torch::Tensor& tgt,
                                         const torch::Tensor& w) {
     if (src.dim() != 2 || src.size(1) != 3 || tgt.sizes() != src.sizes() || w.dim() != 1 ||

@@ -82,6 +82,13 @@ class DGRImpl : public torch::nn::Cloneable<DGRImpl>, public Backbone {
     // forward + solve; T [B, 4, 4] float32 on the input's device, inlier_mask = w > 0.5.
     BackboneOutput infer(const BackboneInput& input) override;
     torch::nn::Module& module() override { return *this; }
+    // The safeguard is its one inference option. Training: its own weighting (weights(), clipped)
+    // through the float64 Procrustes, as its trainer, and those weights' sum per set.
+    InferenceOptions inference_options() const override;
+    void configure_inference(const InferenceOptions& options) override;
+    torch::Tensor training_transform(const BackboneInput& input,
+                                     const BackboneOutput& out) override;
+    torch::Tensor training_weight_sum(const BackboneOutput& out) override;
 
     // The batch is one sparse tensor (batch index = set), so batch norm sees all sets, as in the
     // reference's training. `hook` replaces the stride-8 bottleneck features; with GMF on it gets

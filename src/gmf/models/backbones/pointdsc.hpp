@@ -165,6 +165,11 @@ class PointDSCImpl : public torch::nn::Cloneable<PointDSCImpl>, public Backbone 
 
     BackboneOutput forward(const BackboneInput& input) override;
     BackboneOutput infer(const BackboneInput& input) override;
+    // The reference's training path (pointdsc_training_transform.cpp): seeds = the top
+    // seed_ratio·N logits instead of NMS, k feature neighbours, local spectral matching, weighted
+    // SVD per seed, the hypothesis with most inliers, no post-refinement.
+    torch::Tensor training_transform(const BackboneInput& input,
+                                     const BackboneOutput& out) override;
     PointDSCInference infer_detailed(const BackboneInput& input);
     torch::nn::Module& module() override { return *this; }
 

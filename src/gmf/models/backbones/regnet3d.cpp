@@ -207,6 +207,22 @@ BackboneOutput RegNet3DImpl::forward(const BackboneInput& input) {
     return out;
 }
 
+InferenceOptions RegNet3DImpl::inference_options() const {
+    InferenceOptions o;
+    o.regnet3d_solver = options.solver();
+    return o;
+}
+
+void RegNet3DImpl::configure_inference(const InferenceOptions& o) {
+    options.solver(o.regnet3d_solver);
+}
+
+torch::Tensor RegNet3DImpl::training_transform(const BackboneInput& input,
+                                               const BackboneOutput& out) {
+    return options.solver() == RegNet3DSolver::kRegression ? out.T_regressed
+                                                           : Backbone::training_transform(input, out);
+}
+
 BackboneOutput RegNet3DImpl::infer(const BackboneInput& input) {
     BackboneOutput out = forward(input);
     if (options.solver() == RegNet3DSolver::kWeightedSVD) {

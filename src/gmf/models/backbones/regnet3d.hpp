@@ -25,12 +25,6 @@
 
 namespace gmf::models {
 
-// Which transform infer() returns.
-enum class RegNet3DSolver {
-    kRegression,   // the regression head's pose (3DRegNet's own estimate)
-    kWeightedSVD,  // weighted Procrustes with the classifier's weights (backbone.hpp)
-};
-
 // The solver a command line or an options struct names: "regression" or "svd"; nullopt otherwise.
 std::optional<RegNet3DSolver> regnet3d_solver_from_name(const std::string& name);
 
@@ -93,6 +87,12 @@ class RegNet3DImpl : public torch::nn::Cloneable<RegNet3DImpl>, public Backbone 
     // forward + the solver of options.solver.
     BackboneOutput infer(const BackboneInput& input) override;
     torch::nn::Module& module() override { return *this; }
+    // The solver is its one inference option; the regressed pose is also what the
+    // transformation loss trains through when it is the solver.
+    InferenceOptions inference_options() const override;
+    void configure_inference(const InferenceOptions& options) override;
+    torch::Tensor training_transform(const BackboneInput& input,
+                                     const BackboneOutput& out) override;
 
     // GMF: F_i = Fusion1(source tokens, queries = target tokens), [B, M, C_i]; images
     // [B, 3, H, W]. InvalidArgument when GMF is off.

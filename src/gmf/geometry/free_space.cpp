@@ -1,0 +1,84 @@
+// SPDX-License-Identifier: MIT
+#include "gmf/geometry/free_space.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "gmf/core/error.hpp"
+#include "gmf/geometry/camera.hpp"
+
+namespace gmf::geometry {
+
+void FreeSpaceOptions::validate() const {
+    if (!std::isfinite(margin) || margin < 0) {
+        throw InvalidArgument("FreeSpaceOptions.margin = " + std::to_string(margin) +
+                              ": must be finite and >= 0");
+    }
+    if (window < 0 || window > 64) {
+        throw InvalidArgument("FreeSpaceOptions.window = " + std::to_string(window) +
+                              ": must be in [0, 64] pixels");
+    }
+}
+
+DepthImage nearest_surface(const DepthImage& depth, int window) {
+    if (window < 0) throw InvalidArgument("nearest_surface: window = " + std::to_string(window));
+    if (depth.data.size() != std::size_t(depth.width) * std::size_t(depth.height)) {
+        throw InvalidArgument("nearest_surface: a " + std::to_string(depth.width) + "x" +
+                              std::to_string(depth.height) + " depth image with " +
+                              std::to_string(depth.data.size()) + " values");
+    }
+    // A separable minimum over valid depths: rows, then columns (0 = none, so it is skipped).
+    const auto min_valid = [](float a, float b) {
+        return a <= 0 ? b : b <= 0 ? a : std::min(a, b);
+    };
+    DepthImage rows = depth;
+    for (int y = 0; y < depth.height; ++y) {
+        for (int x = 0; x < depth.width; ++x) {
+            float m = 0;
+            for (int xx = std::max(0, x - window); xx <= std::min(depth.width - 1, x + window);
+                 ++xx) {
+                m = min_valid(m, depth.at(xx, y));
+            }
+            rows.at(x, y) = m;
+        }
+    }
+    DepthImage out = rows;
+    for (int y = 0; y < depth.height; ++y) {
+        for (int x = 0; x < depth.width; ++x) {
+            float m = 0;
+            for (int yy = std::max(0, y - window); yy <= std::min(depth.height - 1, y + window);
+                 ++yy) {
+                m = min_valid(m, rows.at(x, yy));
+            }
+            out.at(x, y) = m;
+        }
+    }
+    return out;
+}
+
+FreeSpaceCheck free_space_check(const std::vector<Eigen::Vector3d>& points_cam,
+                                const DepthImage& surface, const PinholeIntrinsics& K,
+                                const FreeSpaceOptions& options) {
+    options.validate();
+    if (surface.width != K.width || surface.height != K.height ||
+        surface.data.size() != std::size_t(surface.width) * std::size_t(surface.height)) {
+        throw InvalidArgument("free_space_check: a " + std::to_string(surface.width) + "x" +
+                              std::to_string(surface.height) + " depth view for intrinsics of " +
+                              std::to_string(K.width) + "x" + std::to_string(K.height));
+    }
+    FreeSpaceCheck out;
+    for (const Eigen::Vector3d& p : points_cam) {
+        Eigen::Vector2d uv;
+        if (!project(K, p, &uv)) continue;
+        const int x = std::clamp(int(std::lround(uv.x())), 0, K.width - 1);
+        const int y = std::clamp(int(std::lround(uv.y())), 0, K.height - 1);
+        const float d = surface.at(x, y);
+        if (!(d > 0)) continue;
+        ++out.seen;
+        out.violating += p.z() < double(d) - options.margin;
+    }
+    return out;
+}
+
+}  // namespace gmf::geometry
