@@ -8,6 +8,8 @@
 #include <cstdlib>
 #include <string_view>
 
+#include "gmf/core/point_cloud.hpp"
+
 namespace gmf::fuzz {
 
 inline std::string_view as_bytes(const std::uint8_t* data, std::size_t size) {
@@ -23,3 +25,20 @@ inline std::string_view as_bytes(const std::uint8_t* data, std::size_t size) {
 
 #define GMF_FUZZ_CHECK(cond) \
     ((cond) ? (void)0 : ::gmf::fuzz::check_failed(#cond, __FILE__, __LINE__))
+
+namespace gmf::fuzz {
+
+// What a cloud reader promises for any cloud it returns: matching lengths, finite points and
+// normals, colours in [0, 1].
+inline void check_cloud(const PointCloud& c) {
+    GMF_FUZZ_CHECK(c.colors.empty() || c.colors.size() == c.size());
+    GMF_FUZZ_CHECK(c.normals.empty() || c.normals.size() == c.size());
+    for (std::size_t i = 0; i < c.size(); ++i) {
+        GMF_FUZZ_CHECK(c.points[i].allFinite());
+        if (c.has_normals()) GMF_FUZZ_CHECK(c.normals[i].allFinite());
+        if (c.has_colors())
+            GMF_FUZZ_CHECK(c.colors[i].minCoeff() >= 0 && c.colors[i].maxCoeff() <= 1);
+    }
+}
+
+}  // namespace gmf::fuzz

@@ -9,17 +9,6 @@
 
 namespace {
 
-void check_cloud(const gmf::PointCloud& c) {
-    GMF_FUZZ_CHECK(c.colors.empty() || c.colors.size() == c.size());
-    GMF_FUZZ_CHECK(c.normals.empty() || c.normals.size() == c.size());
-    for (std::size_t i = 0; i < c.size(); ++i) {
-        GMF_FUZZ_CHECK(c.points[i].allFinite());
-        if (c.has_normals()) GMF_FUZZ_CHECK(c.normals[i].allFinite());
-        if (c.has_colors())
-            GMF_FUZZ_CHECK(c.colors[i].minCoeff() >= 0 && c.colors[i].maxCoeff() <= 1);
-    }
-}
-
 bool fits_float(const std::vector<Eigen::Vector3d>& v) {
     for (const auto& p : v) {
         if (p.cwiseAbs().maxCoeff() > 3.4028234e38) return false;
@@ -57,7 +46,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         } catch (const gmf::FormatError&) {
             continue;
         }
-        check_cloud(cloud);
+        gmf::fuzz::check_cloud(cloud);
         round_trip(cloud, /*binary=*/size % 2 == 0);
     }
     return 0;

@@ -9,21 +9,6 @@
 #include "gmf/core/error.hpp"
 #include "gmf/io/ply.hpp"
 
-namespace {
-
-void check_cloud(const gmf::PointCloud& c) {
-    GMF_FUZZ_CHECK(c.colors.empty() || c.colors.size() == c.size());
-    GMF_FUZZ_CHECK(c.normals.empty() || c.normals.size() == c.size());
-    for (std::size_t i = 0; i < c.size(); ++i) {
-        GMF_FUZZ_CHECK(c.points[i].allFinite());
-        if (c.has_normals()) GMF_FUZZ_CHECK(c.normals[i].allFinite());
-        if (c.has_colors())
-            GMF_FUZZ_CHECK(c.colors[i].minCoeff() >= 0 && c.colors[i].maxCoeff() <= 1);
-    }
-}
-
-}  // namespace
-
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     using namespace gmf::io;
     gmf::PointCloud cloud;
@@ -32,7 +17,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     } catch (const gmf::FormatError&) {
         return 0;
     }
-    check_cloud(cloud);
+    gmf::fuzz::check_cloud(cloud);
 
     // Round trip through the writer, in a format picked by the input. Points are written as double,
     // so they come back exactly; colours go through uchar, normals through float.

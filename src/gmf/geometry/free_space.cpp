@@ -21,6 +21,29 @@ void FreeSpaceOptions::validate() const {
     }
 }
 
+namespace {
+
+float free_space_min_valid(float a, float b) { return a <= 0 ? b : b <= 0 ? a : std::min(a, b); }
+
+// One pass of the separable minimum over valid depths (0 = none, skipped): along x or along y.
+DepthImage free_space_min_pass(const DepthImage& in, int window, bool along_x) {
+    DepthImage out = in;
+    const int n = along_x ? in.width : in.height;
+    for (int y = 0; y < in.height; ++y) {
+        for (int x = 0; x < in.width; ++x) {
+            const int c = along_x ? x : y;
+            float m = 0;
+            for (int k = std::max(0, c - window); k <= std::min(n - 1, c + window); ++k) {
+                m = free_space_min_valid(m, along_x ? in.at(k, y) : in.at(x, k));
+            }
+            out.at(x, y) = m;
+        }
+    }
+    return out;
+}
+
+}  // namespace
+
 DepthImage nearest_surface(const DepthImage& depth, int window) {
     if (window < 0) throw InvalidArgument("nearest_surface: window = " + std::to_string(window));
     if (depth.data.size() != std::size_t(depth.width) * std::size_t(depth.height)) {
@@ -28,33 +51,7 @@ DepthImage nearest_surface(const DepthImage& depth, int window) {
                               std::to_string(depth.height) + " depth image with " +
                               std::to_string(depth.data.size()) + " values");
     }
-    // A separable minimum over valid depths: rows, then columns (0 = none, so it is skipped).
-    const auto min_valid = [](float a, float b) {
-        return a <= 0 ? b : b <= 0 ? a : std::min(a, b);
-    };
-    DepthImage rows = depth;
-    for (int y = 0; y < depth.height; ++y) {
-        for (int x = 0; x < depth.width; ++x) {
-            float m = 0;
-            for (int xx = std::max(0, x - window); xx <= std::min(depth.width - 1, x + window);
-                 ++xx) {
-                m = min_valid(m, depth.at(xx, y));
-            }
-            rows.at(x, y) = m;
-        }
-    }
-    DepthImage out = rows;
-    for (int y = 0; y < depth.height; ++y) {
-        for (int x = 0; x < depth.width; ++x) {
-            float m = 0;
-            for (int yy = std::max(0, y - window); yy <= std::min(depth.height - 1, y + window);
-                 ++yy) {
-                m = min_valid(m, rows.at(x, yy));
-            }
-            out.at(x, y) = m;
-        }
-    }
-    return out;
+    return free_space_min_pass(free_space_min_pass(depth, window, true), window, false);
 }
 
 FreeSpaceCheck free_space_check(const std::vector<Eigen::Vector3d>& points_cam,
