@@ -6,6 +6,7 @@
 
 #include "gmf/core/error.hpp"
 #include "gmf/core/transform.hpp"
+#include "gmf/correspondence/labels.hpp"
 #include "gmf/estimators/ransac.hpp"
 #include "gmf/evaluation/metrics.hpp"
 #include "gmf/geometry/camera.hpp"
@@ -120,16 +121,14 @@ FreeSpaceVerification verify_free_space(const FreeSpaceView& src, const FreeSpac
             estimators::refine_on_inliers(c, h.T_tgt_src, inlier_threshold, refine_iterations);
         if (r.valid) candidates.push_back(std::move(r));
     }
-    std::vector<std::size_t> counts;
-    std::size_t best_count = 0;
-    for (const auto& r : candidates) {
-        std::size_t n = 0;
-        for (std::size_t i = 0; i < c.size(); ++i) {
-            n += (apply(r.T_tgt_src, c.src[i]) - c.tgt[i]).norm() < inlier_threshold;
-        }
-        counts.push_back(n);
-        best_count = std::max(best_count, n);
-    }
+    // The refits' counts are at inlier_threshold already; the estimate's may be at its method's
+    // own threshold, so it is counted again at this one.
+    const std::vector<std::uint8_t> estimate_inliers =
+        correspondence::inlier_labels(c, estimate->T_tgt_src, inlier_threshold);
+    std::vector<std::size_t> counts{std::size_t(
+        std::count(estimate_inliers.begin(), estimate_inliers.end(), std::uint8_t(1)))};
+    for (std::size_t k = 1; k < candidates.size(); ++k) counts.push_back(candidates[k].num_inliers);
+    const std::size_t best_count = *std::max_element(counts.begin(), counts.end());
     const auto violation = [&](const Eigen::Matrix4d& T) {
         return 0.5 * (free_space_of(src, tgt, T, options.check).violation() +
                       free_space_of(tgt, src, T.inverse(), options.check).violation());
