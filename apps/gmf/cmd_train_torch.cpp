@@ -110,11 +110,11 @@ void add_train(CLI::App& app) {
     a->val_correspondences =
         cmd->add_option("--val-correspondences", o.val_correspondences,
                         "correspondences per val pair, 0 = all (default 1000; dgr all)");
-    cmd->add_option("--regnet-solver", o.regnet3d_solver,
+    add_named_option(cmd, "--regnet-solver", o.backbone.inference.regnet3d_solver,
+                     {{"regression", models::RegNet3DSolver::kRegression},
+                      {"svd", models::RegNet3DSolver::kWeightedSVD}},
                     "3dregnet: the solver validation scores with, so best.pt is the best for it: "
-                    "regression (its pose head) or svd (as `--regnet-solver svd` at test)")
-        ->check(CLI::IsMember({"regression", "svd"}))
-        ->capture_default_str();
+                    "regression (its pose head) or svd (as `--regnet-solver svd` at test)");
     cmd->add_option("--cache", a->cache,
                     "correspondence cache folder, shareable between runs (default RUN_DIR/cache)");
     cmd->add_option("--gmf", a->gmf,
@@ -148,7 +148,7 @@ void add_train(CLI::App& app) {
         r.out = a->out;
         r.cache_dir = a->cache;
         r.progress = !a->quiet;
-        r.gmf = a->gmf == "on";
+        r.backbone.gmf = a->gmf == "on";
         r.image_augment = data::ImagePerturbation::parse(a->image_augment);
         r.augment.enabled = !a->no_augment;
         r.augment.swap = !a->no_swap;

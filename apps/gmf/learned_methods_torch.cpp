@@ -68,17 +68,23 @@ void bind_learned_method(pipeline::RegisterOptions& options, LearnedFlags& flags
     training::LearnedEstimatorOptions lo;
     lo.model = options.method;
     lo.weights = weights;
-    lo.dgr_safeguard = !flags.no_safeguard;
-    lo.regnet3d_solver = flags.regnet_solver;
+    const auto solver = models::regnet3d_solver_from_name(flags.regnet_solver);
+    if (!solver) {
+        throw InvalidArgument("--regnet-solver " + flags.regnet_solver +
+                              ": must be regression or svd");
+    }
+    lo.backbone.inference.dgr_safeguard = !flags.no_safeguard;
+    lo.backbone.inference.regnet3d_solver = *solver;
     lo.safeguard = flags.safeguard();
     // The guided RANSAC takes the command's RANSAC settings and seed; τ comes from the model.
     lo.safeguard_ransac = options.ransac;
     lo.safeguard_ransac.seed = options.seed;
     lo.device = flags.device;
     lo.threads = flags.threads;
-    if (flags.gmf != "auto") lo.gmf = flags.gmf == "on";
+    lo.backbone.gmf = flags.gmf == "on";
+    lo.check_gmf = flags.gmf != "auto";
     // Only plain state dicts use this; a checkpoint brings the τ it was trained with.
-    lo.inlier_threshold = options.ransac.inlier_threshold;
+    lo.backbone.inlier_threshold = options.ransac.inlier_threshold;
     options.estimator = training::make_learned_estimator(lo);
     flags.weights_used = weights;
 }

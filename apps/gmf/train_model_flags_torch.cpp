@@ -6,43 +6,43 @@
 namespace gmf::app {
 
 void add_train_model_flags(CLI::App* cmd, training::TrainOptions& options) {
+    models::BackboneConfig& net = options.backbone;
     cmd->add_option("--image-encoder-weights", options.image_encoder_weights,
                     "start the ResNet34 image encoder (--gmf on, --texture-concat features) from "
                     "a torchvision resnet34 file or another gmf model's encoder (a checkpoint or "
                     "a shipped model)");  // existence: TrainOptions::validate (not on --resume)
     cmd->add_flag("--freeze-image-encoder", options.freeze_image_encoder,
                   "do not train the image encoder (its BatchNorms keep their statistics)");
-    cmd->add_flag("--gmf-no-fusion1{false}", options.gmf_fusion1,
+    cmd->add_flag("--gmf-no-fusion1{false}", net.gmf_fusion1,
                   "ablation (with --gmf on): no Fusion-1; Fusion-2 attends to the target image's "
                   "tokens directly");
-    cmd->add_flag("--gmf-no-lcpe{false}", options.gmf_lcpe,
+    cmd->add_flag("--gmf-no-lcpe{false}", net.gmf_lcpe,
                   "ablation (with --gmf on): no LCPE before the Fusion-2 layers");
-    cmd->add_option("--texture-concat", options.texture_concat,
+    add_named_option(cmd, "--texture-concat", net.texture_concat,
+                     {{"none", models::TextureConcat::kNone},
+                      {"rgb", models::TextureConcat::kRgb},
+                      {"features", models::TextureConcat::kFeatures}},
                     "the paper's concatenation baselines (with --gmf off; pointdsc, pointcn): "
                     "rgb = [x y z r g b] per end point (12-d input), features = ResNet34-layer2 "
                     "features at both end points' pixels concatenated to F_p; needs the views "
-                    "and camera-intrinsics.txt")
-        ->check(CLI::IsMember({"none", "rgb", "features"}))
-        ->capture_default_str();
-    cmd->add_option(
-           "--gmf-lcpe-order", options.gmf_lcpe_order,
+                    "and camera-intrinsics.txt");
+    add_named_option(cmd, "--gmf-lcpe-order", net.gmf_lcpe_order,
+                     {{"index", models::LCPEOrder::kIndex}, {"morton", models::LCPEOrder::kMorton}},
            "with --gmf on (pointdsc, pointcn): the order LCPE convolves the "
-           "correspondences in: index (the paper) or morton (Z-order of the source points)")
-        ->check(CLI::IsMember({"index", "morton"}))
-        ->capture_default_str();
-    cmd->add_flag("--gmf-pixel-pe", options.gmf_pixel_pe,
+           "correspondences in: index (the paper) or morton (Z-order of the source points)");
+    cmd->add_flag("--gmf-pixel-pe", net.gmf_pixel_pe,
                   "with --gmf on (pointdsc, pointcn): a sinusoidal encoding of each "
                   "correspondence's two pixels added to Fusion-2's queries; needs "
                   "camera-intrinsics.txt");
-    cmd->add_flag("--graph-features", options.graph_features,
+    cmd->add_flag("--graph-features", net.graph_features,
                   "beyond the paper (pointdsc): two more input channels, the degree and the "
                   "leading eigenvector of each row of the spatial compatibility beta, "
                   "standardised per set (docs/training.md \"Graph features\")");
-    cmd->add_option("--layers", options.num_layers, "network blocks")->capture_default_str();
-    cmd->add_option("--channels", options.num_channels, "feature width")->capture_default_str();
-    cmd->add_option("--sigma-d", options.sigma_d, "σ_d of the spatial compatibility [m]")
+    cmd->add_option("--layers", net.num_layers, "network blocks")->capture_default_str();
+    cmd->add_option("--channels", net.num_channels, "feature width")->capture_default_str();
+    cmd->add_option("--sigma-d", net.sigma_d, "σ_d of the spatial compatibility [m]")
         ->capture_default_str();
-    cmd->add_option("--inlier-threshold", options.inlier_threshold, "τ of labels and solvers [m]")
+    cmd->add_option("--inlier-threshold", net.inlier_threshold, "τ of labels and solvers [m]")
         ->capture_default_str();
 }
 

@@ -94,8 +94,9 @@ void bind_learned(pipeline::RegisterOptions& options, const std::string& weights
     lo.safeguard_ransac.seed = options.seed;
     lo.device = device;
     lo.threads = threads;
-    if (gmf != "auto") lo.gmf = gmf == "on";
-    lo.inlier_threshold = options.ransac.inlier_threshold;
+    lo.backbone.gmf = gmf == "on";
+    lo.check_gmf = gmf != "auto";
+    lo.backbone.inlier_threshold = options.ransac.inlier_threshold;
     options.estimator = training::make_learned_estimator(lo);
     *weights_used = weights;
     *safeguard = *lo.safeguard;

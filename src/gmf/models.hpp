@@ -5,6 +5,7 @@
 #pragma once
 
 #include "gmf/models/backbone.hpp"
+#include "gmf/models/backbone_config.hpp"
 #include "gmf/models/backbones/dgr.hpp"
 #include "gmf/models/backbones/pointcn.hpp"
 #include "gmf/models/backbones/pointdsc.hpp"

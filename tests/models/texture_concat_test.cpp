@@ -80,10 +80,12 @@ std::map<std::string, torch::Tensor> texcat_keys(const torch::nn::Module& m) {
 }
 
 BackboneConfig texcat_config(const std::string& mode) {
+    const auto parsed = texture_concat_from_name(mode);
+    EXPECT_TRUE(parsed) << mode;
     BackboneConfig c;
     c.num_layers = 2;
     c.num_channels = 16;
-    c.texture_concat = mode;
+    c.texture_concat = parsed.value_or(TextureConcat::kNone);
     return c;
 }
 
@@ -187,7 +189,9 @@ TEST(TextureConcat, ConfigurationsAndInputsAreChecked) {
     c.gmf = true;
     EXPECT_THROW(c.validate(), InvalidArgument);
     EXPECT_THROW(make_backbone("3dregnet", texcat_config("rgb")), InvalidArgument);
-    EXPECT_THROW(make_backbone("pointdsc", texcat_config("colour")), InvalidArgument);
+    // Any name but the three is no baseline.
+    EXPECT_FALSE(texture_concat_from_name("colour"));
+    EXPECT_EQ(name_of(TextureConcat::kFeatures), "features");
     auto net = make_backbone("pointdsc", texcat_config("rgb"));
     BackboneInput in = texcat_input(1, 16, 8);
     in.tgt_pixels = torch::Tensor();

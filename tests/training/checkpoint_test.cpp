@@ -207,6 +207,24 @@ TEST(Checkpoint, TheGMFSwitchBuildsGMFPointDSCAndRoundTrips) {
     old.erase("gmf");
     EXPECT_FALSE(backbone_config_from_json(old, "old.pt").gmf);
     EXPECT_TRUE(backbone_config_json(c).at("gmf").get<bool>());
+    // The variants are stored by name and read back as the same enums; an unknown name is a
+    // format error naming the file and the field.
+    models::BackboneConfig variant = checkpoint_test_config();
+    variant.texture_concat = models::TextureConcat::kFeatures;
+    nlohmann::json named = backbone_config_json(variant);
+    EXPECT_EQ(named.at("texture_concat"), "features");
+    EXPECT_EQ(backbone_config_from_json(named, "v.pt").texture_concat,
+              models::TextureConcat::kFeatures);
+    named["texture_concat"] = "colour";
+    try {
+        backbone_config_from_json(named, "v.pt");
+        FAIL() << "no error";
+    } catch (const FormatError& e) {
+        EXPECT_THAT(e.what(), HasSubstr("v.pt: meta.config.texture_concat = 'colour'"));
+    }
+    named = backbone_config_json(checkpoint_test_config());
+    named["gmf_lcpe_order"] = "hilbert";
+    EXPECT_THROW(backbone_config_from_json(named, "v.pt"), FormatError);
 
     // Every built-in backbone builds its GMF form from the switch and keeps it through a
     // checkpoint.

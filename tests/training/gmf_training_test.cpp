@@ -132,7 +132,7 @@ TEST(GMFTraining, ImageAugmentationPerturbsOneViewOfEachPair) {
     TrainOptions o = fixtures::tiny_options("pointdsc", test::scratch_dir() / "run");
     o.image_augment = data::ImagePerturbation::parse("salt");
     EXPECT_THROW(o.validate(), InvalidArgument);
-    o.gmf = true;
+    o.backbone.gmf = true;
     EXPECT_NO_THROW(o.validate());
 }
 
@@ -141,7 +141,7 @@ TEST(GMFTraining, AGMFModelTrainsAndItsEstimatorNeedsTheViews) {
     const auto train = gmf_training_pairs(dir / "img", 4, 64, 31);
     const auto val = gmf_training_pairs(dir / "img", 2, 64, 32);
     TrainOptions o = fixtures::tiny_options("pointdsc", dir / "run");
-    o.gmf = true;
+    o.backbone.gmf = true;
     o.augment.enabled = false;
     o.learning_rate = 3e-3;
     o.epochs = 2;
@@ -196,7 +196,8 @@ TEST(GMFTraining, AGMFModelTrainsAndItsEstimatorNeedsTheViews) {
         EXPECT_THAT(e.what(), HasSubstr("--src-image/--tgt-image"));
     }
     // Asking for the plain architecture of a GMF checkpoint is refused, naming both.
-    eo.gmf = false;
+    eo.check_gmf = true;
+    eo.backbone.gmf = false;
     try {
         make_learned_estimator(eo);
         FAIL() << "no error";
@@ -204,7 +205,7 @@ TEST(GMFTraining, AGMFModelTrainsAndItsEstimatorNeedsTheViews) {
         EXPECT_THAT(e.what(), HasSubstr("trained with GMF"));
         EXPECT_THAT(e.what(), HasSubstr("--gmf off"));
     }
-    eo.gmf = true;
+    eo.backbone.gmf = true;
     EXPECT_TRUE(make_learned_estimator(eo).needs_images);
 }
 
@@ -214,13 +215,13 @@ TEST(GMFTraining, AFrozenEncoderFromAnotherRunStaysAsLoaded) {
     const fs::path dir = test::scratch_dir();
     const auto train = gmf_training_pairs(dir / "img", 4, 64, 41);
     TrainOptions a = fixtures::tiny_options("pointdsc", dir / "a");
-    a.gmf = true;
+    a.backbone.gmf = true;
     a.augment.enabled = false;
     a.epochs = 1;
     a.steps_per_epoch = 2;
     const TrainResult ra = train_on(a, train, {});
     TrainOptions b = fixtures::tiny_options("pointcn", dir / "b");
-    b.gmf = true;
+    b.backbone.gmf = true;
     b.augment.enabled = false;
     b.image_encoder_weights = ra.last;
     b.freeze_image_encoder = true;
@@ -282,7 +283,7 @@ TEST(GMFTraining, AFrozenEncoderFromAnotherRunStaysAsLoaded) {
         EXPECT_THAT(e.what(), HasSubstr("no image encoder"));
     }
     off.freeze_image_encoder = false;
-    off.gmf = true;
+    off.backbone.gmf = true;
     off.image_encoder_weights = dir / "absent.pt";
     EXPECT_THROW(off.validate(), IoError);
 }
@@ -370,7 +371,7 @@ TEST(GMFTraining, CachedTokensOfAFrozenEncoderEqualTheImagesPath) {
 TEST(GMFTraining, PairsWithoutViewsAreRefusedBeforeTraining) {
     const fs::path dir = test::scratch_dir();
     TrainOptions o = fixtures::tiny_options("pointdsc", dir / "run");
-    o.gmf = true;
+    o.backbone.gmf = true;
     const auto train = fixtures::synthetic_pairs(4, 64, 0.35, 1);  // no images
     try {
         train_on(o, train, {});

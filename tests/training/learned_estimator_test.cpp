@@ -76,7 +76,7 @@ TEST(LearnedEstimator, RegNet3DSolverChoosesRegressionOrWeightedSVD) {
     eo.threads = 1;
     eo.safeguard = false;  // the solvers' own answers
     const auto regression = make_learned_estimator(eo);
-    eo.regnet3d_solver = "svd";
+    eo.backbone.inference.regnet3d_solver = models::RegNet3DSolver::kWeightedSVD;
     const auto svd = make_learned_estimator(eo);
     const Correspondences c = fixtures::synthetic_pairs(1, 200, 0.5, 33)[0].correspondences;
 
@@ -121,13 +121,9 @@ TEST(LearnedEstimator, RegNet3DSolverChoosesRegressionOrWeightedSVD) {
     }
     EXPECT_GT((rr.T_tgt_src - rs.T_tgt_src).cwiseAbs().maxCoeff(), 1e-3);
 
-    eo.regnet3d_solver = "ransac";
-    try {
-        make_learned_estimator(eo);
-        FAIL() << "no error";
-    } catch (const InvalidArgument& e) {
-        EXPECT_THAT(e.what(), HasSubstr("must be regression or svd"));
-    }
+    // The solver is kept by the estimator, not read back from the checkpoint: the regression
+    // estimator made first still gives the regressed pose.
+    EXPECT_EQ(regression(c).T_tgt_src, rr.T_tgt_src);
 }
 
 TEST(LearnedEstimator, BadOptionsAreClearErrors) {
@@ -256,7 +252,7 @@ TEST(LearnedEstimator, SelectionDefaults) {
     EXPECT_TRUE(o.safeguard_on());
     o.model = "dgr";
     EXPECT_TRUE(o.safeguard_on());
-    o.dgr_safeguard = false;
+    o.backbone.inference.dgr_safeguard = false;
     EXPECT_FALSE(o.safeguard_on());
     o.safeguard = true;
     EXPECT_TRUE(o.safeguard_on());

@@ -23,7 +23,7 @@ using ::testing::HasSubstr;
 // A pointdsc trained for a few steps (so its weights are not the initialisation's).
 std::filesystem::path trained_pointdsc(const std::filesystem::path& dir) {
     TrainOptions o = fixtures::tiny_options("pointdsc", dir);
-    o.num_channels = 32;
+    o.backbone.num_channels = 32;
     const TrainResult r =
         train_on(o, fixtures::synthetic_pairs(8, 96, 0.5, 31), fixtures::synthetic_pairs(2, 96, 0.5, 32));
     return r.best;
@@ -111,7 +111,7 @@ TEST(ModelExport, RefusesPlainDictsAndValuesOutsideFloat16) {
 TEST(LearnedEstimator, DGRSafeguardSwitch) {
     const auto dir = test::scratch_dir();
     TrainOptions o = fixtures::tiny_options("dgr", dir / "run");
-    o.num_channels = 8;
+    o.backbone.num_channels = 8;
     o.epochs = 1;
     o.steps_per_epoch = 1;
     const TrainResult r =
@@ -120,7 +120,7 @@ TEST(LearnedEstimator, DGRSafeguardSwitch) {
     sg.model = plain.model = "dgr";
     sg.weights = plain.weights = r.last;
     sg.threads = plain.threads = 1;
-    plain.dgr_safeguard = false;
+    plain.backbone.inference.dgr_safeguard = false;
     const auto e_sg = make_learned_estimator(sg), e_plain = make_learned_estimator(plain);
     int sg_ok = 0, differ = 0;
     for (const auto& p : fixtures::synthetic_pairs(3, 150, 0.5, 43)) {

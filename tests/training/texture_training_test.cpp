@@ -130,7 +130,7 @@ TEST(TextureTraining, AnRgbModelTrainsValidatesAndIsRebuiltAsOne) {
     const auto train = textrain_pairs(dir / "img", 4, 64, 31);
     const auto val = textrain_pairs(dir / "img", 2, 64, 32);
     TrainOptions o = fixtures::tiny_options("pointdsc", dir / "run");
-    o.texture_concat = "rgb";
+    o.backbone.texture_concat = models::TextureConcat::kRgb;
     o.epochs = 1;
     const TrainResult r = train_on(o, train, val);
     ASSERT_EQ(r.epochs.size(), 1u);
@@ -184,10 +184,10 @@ TEST(TextureTraining, TheDefaultRunLogsTheOptionsAsBefore) {
     EXPECT_FALSE(j.contains("gmf_lcpe_order"));
     EXPECT_FALSE(j.contains("gmf_pixel_pe"));
     TrainOptions m = d;
-    m.gmf = true;
-    m.gmf_lcpe_order = "morton";
+    m.backbone.gmf = true;
+    m.backbone.gmf_lcpe_order = models::LCPEOrder::kMorton;
     EXPECT_EQ(m.to_json().at("gmf_lcpe_order").get<std::string>(), "morton");
-    m.texture_concat = "rgb";
+    m.backbone.texture_concat = models::TextureConcat::kRgb;
     EXPECT_THROW(m.validate(), InvalidArgument);  // a baseline is not combined with GMF
 }
 

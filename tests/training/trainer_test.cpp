@@ -59,14 +59,17 @@ TEST(Trainer, RegNetSolverIsWhatValidationScores) {
     const auto train = fixtures::synthetic_pairs(4, 64, 0.35, 1);
     const auto val = fixtures::synthetic_pairs(4, 64, 0.35, 2);
     std::vector<TrainResult> runs;
-    for (const char* solver : {"regression", "svd"}) {
-        TrainOptions o = fixtures::tiny_options("3dregnet", test::scratch_dir() / solver);
+    for (const auto solver : {models::RegNet3DSolver::kRegression,
+                              models::RegNet3DSolver::kWeightedSVD}) {
+        TrainOptions o =
+            fixtures::tiny_options("3dregnet", test::scratch_dir() / models::name_of(solver));
         o.augment.enabled = false;
         o.learning_rate = 3e-3;
         o.epochs = 2;
         o.steps_per_epoch = 10;
-        o.regnet3d_solver = solver;
-        EXPECT_EQ(o.to_json().contains("regnet3d_solver"), std::string(solver) == "svd");
+        o.backbone.inference.regnet3d_solver = solver;
+        EXPECT_EQ(o.to_json().contains("regnet3d_solver"),
+                  solver == models::RegNet3DSolver::kWeightedSVD);
         runs.push_back(train_on(o, train, val));
     }
     const EpochRecord &regression = runs[0].epochs.back(), &svd = runs[1].epochs.back();
@@ -76,7 +79,7 @@ TEST(Trainer, RegNetSolverIsWhatValidationScores) {
     EXPECT_GT(svd.val_rr, regression.val_rr);
 
     TrainOptions bad = fixtures::tiny_options("pointcn", test::scratch_dir() / "bad");
-    bad.regnet3d_solver = "svd";
+    bad.backbone.inference.regnet3d_solver = models::RegNet3DSolver::kWeightedSVD;
     try {
         bad.validate();
         FAIL() << "no error";
@@ -85,8 +88,12 @@ TEST(Trainer, RegNetSolverIsWhatValidationScores) {
         EXPECT_THAT(e.what(), HasSubstr("only 3dregnet"));
     }
     bad.model = "3dregnet";
-    bad.regnet3d_solver = "ransac";
-    EXPECT_THROW(bad.validate(), InvalidArgument);
+    EXPECT_NO_THROW(bad.validate());
+    EXPECT_EQ(bad.to_json().at("regnet3d_solver"), "svd");
+    // The names flags and option files use; any other is no solver.
+    EXPECT_EQ(models::regnet3d_solver_from_name("svd"), models::RegNet3DSolver::kWeightedSVD);
+    EXPECT_EQ(models::regnet3d_solver_from_name("regression"), models::RegNet3DSolver::kRegression);
+    EXPECT_FALSE(models::regnet3d_solver_from_name("ransac"));
 }
 
 // DGR trains with its own recipe (SGD, BCE + its Procrustes loss through the weighted Procrustes)
@@ -225,7 +232,7 @@ TEST(Trainer, InitWeightsStartsANewRunFromACheckpoint) {
     }
     o.out = dir / "other-width";
     o.model = "pointcn";
-    o.num_channels = 8;  // tiny_options' width is 16
+    o.backbone.num_channels = 8;  // tiny_options' width is 16
     EXPECT_THROW(train_on(o, train, {}), Error);
 }
 

@@ -61,8 +61,8 @@ inline std::vector<PairSample> synthetic_pairs(int count, int n, double inliers,
 inline TrainOptions tiny_options(const std::string& model, const std::filesystem::path& out) {
     TrainOptions o = TrainOptions::for_model(model);
     o.out = out;
-    o.num_layers = 2;
-    o.num_channels = 16;
+    o.backbone.num_layers = 2;
+    o.backbone.num_channels = 16;
     o.epochs = 2;
     o.batch_size = 4;
     o.num_correspondences = 64;

@@ -18,31 +18,31 @@ ExperimentReport ablation_study(const ExperimentOptions& o) {
     const std::vector<std::pair<std::string, ModelVariant>> variants = {
         {"none (plain " + m + ")", plain_variant(m)},
         {"w/o Fusion-1", {m + "+gmf-no-fusion1", {}, m, [](training::TrainOptions& t) {
-                              t.gmf = true;
-                              t.gmf_fusion1 = false;
+                              t.backbone.gmf = true;
+                              t.backbone.gmf_fusion1 = false;
                           }}},
         {"w/o LCPE", {m + "+gmf-no-lcpe", {}, m, [](training::TrainOptions& t) {
-                          t.gmf = true;
-                          t.gmf_lcpe = false;
+                          t.backbone.gmf = true;
+                          t.backbone.gmf_lcpe = false;
                       }}},
         {"full GMF", gmf_variant(m)},
         // The paper's two baselines: colours sampled through each camera as 6 more inputs, and
         // ResNet features at the end points' pixels concatenated to F_p (no fusion layers).
         {"[xyz rgb] concatenation", {m + "-concat-rgb", {}, m, [](training::TrainOptions& t) {
-                                         t.texture_concat = "rgb";
+                                         t.backbone.texture_concat = models::TextureConcat::kRgb;
                                      }}},
         {"texture-feature concatenation",
          {m + "-concat-features", {}, m, [](training::TrainOptions& t) {
-              t.texture_concat = "features";
+              t.backbone.texture_concat = models::TextureConcat::kFeatures;
           }}},
         // Beyond the paper (issue 4 item 6), each against the same plain backbone.
         {"GMF, LCPE in Morton order", {m + "+gmf-morton", {}, m, [](training::TrainOptions& t) {
-                                           t.gmf = true;
-                                           t.gmf_lcpe_order = "morton";
+                                           t.backbone.gmf = true;
+                                           t.backbone.gmf_lcpe_order = models::LCPEOrder::kMorton;
                                        }}},
         {"GMF + pixel encoding", {m + "+gmf-pixel-pe", {}, m, [](training::TrainOptions& t) {
-                                      t.gmf = true;
-                                      t.gmf_pixel_pe = true;
+                                      t.backbone.gmf = true;
+                                      t.backbone.gmf_pixel_pe = true;
                                   }}},
     };
     std::vector<ModelVariant> vs;

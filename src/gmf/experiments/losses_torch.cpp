@@ -32,7 +32,7 @@ ExperimentReport losses_study(const ExperimentOptions& o) {
         ModelVariant wo{m + "-" + l.name, {}, m, set_losses};
         ModelVariant w{m + "+gmf-" + l.name, {}, m, [set_losses](training::TrainOptions& t) {
                            set_losses(t);
-                           t.gmf = true;
+                           t.backbone.gmf = true;
                        }};
         if (is_default) {
             wo.aliases = {m};

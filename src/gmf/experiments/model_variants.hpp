@@ -14,6 +14,9 @@
 namespace gmf::training {
 struct TrainOptions;
 }  // namespace gmf::training
+namespace gmf::models {
+enum class RegNet3DSolver;  // models/backbone.hpp
+}  // namespace gmf::models
 
 namespace gmf::experiments {
 
@@ -35,6 +38,9 @@ ModelVariant gmf_variant(const std::string& backbone);
 // A run folder whose run stopped early is used with a line on stderr saying so; with --train, an
 // interrupted run of this OUT is continued instead.
 std::filesystem::path resolve_variant(const ExperimentOptions& options, const ModelVariant& variant);
+
+// options.regnet_solver as the backbones take it (InvalidArgument for an unknown name).
+models::RegNet3DSolver regnet_solver(const ExperimentOptions& options);
 
 // Every variant resolved, or IoError listing the missing ones and how to get them.
 std::vector<std::filesystem::path> require_variants(const ExperimentOptions& options,

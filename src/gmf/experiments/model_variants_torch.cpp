@@ -48,14 +48,14 @@ fs::path train_variant(const ExperimentOptions& o, const ModelVariant& v, const 
     t.seed = o.seed;
     t.threads = o.threads;
     t.progress = o.progress;
-    if (b.layers > 0) t.num_layers = b.layers;
-    if (b.channels > 0) t.num_channels = b.channels;
-    if (v.backbone == "dgr" && b.channels <= 0) t.num_channels = b.dgr_channels;
+    if (b.layers > 0) t.backbone.num_layers = b.layers;
+    if (b.channels > 0) t.backbone.num_channels = b.channels;
+    if (v.backbone == "dgr" && b.channels <= 0) t.backbone.num_channels = b.dgr_channels;
     t.min_inlier_ratio = b.min_inlier_ratio;
     if (b.learning_rate > 0) t.learning_rate = b.learning_rate;
-    if (v.backbone == "3dregnet") t.regnet3d_solver = o.regnet_solver;
+    if (v.backbone == "3dregnet") t.backbone.inference.regnet3d_solver = regnet_solver(o);
     if (v.configure) v.configure(t);
-    if (t.has_image_encoder()) {
+    if (t.backbone.has_image_encoder()) {
         t.image_encoder_weights = b.image_encoder;
         t.freeze_image_encoder = b.freeze_image_encoder;
     }
@@ -70,10 +70,19 @@ fs::path train_variant(const ExperimentOptions& o, const ModelVariant& v, const 
 
 }  // namespace
 
+models::RegNet3DSolver regnet_solver(const ExperimentOptions& o) {
+    const auto solver = models::regnet3d_solver_from_name(o.regnet_solver);
+    if (!solver) {
+        throw InvalidArgument("ExperimentOptions.regnet_solver = '" + o.regnet_solver +
+                              "': regression or svd");
+    }
+    return *solver;
+}
+
 ModelVariant plain_variant(const std::string& backbone) { return {backbone, {}, backbone, {}}; }
 
 ModelVariant gmf_variant(const std::string& backbone) {
-    return {backbone + "+gmf", {}, backbone, [](training::TrainOptions& o) { o.gmf = true; }};
+    return {backbone + "+gmf", {}, backbone, [](training::TrainOptions& o) { o.backbone.gmf = true; }};
 }
 
 fs::path resolve_variant(const ExperimentOptions& o, const ModelVariant& v) {

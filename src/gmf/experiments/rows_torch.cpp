@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
 #include "gmf/experiments/rows.hpp"
+#include "gmf/experiments/model_variants.hpp"
 #include "gmf/training/learned_estimator.hpp"
 
 namespace gmf::experiments {
@@ -20,14 +21,14 @@ pipeline::EvaluateResult evaluate_row(const ExperimentOptions& o, const Experime
         training::LearnedEstimatorOptions lo;
         lo.model = method;
         lo.weights = weights;
-        lo.dgr_safeguard = dgr_safeguard;
-        lo.regnet3d_solver = method == "3dregnet" ? o.regnet_solver : "regression";
+        lo.backbone.inference.dgr_safeguard = dgr_safeguard;
+        if (method == "3dregnet") lo.backbone.inference.regnet3d_solver = regnet_solver(o);
         lo.safeguard = false;  // the paper's pure rows
         lo.safeguard_ransac = eo.registration.ransac;
         lo.safeguard_ransac.seed = eo.registration.seed;
         lo.threads = o.threads;
         // Only plain state dicts use it; a checkpoint brings the τ it was trained with.
-        lo.inlier_threshold = eo.registration.ransac.inlier_threshold;
+        lo.backbone.inlier_threshold = eo.registration.ransac.inlier_threshold;
         eo.registration.estimator = training::make_learned_estimator(lo);
     }
     eo.protocol = experiment_protocol(set.benchmark);

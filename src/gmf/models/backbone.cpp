@@ -155,39 +155,6 @@ void BackboneInput::validate(int64_t corr_dim) const {
     if (tgt_pixels.defined()) check_points(tgt_pixels, "tgt_pixels", b, n, 2, src);
 }
 
-void BackboneConfig::validate() const {
-    const auto fail = [](const std::string& field, const std::string& value,
-                         const std::string& why) {
-        throw InvalidArgument("BackboneConfig." + field + " = " + value + ": " + why);
-    };
-    if (in_dim <= 0) fail("in_dim", std::to_string(in_dim), "must be positive");
-    if (num_layers <= 0) fail("num_layers", std::to_string(num_layers), "must be positive");
-    if (num_channels <= 0 || num_channels % 2 != 0) {
-        fail("num_channels", std::to_string(num_channels), "must be positive and even");
-    }
-    if (!(sigma_d > 0)) fail("sigma_d", std::to_string(sigma_d), "must be > 0 (metres)");
-    if (!(inlier_threshold > 0)) {
-        fail("inlier_threshold", std::to_string(inlier_threshold), "must be > 0 (metres)");
-    }
-    // An ablation of GMF without GMF would silently train the plain backbone.
-    if (!gmf && !gmf_fusion1) fail("gmf_fusion1", "false", "a GMF ablation; needs gmf on");
-    if (!gmf && !gmf_lcpe) fail("gmf_lcpe", "false", "a GMF ablation; needs gmf on");
-    if (texture_concat != "none" && texture_concat != "rgb" && texture_concat != "features") {
-        fail("texture_concat", "'" + texture_concat + "'", "must be none, rgb or features");
-    }
-    // The baselines are the paper's alternatives to the fusion layers, not additions to them.
-    if (gmf && texture_concat != "none") {
-        fail("texture_concat", texture_concat, "a baseline without fusion layers; needs gmf off");
-    }
-    if (gmf_lcpe_order != "index" && gmf_lcpe_order != "morton") {
-        fail("gmf_lcpe_order", "'" + gmf_lcpe_order + "'", "must be index or morton");
-    }
-    if (gmf_lcpe_order == "morton" && !(gmf && gmf_lcpe)) {
-        fail("gmf_lcpe_order", "morton", "orders LCPE; needs gmf on and LCPE");
-    }
-    if (gmf_pixel_pe && !gmf) fail("gmf_pixel_pe", "true", "encodes Fusion-2's queries; needs gmf on");
-}
-
 void WeightedSVDOptions::validate() const {
     if (!std::isfinite(inlier_threshold) || !(inlier_threshold > 0)) {
         throw InvalidArgument("WeightedSVDOptions.inlier_threshold = " +
@@ -279,8 +246,8 @@ std::shared_ptr<Backbone> make_backbone(const std::string& name, const BackboneC
     }
     // The texture baselines and the beyond-the-paper variants are built into these two only; any
     // other backbone would silently ignore them.
-    const bool variant = config.texture_concat != "none" || config.gmf_lcpe_order != "index" ||
-                         config.gmf_pixel_pe;
+    const bool variant = config.texture_concat != TextureConcat::kNone ||
+                         config.gmf_lcpe_order != LCPEOrder::kIndex || config.gmf_pixel_pe;
     if (variant && name != "pointdsc" && name != "pointcn") {
         throw InvalidArgument("backbone '" + name + "': texture_concat, gmf_lcpe_order and " +
                               "gmf_pixel_pe are implemented for pointdsc and pointcn only");
@@ -289,7 +256,9 @@ std::shared_ptr<Backbone> make_backbone(const std::string& name, const BackboneC
         throw InvalidArgument("backbone '" + name + "': graph_features are implemented for "
                               "pointdsc only");
     }
-    return factory(config);
+    std::shared_ptr<Backbone> backbone = factory(config);
+    backbone->configure_inference(config.inference);
+    return backbone;
 }
 
 std::vector<std::string> backbone_names() {

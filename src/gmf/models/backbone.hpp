@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "gmf/core/correspondences.hpp"
+#include "gmf/models/backbone_config.hpp"
 
 namespace gmf::models {
 
@@ -74,19 +75,6 @@ struct BackboneOutput {
     std::vector<SolverStatus> status;  // per set; an invalid set has T = identity
 };
 
-// Which transform 3DRegNet's infer() returns.
-enum class RegNet3DSolver {
-    kRegression,   // the regression head's pose (3DRegNet's own estimate)
-    kWeightedSVD,  // weighted Procrustes with the classifier's weights (below)
-};
-
-// Test-time choices that are not weights (no checkpoint holds them). Each backbone takes the ones
-// it has and ignores the rest, so that callers set them without knowing the backbone.
-struct InferenceOptions {
-    bool dgr_safeguard = true;  // DGR (s.g): RANSAC where the weights' sum is small (dgr.hpp)
-    RegNet3DSolver regnet3d_solver = RegNet3DSolver::kRegression;
-};
-
 class Backbone {
    public:
     virtual ~Backbone() = default;
@@ -111,39 +99,6 @@ class Backbone {
     // Σ of the weights per set [B] that decides which sets the Procrustes loss counts (DGR's
     // clipped weights, detached); undefined for backbones whose loss counts every set.
     virtual torch::Tensor training_weight_sum(const BackboneOutput& /*out*/) { return {}; }
-};
-
-// Dataset-level settings every backbone understands; each maps them to its own options.
-struct BackboneConfig {
-    int64_t in_dim = 6;              // correspondence input width (src xyz ‖ tgt xyz)
-    int64_t num_layers = 12;         // blocks (spec §4)
-    int64_t num_channels = 128;      // feature width C_p (spec §4)
-    double sigma_d = 0.10;           // β's σ_d, m: 0.10 3DMatch, 1.2 KITTI (spec §4)
-    double inlier_threshold = 0.10;  // τ, m: 0.10 3DMatch, 0.6 KITTI (spec §6)
-    // GMF on (spec §3): the backbone adds the image encoder, Fusion-1 and its Fusion-2 layers, and
-    // its input needs src_image / tgt_image. Only backbones that have the integration accept it.
-    bool gmf = false;
-    // GMF ablations (paper Table 7, issue 4 item 5), with gmf on: no Fusion-1 (each Fusion-2
-    // attends to the target image's tokens directly), no LCPE before the Fusion-2 layers.
-    bool gmf_fusion1 = true;
-    bool gmf_lcpe = true;
-    // The paper's concatenation baselines (Table 7, issue 4 item 5; models/texture_concat.hpp):
-    // "none"; "rgb": [x y z r g b] per end point, a 12-d input; "features": ResNet34-layer2
-    // features sampled at both end points' pixels, concatenated to F_p after layer0. Not with gmf.
-    std::string texture_concat = "none";
-    // Beyond the paper (issue 4 item 6), with gmf on: the order LCPE's depthwise convolution runs
-    // over the correspondences, "index" (the paper) or "morton" (Z-order of the source points,
-    // models/gmf/morton_order.hpp); and a sinusoidal encoding of both pixels added to each
-    // Fusion-2's attention queries (models/gmf/pixel_encoding.hpp).
-    std::string gmf_lcpe_order = "index";
-    bool gmf_pixel_pe = false;
-    // Beyond the paper (issue 16 item 6), PointDSC only: β's degree and leading eigenvector as two
-    // more input channels (models/nn/graph_features.hpp).
-    bool graph_features = false;
-    void validate() const;           // throws InvalidArgument naming the field
-    // Whether the input needs src_image / tgt_image, and src_pixels / tgt_pixels.
-    bool needs_images() const { return gmf || texture_concat != "none"; }
-    bool needs_pixels() const { return texture_concat != "none" || gmf_pixel_pe; }
 };
 
 // The solver of backbones whose logits are inlier weights (pointcn, 3dregnet; spec §4, issue 3):

@@ -7,25 +7,6 @@
 
 namespace gmf::models {
 
-TextureConcat parse_texture_concat(const std::string& name) {
-    if (name == "none") return TextureConcat::kNone;
-    if (name == "rgb") return TextureConcat::kRgb;
-    if (name == "features") return TextureConcat::kFeatures;
-    throw InvalidArgument("texture_concat = '" + name + "': must be none, rgb or features");
-}
-
-std::string texture_concat_name(TextureConcat mode) {
-    switch (mode) {
-        case TextureConcat::kRgb:
-            return "rgb";
-        case TextureConcat::kFeatures:
-            return "features";
-        case TextureConcat::kNone:
-            break;
-    }
-    return "none";
-}
-
 int64_t texture_input_dim(int64_t in_dim, TextureConcat mode) {
     return mode == TextureConcat::kRgb ? in_dim + 6 : in_dim;
 }

@@ -33,11 +33,7 @@
 
 namespace gmf::models {
 
-enum class TextureConcat { kNone, kRgb, kFeatures };
-
-// "none" | "rgb" | "features" (BackboneConfig::texture_concat); InvalidArgument otherwise.
-TextureConcat parse_texture_concat(const std::string& name);
-std::string texture_concat_name(TextureConcat mode);
+// TextureConcat and its names are in backbone.hpp (BackboneConfig::texture_concat).
 
 // layer0's input width: in_dim, or in_dim + 6 for rgb.
 int64_t texture_input_dim(int64_t in_dim, TextureConcat mode);

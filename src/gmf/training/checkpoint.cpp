@@ -144,7 +144,8 @@ nlohmann::json backbone_config_json(const models::BackboneConfig& c) {
             {"num_channels", c.num_channels}, {"sigma_d", c.sigma_d},
             {"inlier_threshold", c.inlier_threshold}, {"gmf", c.gmf},
             {"gmf_fusion1", c.gmf_fusion1}, {"gmf_lcpe", c.gmf_lcpe},
-            {"texture_concat", c.texture_concat}, {"gmf_lcpe_order", c.gmf_lcpe_order},
+            {"texture_concat", models::name_of(c.texture_concat)},
+            {"gmf_lcpe_order", models::name_of(c.gmf_lcpe_order)},
             {"gmf_pixel_pe", c.gmf_pixel_pe}};
     // Only when on, so the meta of every model without it stays as it was.
     if (c.graph_features) j["graph_features"] = true;
@@ -164,8 +165,20 @@ models::BackboneConfig backbone_config_from_json(const nlohmann::json& j,
         c.gmf_fusion1 = j.value("gmf_fusion1", true);  // and before its ablations
         c.gmf_lcpe = j.value("gmf_lcpe", true);
         // and before the concatenation baselines and the beyond-the-paper variants
-        c.texture_concat = j.value("texture_concat", std::string("none"));
-        c.gmf_lcpe_order = j.value("gmf_lcpe_order", std::string("index"));
+        const std::string texture = j.value("texture_concat", std::string("none"));
+        const std::string order = j.value("gmf_lcpe_order", std::string("index"));
+        const auto texture_mode = models::texture_concat_from_name(texture);
+        const auto lcpe_order = models::lcpe_order_from_name(order);
+        if (!texture_mode) {
+            throw FormatError(source + ": meta.config.texture_concat = '" + texture +
+                              "': must be none, rgb or features");
+        }
+        if (!lcpe_order) {
+            throw FormatError(source + ": meta.config.gmf_lcpe_order = '" + order +
+                              "': must be index or morton");
+        }
+        c.texture_concat = *texture_mode;
+        c.gmf_lcpe_order = *lcpe_order;
         c.gmf_pixel_pe = j.value("gmf_pixel_pe", false);
         c.graph_features = j.value("graph_features", false);  // absent before session 16
     } catch (const nlohmann::json::exception& e) {

@@ -101,7 +101,7 @@ GMFTimingResult time_gmf_components(const std::function<models::BackboneInput(in
             fusion2.cpe->encode_query(f_p);
             fusion2.cpe->encode_context(f_i);
         });
-        time("one Fusion-2 (LCPE included)", [&] { fusion2.forward(f_i, f_p); });
+        time("one Fusion-2 (LCPE included)", [&] { fusion2.forward(f_p, f_i); });
         time("feature network, plain (" + std::to_string(plain->options.num_layers()) +
                  " × PointCN + NonLocal)",
              [&] { plain->encoder->forward(corr, graph); });

@@ -43,16 +43,7 @@ void LearnedEstimatorOptions::validate() const {
         throw InvalidArgument("LearnedEstimatorOptions.threads = " + std::to_string(threads) +
                               ": must be >= 0");
     }
-    if (!models::regnet3d_solver_from_name(regnet3d_solver)) {
-        throw InvalidArgument("LearnedEstimatorOptions.regnet3d_solver = '" + regnet3d_solver +
-                              "': must be regression or svd");
-    }
-    models::BackboneConfig c;
-    c.num_layers = num_layers;
-    c.num_channels = num_channels;
-    c.sigma_d = sigma_d;
-    c.inlier_threshold = inlier_threshold;
-    c.validate();
+    backbone.validate();
     try {
         safeguard_ransac.validate();
     } catch (const InvalidArgument& e) {
@@ -91,25 +82,16 @@ CorrespondenceEstimator make_learned_estimator(const LearnedEstimatorOptions& op
     const int threads = options.threads > 0
                             ? options.threads
                             : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-    models::BackboneConfig fallback;
-    fallback.num_layers = options.num_layers;
-    fallback.num_channels = options.num_channels;
-    fallback.sigma_d = options.sigma_d;
-    fallback.inlier_threshold = options.inlier_threshold;
-    fallback.gmf = options.gmf.value_or(false);
     models::BackboneConfig config;
     std::shared_ptr<models::Backbone> backbone =
-        load_backbone(options.model, options.weights, fallback, &config);
-    if (options.gmf && *options.gmf != config.gmf) {
+        load_backbone(options.model, options.weights, options.backbone, &config);
+    if (options.check_gmf && options.backbone.gmf != config.gmf) {
         throw InvalidArgument(options.weights.string() + ": a " + options.model +
                               (config.gmf ? " trained with GMF" : " trained without GMF") +
-                              ", but --gmf " + (*options.gmf ? "on" : "off") +
+                              ", but --gmf " + (options.backbone.gmf ? "on" : "off") +
                               " was asked for (omit --gmf to use it as trained)");
     }
-    models::InferenceOptions inference;
-    inference.dgr_safeguard = options.dgr_safeguard;
-    inference.regnet3d_solver = *models::regnet3d_solver_from_name(options.regnet3d_solver);
-    backbone->configure_inference(inference);
+    backbone->configure_inference(options.backbone.inference);
     backbone->module().to(device);
     models::ImagePreprocessing preprocessing;
     preprocessing.width = options.image_width;

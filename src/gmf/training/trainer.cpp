@@ -40,22 +40,6 @@ double trainer_seconds_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-models::BackboneConfig trainer_backbone_config(const TrainOptions& o) {
-    models::BackboneConfig c;
-    c.num_layers = o.num_layers;
-    c.num_channels = o.num_channels;
-    c.sigma_d = o.sigma_d;
-    c.inlier_threshold = o.inlier_threshold;
-    c.gmf = o.gmf;
-    c.gmf_fusion1 = o.gmf_fusion1;
-    c.gmf_lcpe = o.gmf_lcpe;
-    c.texture_concat = o.texture_concat;
-    c.gmf_lcpe_order = o.gmf_lcpe_order;
-    c.gmf_pixel_pe = o.gmf_pixel_pe;
-    c.graph_features = o.graph_features;
-    return c;
-}
-
 // The variants' options and their defaults: absent from the JSON of a run that used the default.
 const std::vector<std::pair<std::string, nlohmann::json>>& trainer_variant_defaults() {
     static const std::vector<std::pair<std::string, nlohmann::json>> d = {
@@ -201,7 +185,7 @@ void TrainOptions::validate() const {
         fail("num_correspondences", std::to_string(num_correspondences), "must be >= 8");
     }
     // Checked here, before the pairs are prepared (minutes), not when the model is built.
-    if ((freeze_image_encoder || !image_encoder_weights.empty()) && !has_image_encoder()) {
+    if ((freeze_image_encoder || !image_encoder_weights.empty()) && !backbone.has_image_encoder()) {
         fail(freeze_image_encoder ? "freeze_image_encoder" : "image_encoder_weights",
              freeze_image_encoder ? "true" : "'" + image_encoder_weights.string() + "'",
              "the model has no image encoder (it needs gmf on or texture_concat features)");
@@ -210,11 +194,11 @@ void TrainOptions::validate() const {
     if (!image_encoder_weights.empty() && !resume && !fs::exists(image_encoder_weights)) {
         throw IoError(image_encoder_weights.string() + ": no such file (image encoder weights)");
     }
-    if (!models::regnet3d_solver_from_name(regnet3d_solver)) {
-        fail("regnet3d_solver", "'" + regnet3d_solver + "'", "must be regression or svd");
-    }
-    if (regnet3d_solver != "regression" && model != "3dregnet") {
-        fail("regnet3d_solver", "'" + regnet3d_solver + "'", "only 3dregnet has a choice of solver");
+    if (backbone.inference.regnet3d_solver != models::RegNet3DSolver::kRegression &&
+        model != "3dregnet") {
+        fail("backbone.inference.regnet3d_solver",
+             "'" + models::name_of(backbone.inference.regnet3d_solver) + "'",
+             "only 3dregnet has a choice of solver");
     }
     if (!(min_inlier_ratio >= 0 && min_inlier_ratio < 1)) {
         fail("min_inlier_ratio", std::to_string(min_inlier_ratio), "must be in [0, 1)");
@@ -235,10 +219,10 @@ void TrainOptions::validate() const {
         fail("lr_decay", std::to_string(lr_decay), "must be in (0, 1]");
     }
     if (threads < 0) fail("threads", std::to_string(threads), "must be >= 0");
-    trainer_backbone_config(*this).validate();
+    backbone.validate();
     image_augment.validate();
     if (image_augment.kind != data::PerturbationKind::none &&
-        !trainer_backbone_config(*this).needs_images()) {
+        !backbone.needs_images()) {
         fail("image_augment", "'" + image_augment.to_string() + "'",
              "an image augmentation needs gmf on or a texture baseline (the plain backbones see "
              "no image)");
@@ -250,7 +234,7 @@ void TrainOptions::validate() const {
         if (steps_per_epoch == 0) {
             fail("steps_per_epoch", "0", "a stream has no epoch length of its own; give one");
         }
-        if (trainer_backbone_config(*this).needs_pixels()) {
+        if (backbone.needs_pixels()) {
             fail("stream", "true", "the pixel-reading variants (texture baselines, "
                                    "gmf_pixel_pe) do not train from a stream");
         }
@@ -271,13 +255,13 @@ nlohmann::json TrainOptions::to_json() const {
         {"cache_dir", cache_dir.string()},
         {"fpfh", geometry::fpfh_options_json(fpfh)},
         {"mutual", match.mutual},
-        {"num_layers", num_layers},
-        {"num_channels", num_channels},
-        {"sigma_d", sigma_d},
-        {"inlier_threshold", inlier_threshold},
-        {"gmf", gmf},
-        {"gmf_fusion1", gmf_fusion1},
-        {"gmf_lcpe", gmf_lcpe},
+        {"num_layers", backbone.num_layers},
+        {"num_channels", backbone.num_channels},
+        {"sigma_d", backbone.sigma_d},
+        {"inlier_threshold", backbone.inlier_threshold},
+        {"gmf", backbone.gmf},
+        {"gmf_fusion1", backbone.gmf_fusion1},
+        {"gmf_lcpe", backbone.gmf_lcpe},
         {"image_augment", image_augment.to_string()},
         {"epochs", epochs},
         {"batch_size", batch_size},
@@ -307,15 +291,15 @@ nlohmann::json TrainOptions::to_json() const {
         {"init_weights", init_weights.string()},
         {"progress", progress},
     };
-    const nlohmann::json variants = {{"texture_concat", texture_concat},
-                                     {"gmf_lcpe_order", gmf_lcpe_order},
-                                     {"gmf_pixel_pe", gmf_pixel_pe},
-                                     {"graph_features", graph_features},
+    const nlohmann::json variants = {{"texture_concat", models::name_of(backbone.texture_concat)},
+                                     {"gmf_lcpe_order", models::name_of(backbone.gmf_lcpe_order)},
+                                     {"gmf_pixel_pe", backbone.gmf_pixel_pe},
+                                     {"graph_features", backbone.graph_features},
                                      {"min_inlier_ratio", min_inlier_ratio},
                                      {"hard_negative_weight", losses.hard_negative},
                                      {"image_encoder_weights", image_encoder_weights.string()},
                                      {"freeze_image_encoder", freeze_image_encoder},
-                                     {"regnet3d_solver", regnet3d_solver}};
+                                     {"regnet3d_solver", models::name_of(backbone.inference.regnet3d_solver)}};
     for (const auto& [key, def] : trainer_variant_defaults()) {
         if (variants[key] != def) j[key] = variants[key];
     }
@@ -390,12 +374,12 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
     }
     trainer_reject_test_scenes(train_pairs, "training");
     trainer_reject_test_scenes(val_pairs, "validation");
-    const models::BackboneConfig wanted = trainer_backbone_config(options);
+    const models::BackboneConfig wanted = options.backbone;
     if (wanted.needs_images()) {
         // Before any work: a missing view would otherwise stop the run at its first batch.
         for (const auto* set : {&train_pairs, &val_pairs}) {
             for (const auto& p : *set) {
-                require_views(p, options.gmf ? "--gmf on needs each fragment's reference view, "
+                require_views(p, options.backbone.gmf ? "--gmf on needs each fragment's reference view, "
                                                "cloud_bin_<k>.color.{png,jpg}"
                                              : "--texture-concat needs each fragment's reference "
                                                "view, cloud_bin_<k>.color.{png,jpg}");
@@ -416,7 +400,7 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
                               "--resume to continue it, or choose another --out");
     }
 
-    const models::BackboneConfig config = trainer_backbone_config(options);
+    const models::BackboneConfig config = options.backbone;
     torch::manual_seed(options.seed);
     const auto backbone = models::make_backbone(options.model, config);
     torch::nn::Module& module = backbone->module();
@@ -509,7 +493,7 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
     ValidationOptions vo;
     vo.num_correspondences = options.val_correspondences;
     vo.seed = options.seed;
-    vo.protocol.inlier_threshold_m = options.inlier_threshold;
+    vo.protocol.inlier_threshold_m = options.backbone.inlier_threshold;
     // One cache for train and val views: each file is decoded once per run.
     std::unique_ptr<ImageCache> images;
     if (config.needs_images() || config.needs_pixels()) {
@@ -531,7 +515,7 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
     // A frozen GMF encoder sees each view once (issue 16 item 1): its tokens are cached for
     // the run. The texture-features baseline samples the encoder's map, not tokens: not cached.
     std::unique_ptr<ImageTokenCache> tokens;
-    if (options.gmf && options.freeze_image_encoder) {
+    if (options.backbone.gmf && options.freeze_image_encoder) {
         const auto encoders = find_image_encoders(module);
         if (encoders.size() == 1) tokens = std::make_unique<ImageTokenCache>(*encoders[0], *images);
     }
@@ -556,11 +540,9 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
         };
     }
     models::Backbone& val_model = *backbone;
-    // The solver is an inference option (not saved): it changes what validation scores, not the
-    // training step, whose losses read the logits and the regressed pose either way.
-    models::InferenceOptions inference = backbone->inference_options();
-    inference.regnet3d_solver = *models::regnet3d_solver_from_name(options.regnet3d_solver);
-    backbone->configure_inference(inference);
+    // The solver is an inference option (not saved; make_backbone applied options.backbone's): it
+    // changes what validation scores, not the training step, whose losses read the logits and the
+    // regressed pose either way.
 
     for (int epoch = result.start_epoch + 1; epoch <= options.epochs; ++epoch) {
         EpochRecord rec;
@@ -602,14 +584,14 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
             }
             TrainingBatch batch =
                 make_batch(pairs, options.num_correspondences, options.augment,
-                           options.inlier_threshold, rng, cameras.empty() ? nullptr : &cameras,
+                           options.backbone.inlier_threshold, rng, cameras.empty() ? nullptr : &cameras,
                            options.min_inlier_ratio);
             if (config.needs_images()) {
                 attach_images(&batch, pairs, *images, options.image_augment, &rng, tokens.get());
             }
             if (options.losses.hard_negative > 0) {
                 HardNegativeOptions hard = options.hard_negatives;
-                hard.search.inlier_threshold = options.inlier_threshold;
+                hard.search.inlier_threshold = options.backbone.inlier_threshold;
                 rec.hard_negative_sets += attach_hard_negatives(&batch, hard);
             }
             const models::BackboneOutput out = backbone->forward(batch.input);

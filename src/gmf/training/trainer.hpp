@@ -18,6 +18,7 @@
 #include "gmf/correspondence/matching.hpp"
 #include "gmf/data/image_perturbation.hpp"
 #include "gmf/geometry/fpfh.hpp"
+#include "gmf/models/backbone_config.hpp"
 #include "gmf/training/augment.hpp"
 #include "gmf/training/hard_negatives.hpp"
 #include "gmf/training/loss_weights.hpp"
@@ -40,34 +41,20 @@ struct TrainOptions {
     geometry::FPFHOptions fpfh;         // spec §6, as `gmf evaluate`
     correspondence::MatchOptions match;
 
-    // Network (models::BackboneConfig).
-    int64_t num_layers = 12;
-    int64_t num_channels = 128;
-    double sigma_d = 0.10;           // m (spec §4)
-    double inlier_threshold = 0.10;  // τ, m: labels and solvers (spec §6)
-    // GMF on (spec §3): every pair needs its two reference views (cloud_bin_<k>.color.png),
-    // which follow their clouds through the augmentation's source/target exchange.
-    bool gmf = false;
-    bool gmf_fusion1 = true;  // ablations (models::BackboneConfig), with gmf on
-    bool gmf_lcpe = true;
-    // The paper's concatenation baselines and the beyond-the-paper GMF variants
-    // (models::BackboneConfig): texture_concat none|rgb|features (gmf off); gmf_lcpe_order
-    // index|morton and gmf_pixel_pe (gmf on). Each needs what it reads: the views (rgb,
-    // features) and their cameras (camera-intrinsics.txt beside each fragment; all but morton).
-    // Written to the options JSON only when not the default, so the paper's runs log as before.
-    std::string texture_concat = "none";
-    std::string gmf_lcpe_order = "index";
-    bool gmf_pixel_pe = false;
-    // PointDSC only: β's degree and eigenvector as input channels (models/nn/graph_features.hpp);
-    // logged only when on.
-    bool graph_features = false;
+    // The network (spec §3–§4; models::BackboneConfig). With gmf on every pair needs its two
+    // reference views (cloud_bin_<k>.color.png), which follow their clouds through the
+    // augmentation's source/target exchange; the texture baselines and the pixel encoding also
+    // their cameras (camera-intrinsics.txt beside each fragment). Its in_dim is the backbone's
+    // (6). backbone.inference.regnet3d_solver is the solver validation scores 3dregnet with, hence
+    // the one best.pt is picked by (`--regnet-solver svd` at test); validation sets the DGR
+    // safeguard itself (ValidationOptions). The variants and the solver are written to the options
+    // JSON only when not the default, so the paper's runs log as before.
+    models::BackboneConfig backbone;
     // The image encoder (GMF, or texture_concat "features") started from these weights — a
     // torchvision resnet34 file or another gmf model's encoder (encoder_init.hpp) — and/or
     // frozen. Logged only when set.
     std::filesystem::path image_encoder_weights;
     bool freeze_image_encoder = false;
-    // Whether the model has that encoder: GMF's, or the sampled-features baseline's.
-    bool has_image_encoder() const { return gmf || texture_concat == "features"; }
     // GMF image augmentation: one view of each training pair perturbed (data/image_perturbation).
     data::ImagePerturbation image_augment;
 
@@ -85,13 +72,9 @@ struct TrainOptions {
     double momentum = 0.8;                   // SGD only
     double lr_decay = 0.99;                  // lr of epoch e = learning_rate · lr_decay^(e−1)
     LossWeights losses;  // losses.hard_negative > 0: attach_hard_negatives on every batch
-    HardNegativeOptions hard_negatives;  // its search's τ is set to inlier_threshold
+    HardNegativeOptions hard_negatives;  // its search's τ is set to backbone.inlier_threshold
     AugmentOptions augment;
     std::size_t val_correspondences = 1000;  // per val pair; 0 = all
-    // 3dregnet: the solver validation scores with, hence the one best.pt is picked by: regression
-    // (its pose head) or svd (weighted Procrustes of its weights, `--regnet-solver svd` at test).
-    // Logged only when not the default.
-    std::string regnet3d_solver = "regression";
     std::uint64_t seed = 0;                  // initial weights, batches, augmentation
     int threads = 2;                         // LibTorch threads while training; 0 = as is
     bool resume = false;                     // continue from <out>/last.pt

@@ -293,14 +293,14 @@ TEST(DGRGMF, FusionTwoReplacesEachSetsBottleneckWithItsOwnImages) {
         const torch::Tensor rows = (batch_index == b).nonzero().squeeze(1);
         const torch::Tensor queries = before.features().index_select(0, rows).unsqueeze(0);
         const torch::Tensor expected =
-            on->inlier_model->perceiver_io->forward(f.image_context.narrow(0, b, 1), queries)
+            on->inlier_model->perceiver_io->forward(queries, f.image_context.narrow(0, b, 1))
                 .squeeze(0);
         const torch::Tensor got = after.features().index_select(0, rows);
         worst = std::max(worst, gmf_dgr_max_abs(got, expected));
         change = std::max(change, gmf_dgr_max_abs(got, queries.squeeze(0)));
         // The other pair's images would give other features.
         const torch::Tensor other =
-            on->inlier_model->perceiver_io->forward(f.image_context.narrow(0, 1 - b, 1), queries)
+            on->inlier_model->perceiver_io->forward(queries, f.image_context.narrow(0, 1 - b, 1))
                 .squeeze(0);
         EXPECT_GT(gmf_dgr_max_abs(got, other), 1e-3);
     }

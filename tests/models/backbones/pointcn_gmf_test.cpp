@@ -324,7 +324,7 @@ TEST(PointCNGMF, EachBlockIsFollowedByItsFusion2) {
     torch::Tensor feat = model->layer0->forward(in.corr.permute({0, 2, 1}));
     for (size_t i = 0; i < 2; ++i) {
         feat = model->pointcn[i]->forward(feat);
-        feat = model->fusion_layer_2[i]->forward(F_i, feat.permute({0, 2, 1})).permute({0, 2, 1});
+        feat = model->fusion_layer_2[i]->forward(feat.permute({0, 2, 1}), F_i).permute({0, 2, 1});
     }
     const BackboneOutput out = model->forward(in);
     EXPECT_TRUE(torch::equal(out.features, feat));
@@ -408,7 +408,7 @@ TEST(RegNet3DGMF, EachBlockIsFollowedByItsFusion2BeforeThePool) {
     std::vector<torch::Tensor> pooled = {std::get<0>(feat.max(2))};
     for (size_t i = 0; i < 2; ++i) {
         feat = model->resnet[i]->forward(feat);
-        feat = model->fusion_layer_2[i]->forward(F_i, feat.permute({0, 2, 1})).permute({0, 2, 1});
+        feat = model->fusion_layer_2[i]->forward(feat.permute({0, 2, 1}), F_i).permute({0, 2, 1});
         pooled.push_back(std::get<0>(feat.max(2)));
     }
     torch::Tensor g = torch::nn::functional::instance_norm(

@@ -103,7 +103,7 @@ TEST(GMFFusionLayer, MatchesTheSpecFormulaWithAndWithoutLcpe) {
         const torch::Tensor ctx = torch::randn({2, 7, 16});
         const torch::Tensor x = torch::randn({2, 11, 16});
         torch::NoGradGuard no_grad;
-        const torch::Tensor out = f->forward(ctx, x);
+        const torch::Tensor out = f->forward(x, ctx);
         EXPECT_EQ(out.sizes(), x.sizes());
         EXPECT_LT(gmf_max_abs(out, gmf_fusion_formula(*f, ctx, x)), 1e-5) << "lcpe " << lcpe;
     }
@@ -169,11 +169,11 @@ TEST(GMFFusionLayer, LcpeIsADepthwiseThreeTapConvolutionAlongTheTokens) {
 TEST(GMFFusionLayer, WrongShapesAreClearErrors) {
     FusionLayer f(FusionLayerOptions(16, 8));
     EXPECT_THAT(gmf_error_of([&] {
-                    f->forward(torch::randn({1, 4, 16}), torch::randn({1, 3, 16}));
+                    f->forward(torch::randn({1, 3, 16}), torch::randn({1, 4, 16}));
                 }),
                 HasSubstr("context has shape [1, 4, 16], expected [B, L, 8]"));
     EXPECT_THAT(gmf_error_of([&] {
-                    f->forward(torch::randn({2, 4, 8}), torch::randn({1, 3, 16}));
+                    f->forward(torch::randn({1, 3, 16}), torch::randn({2, 4, 8}));
                 }),
                 HasSubstr("batch"));
     EXPECT_THAT(gmf_error_of([] { FusionLayer(FusionLayerOptions(16, 8).dim_head(0)); }),

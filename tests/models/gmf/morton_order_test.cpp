@@ -42,7 +42,7 @@ TEST(MortonOrder, OrderSortsTheCodesAndInverseUndoesIt) {
 }
 
 // GMF-PointDSC, 2 blocks, 16 channels, dense form, eval mode.
-std::shared_ptr<Backbone> morton_model(const std::string& order) {
+std::shared_ptr<Backbone> morton_model(LCPEOrder order) {
     BackboneConfig c;
     c.num_layers = 2;
     c.num_channels = 16;
@@ -69,8 +69,8 @@ TEST(MortonOrder, EqualsIndexOrderOnAMortonSortedSet) {
     const MortonOrder m = morton_order(src0, tgt0);
     const BackboneInput in = morton_input(permute_tokens(src0, m.order), permute_tokens(tgt0, m.order));
     torch::NoGradGuard no_grad;
-    const torch::Tensor a = morton_model("index")->forward(in).logits;
-    const torch::Tensor b = morton_model("morton")->forward(in).logits;
+    const torch::Tensor a = morton_model(LCPEOrder::kIndex)->forward(in).logits;
+    const torch::Tensor b = morton_model(LCPEOrder::kMorton)->forward(in).logits;
     EXPECT_TRUE(torch::equal(a, b));
 }
 
@@ -84,7 +84,7 @@ TEST(MortonOrder, MakesGMFPermutationEquivariant) {
     torch::NoGradGuard no_grad;
     double err[2];
     int k = 0;
-    for (const char* order : {"morton", "index"}) {
+    for (const LCPEOrder order : {LCPEOrder::kMorton, LCPEOrder::kIndex}) {
         auto net = morton_model(order);
         const torch::Tensor a = net->forward(in).logits;        // [1, N]
         const torch::Tensor b = net->forward(pin).logits;       // permuted input
@@ -98,14 +98,18 @@ TEST(MortonOrder, MakesGMFPermutationEquivariant) {
 
 TEST(MortonOrder, NeedsGMFAndLCPE) {
     BackboneConfig c;
-    c.gmf_lcpe_order = "morton";
+    c.gmf_lcpe_order = LCPEOrder::kMorton;
     EXPECT_THROW(c.validate(), InvalidArgument);
     c.gmf = true;
     c.gmf_lcpe = false;
     EXPECT_THROW(c.validate(), InvalidArgument);
     c.gmf_lcpe = true;
-    c.gmf_lcpe_order = "hilbert";
-    EXPECT_THROW(c.validate(), InvalidArgument);
+    EXPECT_NO_THROW(c.validate());
+    // The names option files and checkpoints use; any other is no order.
+    EXPECT_EQ(lcpe_order_from_name("morton"), LCPEOrder::kMorton);
+    EXPECT_EQ(lcpe_order_from_name("index"), LCPEOrder::kIndex);
+    EXPECT_EQ(name_of(LCPEOrder::kMorton), "morton");
+    EXPECT_FALSE(lcpe_order_from_name("hilbert"));
 }
 
 }  // namespace

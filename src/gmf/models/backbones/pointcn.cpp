@@ -15,8 +15,8 @@ PointCNOptions PointCNOptions::from_config(const BackboneConfig& config) {
     o.in_dim(config.in_dim).num_layers(config.num_layers).num_channels(config.num_channels);
     o.solver().inlier_threshold = config.inlier_threshold;
     o.gmf().enabled(config.gmf).fusion1(config.gmf_fusion1).lcpe(config.gmf_lcpe);
-    o.gmf().morton_lcpe(config.gmf_lcpe_order == "morton").pixel_pe(config.gmf_pixel_pe);
-    o.texture(parse_texture_concat(config.texture_concat));
+    o.gmf().morton_lcpe(config.gmf_lcpe_order == LCPEOrder::kMorton).pixel_pe(config.gmf_pixel_pe);
+    o.texture(config.texture_concat);
     return o;
 }
 
@@ -126,7 +126,7 @@ BackboneOutput PointCNImpl::forward(const BackboneInput& input) {
         extras = fusion2_extras(options.gmf(), input, "PointCN (GMF)");
     }
     validate_texture_input(input, options.texture(),
-                           "PointCN (texture " + texture_concat_name(options.texture()) + ")");
+                           "PointCN (texture " + name_of(options.texture()) + ")");
     torch::Tensor feat = layer0->forward(texture_corr(input, options.texture()).permute({0, 2, 1}));
     if (texture) feat = texture->fuse(feat, texture->sample(input));
     for (size_t i = 0; i < pointcn.size(); ++i) {
@@ -134,7 +134,7 @@ BackboneOutput PointCNImpl::forward(const BackboneInput& input) {
         if (image_feat.defined()) {
             // Fusion-2 keeps the identity on feat inside (its residuals): F_p + image message.
             feat = fusion_layer_2[i]
-                       ->forward(image_feat, /*queries=*/feat.permute({0, 2, 1}), extras)
+                       ->forward(feat.permute({0, 2, 1}), /*context=*/image_feat, extras)
                        .permute({0, 2, 1});
         }
     }

@@ -130,8 +130,8 @@ PointDSCOptions PointDSCOptions::from_config(const BackboneConfig& config) {
     o.solver().nms_radius = config.inlier_threshold;
     o.solver().refine_threshold = config.inlier_threshold;
     o.gmf().enabled(config.gmf).fusion1(config.gmf_fusion1).lcpe(config.gmf_lcpe);
-    o.gmf().morton_lcpe(config.gmf_lcpe_order == "morton").pixel_pe(config.gmf_pixel_pe);
-    o.texture(parse_texture_concat(config.texture_concat));
+    o.gmf().morton_lcpe(config.gmf_lcpe_order == LCPEOrder::kMorton).pixel_pe(config.gmf_pixel_pe);
+    o.texture(config.texture_concat);
     o.graph_features(config.graph_features);
     return o;
 }
@@ -236,7 +236,7 @@ PointDSCInference PointDSCImpl::run_network(const BackboneInput& input, torch::T
     }
     PointDSCInference out;
     validate_texture_input(input, options.texture(), "PointDSC (texture " +
-                                                         texture_concat_name(options.texture()) + ")");
+                                                         name_of(options.texture()) + ")");
     const torch::Tensor plain_corr = texture_corr(input, options.texture()).permute({0, 2, 1});
     // The graph channels [B, 2, N] join the input once β exists (each branch below builds its own
     // form of β), and the head's input after the blocks.

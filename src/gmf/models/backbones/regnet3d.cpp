@@ -26,12 +26,6 @@ torch::Tensor regnet3d_skew(const torch::Tensor& w) {
 
 }  // namespace
 
-std::optional<RegNet3DSolver> regnet3d_solver_from_name(const std::string& name) {
-    if (name == "regression") return RegNet3DSolver::kRegression;
-    if (name == "svd") return RegNet3DSolver::kWeightedSVD;
-    return std::nullopt;
-}
-
 RegNet3DOptions RegNet3DOptions::from_config(const BackboneConfig& config) {
     config.validate();
     RegNet3DOptions o;
@@ -190,7 +184,7 @@ BackboneOutput RegNet3DImpl::forward(const BackboneInput& input) {
             // regression head the same image-informed features instead of an image-blind
             // side branch; Fusion-2 keeps the identity on feat inside (its residuals).
             feat = fusion_layer_2[i]
-                       ->forward(image_feat, /*queries=*/feat.permute({0, 2, 1}))
+                       ->forward(feat.permute({0, 2, 1}), /*context=*/image_feat)
                        .permute({0, 2, 1});
         }
         pooled.push_back(std::get<0>(feat.max(2)));

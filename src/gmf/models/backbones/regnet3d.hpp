@@ -25,9 +25,6 @@
 
 namespace gmf::models {
 
-// The solver a command line or an options struct names: "regression" or "svd"; nullopt otherwise.
-std::optional<RegNet3DSolver> regnet3d_solver_from_name(const std::string& name);
-
 struct RegNet3DOptions {
     RegNet3DOptions() = default;
     // Dataset settings: τ of the inlier mask.

@@ -242,7 +242,7 @@ void FusionLayerImpl::start_as_identity() {
     zero(cross_ff().fn->net->ptr<nn::LinearImpl>(2));
 }
 
-torch::Tensor FusionLayerImpl::forward(const torch::Tensor& context, const torch::Tensor& queries,
+torch::Tensor FusionLayerImpl::forward(const torch::Tensor& queries, const torch::Tensor& context,
                                        const FusionQueryExtras& extras) {
     require_tokens(queries, options.query_dim(), "queries");
     require_tokens(context, options.context_dim(), "context");

@@ -137,9 +137,10 @@ class FusionLayerImpl : public torch::nn::Cloneable<FusionLayerImpl> {
     explicit FusionLayerImpl(const FusionLayerOptions& options);
     void reset() override;
 
-    // context [B, M, C_c] (the reference's `data`), queries [B, N, C_q] (`queries_encoder`) ->
-    // [B, N, C_q]. The argument order is the reference's: fusion_layer(data, queries_encoder=x).
-    torch::Tensor forward(const torch::Tensor& context, const torch::Tensor& queries,
+    // queries [B, N, C_q] (the reference's `queries_encoder`), context [B, M, C_c] (its `data`)
+    // -> [B, N, C_q]. (x, context), as the attention's own forward; the reference's call is
+    // fusion_layer(data, queries_encoder=x).
+    torch::Tensor forward(const torch::Tensor& queries, const torch::Tensor& context,
                           const FusionQueryExtras& extras = {});
 
     // cross_attend_blocks[0] and [1], looked up in the list: clone() replaces a ModuleList's

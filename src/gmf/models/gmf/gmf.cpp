@@ -130,7 +130,7 @@ torch::Tensor fuse_images(ImageEncoderImpl& encoder, FusionLayerImpl* fusion1,
     if (!fusion1) return encoder.tokens(tgt_image);
     const torch::Tensor src_tokens = encoder.tokens(src_image);
     const torch::Tensor tgt_tokens = encoder.tokens(tgt_image);
-    return fusion1->forward(/*context=*/src_tokens, /*queries=*/tgt_tokens);
+    return fusion1->forward(/*queries=*/tgt_tokens, /*context=*/src_tokens);
 }
 
 torch::Tensor fuse_images(ImageEncoderImpl& encoder, FusionLayerImpl* fusion1,
@@ -146,7 +146,8 @@ torch::Tensor fuse_images(ImageEncoderImpl& encoder, FusionLayerImpl* fusion1,
                                     "(--freeze-image-encoder) or no autograd");
     }
     if (!fusion1) return input.tgt_image_tokens;
-    return fusion1->forward(/*context=*/input.src_image_tokens, /*queries=*/input.tgt_image_tokens);
+    return fusion1->forward(/*queries=*/input.tgt_image_tokens,
+                            /*context=*/input.src_image_tokens);
 }
 
 void register_gmf_image_modules(torch::nn::Module& owner, const GMFOptions& gmf,

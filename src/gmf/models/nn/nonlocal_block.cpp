@@ -85,7 +85,7 @@ torch::Tensor NonLocalBlockImpl::fuse_image(const torch::Tensor& feat,
     if (!fusion_layer_2) {
         throw InvalidArgument("NonLocalBlock::fuse_image: GMF is off for this block");
     }
-    return fusion_layer_2->forward(image_context, feat.permute({0, 2, 1}), extras)
+    return fusion_layer_2->forward(feat.permute({0, 2, 1}), image_context, extras)
         .permute({0, 2, 1});
 }
 

@@ -147,7 +147,7 @@ SparseTensor ResUNetImpl::fuse_bottleneck(const SparseTensor& bottleneck,
         const torch::Tensor idx = torch::tensor(r, torch::kInt64).to(features.device());
         const torch::Tensor queries = features.index_select(0, idx).unsqueeze(0);
         fused.push_back(
-            perceiver_io->forward(/*context=*/image_context.narrow(0, b, 1), queries).squeeze(0));
+            perceiver_io->forward(queries, /*context=*/image_context.narrow(0, b, 1)).squeeze(0));
         index.push_back(idx);
     }
     if (index.empty()) return bottleneck;  // no sites at all
