@@ -20,14 +20,14 @@ int main(int argc, char** argv) try {
     views.src_image = gmf::io::read_color_image(argv[3]);
     views.tgt_image = gmf::io::read_color_image(argv[4]);
 
-    gmf::training::LearnedEstimatorOptions learned;
+    gmf::pipeline::LearnedEstimatorOptions learned;
     learned.model = "pointdsc";
     learned.weights = argv[5];  // a checkpoint says whether it fuses images (GMF)
     gmf::pipeline::RegisterOptions options;
     options.method = learned.model;
     options.match.mutual = true;  // mutual matches, as `gmf register` for RGB-D scans
     options.free_space.enabled = true;  // and its free-space verification (docs/sc2pcr.md)
-    options.estimator = gmf::training::make_learned_estimator(learned);
+    options.estimator = gmf::pipeline::make_learned_estimator(learned);
 
     const auto r = gmf::pipeline::register_clouds(gmf::io::read_point_cloud(argv[1]),
                                                   gmf::io::read_point_cloud(argv[2]), options,

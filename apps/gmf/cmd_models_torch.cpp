@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // `gmf models` lists the models that ship with gmf (the defaults of a learned --method without
 // --weights); `gmf models export CKPT OUT` makes a trained checkpoint fit to ship (weights only,
-// float16 by default; training/model_export.hpp).
+// float16 by default; pipeline/model_export.hpp).
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <memory>
@@ -10,8 +10,8 @@
 #include "commands.hpp"
 #include "gmf/core/error.hpp"
 #include "gmf/training/checkpoint.hpp"
-#include "gmf/training/learned_estimator.hpp"
-#include "gmf/training/model_export.hpp"
+#include "gmf/pipeline/learned_estimator.hpp"
+#include "gmf/pipeline/model_export.hpp"
 #include "shipped_models.hpp"
 
 namespace gmf::app {
@@ -29,7 +29,7 @@ void list_shipped_models() {
     std::printf("| --method | --gmf | file | MB | precision | trained on | epoch | weights SHA-256 |\n");
     std::printf("|---|---|---|---:|---|---|---:|---|\n");
     int found = 0;
-    for (const auto& m : training::learned_method_names()) {
+    for (const auto& m : pipeline::learned_method_names()) {
         for (bool gmf : {false, true}) {
             const auto p = shipped_model(m, gmf);
             if (p.empty()) continue;
@@ -63,7 +63,7 @@ void add_models(CLI::App& app) {
         "export", "write a checkpoint's weights (no optimizer) as float16 or float32, loadable with --weights");
     struct ExportArgs {
         std::string in, out;
-        training::ExportOptions options;
+        pipeline::ExportOptions options;
     };
     auto a = std::make_shared<ExportArgs>();
     exp->add_option("CKPT", a->in, "a `gmf train` checkpoint (best.pt, last.pt)")->required();
@@ -74,7 +74,7 @@ void add_models(CLI::App& app) {
     exp->add_flag("--drop-history{false}", a->options.keep_history,
                   "leave the per-epoch training history out of the meta");
     exp->callback([a] {
-        const auto r = training::export_model(a->in, a->out, a->options);
+        const auto r = pipeline::export_model(a->in, a->out, a->options);
         std::printf("wrote %s: %zu tensors, %zu values, %.2f MB, %s, max rounding error %.3g\n",
                     a->out.c_str(), r.tensors, r.parameters, static_cast<double>(r.bytes) / 1e6,
                     a->options.precision.c_str(), r.max_rounding_error);

@@ -12,7 +12,7 @@
 
 #include "commands.hpp"
 #include "train_cli.hpp"
-#include "gmf/training/learned_estimator.hpp"
+#include "gmf/pipeline/learned_estimator.hpp"
 #include "gmf/training/trainer.hpp"
 
 namespace gmf::app {
@@ -36,7 +36,7 @@ void add_train(CLI::App& app) {
         "epoch; writes RUN_DIR/best.pt, last.pt, log.csv, log.json (docs/training.md)");
     cmd->add_option("--model", o.model, "backbone")
         ->required()
-        ->check(CLI::IsMember(training::learned_method_names()));
+        ->check(CLI::IsMember(pipeline::learned_method_names()));
     cmd->add_option("--dataset", a->dataset, "a `gmf synth` root (or a 3DMatch-layout root)")
         ->required();
     cmd->add_option("--out", a->out, "run folder (created)")->required();

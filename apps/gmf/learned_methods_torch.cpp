@@ -3,13 +3,13 @@
 #include <algorithm>
 
 #include "gmf/core/error.hpp"
-#include "gmf/training/learned_estimator.hpp"
+#include "gmf/pipeline/learned_estimator.hpp"
 #include "learned_methods.hpp"
 #include "shipped_models.hpp"
 
 namespace gmf::app {
 
-std::vector<std::string> learned_method_names() { return training::learned_method_names(); }
+std::vector<std::string> learned_method_names() { return pipeline::learned_method_names(); }
 
 void bind_learned_method(pipeline::RegisterOptions& options, LearnedFlags& flags) {
     const auto learned = learned_method_names();
@@ -65,7 +65,7 @@ void bind_learned_method(pipeline::RegisterOptions& options, LearnedFlags& flags
         throw InvalidArgument("--regnet-solver " + flags.regnet_solver +
                               ": only 3dregnet has a choice of solver, not " + options.method);
     }
-    training::LearnedEstimatorOptions lo;
+    pipeline::LearnedEstimatorOptions lo;
     lo.model = options.method;
     lo.weights = weights;
     const auto solver = models::regnet3d_solver_from_name(flags.regnet_solver);
@@ -85,7 +85,7 @@ void bind_learned_method(pipeline::RegisterOptions& options, LearnedFlags& flags
     lo.check_gmf = flags.gmf != "auto";
     // Only plain state dicts use this; a checkpoint brings the τ it was trained with.
     lo.backbone.inlier_threshold = options.ransac.inlier_threshold;
-    options.estimator = training::make_learned_estimator(lo);
+    options.estimator = pipeline::make_learned_estimator(lo);
     flags.weights_used = weights;
 }
 

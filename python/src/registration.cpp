@@ -19,7 +19,7 @@
 #include "gmf/pipeline/shipped_models.hpp"
 #include "gmf/version.hpp"
 #if GMF_WITH_TORCH
-#include "gmf/training/learned_estimator.hpp"
+#include "gmf/pipeline/learned_estimator.hpp"
 #endif
 
 namespace gmf::python {
@@ -40,7 +40,7 @@ struct Registration {
 
 std::vector<std::string> learned_names() {
 #if GMF_WITH_TORCH
-    return training::learned_method_names();
+    return pipeline::learned_method_names();
 #else
     return {};
 #endif
@@ -85,7 +85,7 @@ void bind_learned(pipeline::RegisterOptions& options, const std::string& weights
                                   ": no model of this kind ships with gmf; pass weights=PATH");
         }
     }
-    training::LearnedEstimatorOptions lo;
+    pipeline::LearnedEstimatorOptions lo;
     lo.model = options.method;
     lo.weights = weights;
     // As `gmf register`: the safeguarded selection unless asked for the paper's pure form.
@@ -97,7 +97,7 @@ void bind_learned(pipeline::RegisterOptions& options, const std::string& weights
     lo.backbone.gmf = gmf == "on";
     lo.check_gmf = gmf != "auto";
     lo.backbone.inlier_threshold = options.ransac.inlier_threshold;
-    options.estimator = training::make_learned_estimator(lo);
+    options.estimator = pipeline::make_learned_estimator(lo);
     *weights_used = weights;
     *safeguard = *lo.safeguard;
 #else

@@ -7,6 +7,7 @@
 
 #include "gmf/experiments/experiment_options.hpp"
 #include "gmf/experiments/experiment_sets.hpp"
+#include "gmf/experiments/gmf_timing.hpp"
 #include "gmf/experiments/model_variants.hpp"
 #include "gmf/experiments/report.hpp"
 #include "gmf/experiments/rows.hpp"

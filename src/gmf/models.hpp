@@ -6,6 +6,7 @@
 
 #include "gmf/models/backbone.hpp"
 #include "gmf/models/backbone_config.hpp"
+#include "gmf/models/inference.hpp"
 #include "gmf/models/backbones/dgr.hpp"
 #include "gmf/models/backbones/pointcn.hpp"
 #include "gmf/models/backbones/pointdsc.hpp"

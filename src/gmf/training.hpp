@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Umbrella header of gmf/training: training, the learned estimators and checkpoints (LibTorch,
+// Umbrella header of gmf/training: training, validation and checkpoints (LibTorch,
 // target gmf::torch).
 // Every public header of the area (tests/umbrella_check.cmake keeps it complete).
 #pragma once
@@ -8,16 +8,12 @@
 #include "gmf/training/batch.hpp"
 #include "gmf/training/checkpoint.hpp"
 #include "gmf/training/encoder_init.hpp"
-#include "gmf/training/gmf_timing.hpp"
 #include "gmf/training/hard_negatives.hpp"
 #include "gmf/training/image_cache.hpp"
 #include "gmf/training/image_token_cache.hpp"
-#include "gmf/training/inference.hpp"
 #include "gmf/training/init_weights.hpp"
-#include "gmf/training/learned_estimator.hpp"
 #include "gmf/training/loss_weights.hpp"
 #include "gmf/training/losses.hpp"
-#include "gmf/training/model_export.hpp"
 #include "gmf/training/pair_cache.hpp"
 #include "gmf/training/run_log.hpp"
 #include "gmf/training/synth_stream.hpp"

@@ -14,7 +14,7 @@
 
 #include "gmf/io/correspondence_file.hpp"
 #include "gmf/io/image.hpp"
-#include "gmf/training/learned_estimator.hpp"
+#include "gmf/pipeline/learned_estimator.hpp"
 #include "test_data.hpp"
 #include "training/training_fixtures.hpp"
 
@@ -23,6 +23,9 @@ namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using estimators::CorrespondenceEstimator;
+using pipeline::LearnedEstimatorOptions;
+using pipeline::make_learned_estimator;
 
 using TrainCliRun = test::CliRun;
 

@@ -13,7 +13,7 @@
 #include "gmf/training/checkpoint.hpp"
 #include "gmf/training/encoder_init.hpp"
 #include "gmf/training/image_token_cache.hpp"
-#include "gmf/training/learned_estimator.hpp"
+#include "gmf/pipeline/learned_estimator.hpp"
 #include "gmf/training/trainer.hpp"
 #include "test_data.hpp"
 #include "training/training_fixtures.hpp"
@@ -23,6 +23,9 @@ namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using estimators::CorrespondenceEstimator;
+using pipeline::LearnedEstimatorOptions;
+using pipeline::make_learned_estimator;
 
 // A w×h image of one colour with a seeded pattern, so that two views differ everywhere.
 ColorImage gmf_training_image(int w, int h, std::uint8_t r, std::uint8_t g, std::uint8_t b,

@@ -15,8 +15,8 @@
 #include "gmf/models/state_dict.hpp"
 #include "gmf/training/batch.hpp"
 #include "gmf/training/checkpoint.hpp"
-#include "gmf/training/inference.hpp"
-#include "gmf/training/learned_estimator.hpp"
+#include "gmf/models/inference.hpp"
+#include "gmf/pipeline/learned_estimator.hpp"
 #include "gmf/training/trainer.hpp"
 #include "test_data.hpp"
 #include "training/training_fixtures.hpp"
@@ -26,6 +26,9 @@ namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using estimators::CorrespondenceEstimator;
+using pipeline::LearnedEstimatorOptions;
+using pipeline::make_learned_estimator;
 
 ColorImage textrain_image(int w, int h, std::uint64_t seed) {
     Rng rng(seed);

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "gmf/experiments/rows.hpp"
 #include "gmf/experiments/model_variants.hpp"
-#include "gmf/training/learned_estimator.hpp"
+#include "gmf/pipeline/learned_estimator.hpp"
 
 namespace gmf::experiments {
 
@@ -18,7 +18,7 @@ pipeline::EvaluateResult evaluate_row(const ExperimentOptions& o, const Experime
     eo.keypoints = o.keypoints;
     eo.detailed_pairs = 1;  // the report draws each row's first pair
     if (!weights.empty()) {
-        training::LearnedEstimatorOptions lo;
+        pipeline::LearnedEstimatorOptions lo;
         lo.model = method;
         lo.weights = weights;
         lo.backbone.inference.dgr_safeguard = dgr_safeguard;
@@ -29,7 +29,7 @@ pipeline::EvaluateResult evaluate_row(const ExperimentOptions& o, const Experime
         lo.threads = o.threads;
         // Only plain state dicts use it; a checkpoint brings the τ it was trained with.
         lo.backbone.inlier_threshold = eo.registration.ransac.inlier_threshold;
-        eo.registration.estimator = training::make_learned_estimator(lo);
+        eo.registration.estimator = pipeline::make_learned_estimator(lo);
     }
     eo.protocol = experiment_protocol(set.benchmark);
     eo.progress = o.progress;

@@ -12,7 +12,7 @@
 
 #include "gmf/evaluation/html_report.hpp"
 #include "gmf/experiments/experiment_options.hpp"
-#include "gmf/training/gmf_timing.hpp"
+#include "gmf/experiments/gmf_timing.hpp"
 
 namespace gmf::experiments {
 
@@ -21,7 +21,7 @@ struct TimingStudy {
     std::string pair;   // the pair, its correspondences, the views, threads and repetitions
     std::string intro;  // above the table
     std::vector<int64_t> sizes;
-    training::GMFTimingResult timing;
+    experiments::GMFTimingResult timing;
 };
 
 // On the first pair with two images of options.data's first benchmark; IoError when there is none.

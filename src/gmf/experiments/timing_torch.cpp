@@ -29,14 +29,14 @@ TimingStudy timing_study(const ExperimentOptions& o) {
         models::image_tensor(io::read_color_image(p.src_image), ip).unsqueeze(0);
     const torch::Tensor tgt_image =
         models::image_tensor(io::read_color_image(p.tgt_image), ip).unsqueeze(0);
-    training::GMFTimingOptions to;
+    experiments::GMFTimingOptions to;
     to.sizes = o.timing_sizes;
     to.repetitions = o.timing_repetitions;
     to.threads = o.threads > 0 ? o.threads : int(std::max(1u, std::thread::hardware_concurrency()));
     TimingStudy s;
     s.data = o.data.string();
     s.sizes = o.timing_sizes;
-    s.timing = training::time_gmf_components(
+    s.timing = experiments::time_gmf_components(
         [&](int64_t n) {
             // Evenly spread over the pair's set when it is large enough, else drawn with
             // replacement: every N times the same pair's geometry.
@@ -67,7 +67,7 @@ TimingStudy timing_study(const ExperimentOptions& o) {
 }
 
 std::string timing_markdown(const TimingStudy& s) {
-    return "# timing\n\n" + s.intro + "\n\n" + training::gmf_timing_markdown(s.timing);
+    return "# timing\n\n" + s.intro + "\n\n" + experiments::gmf_timing_markdown(s.timing);
 }
 
 nlohmann::json timing_json(const TimingStudy& s) {
@@ -86,7 +86,7 @@ evaluation::HtmlReport timing_html(const TimingStudy& s) {
     evaluation::HtmlReport html("gmf experiment timing");
     html.section("Timing");
     html.paragraph(s.intro);
-    html.table(evaluation::parse_markdown_table(training::gmf_timing_markdown(s.timing)));
+    html.table(evaluation::parse_markdown_table(experiments::gmf_timing_markdown(s.timing)));
     evaluation::BarChart chart;
     for (int64_t n : s.sizes) chart.series.push_back("N = " + std::to_string(n));
     for (const auto& r : s.timing.rows) {

@@ -39,7 +39,7 @@ struct RegisterOptions {
     estimators::ICPOptions icp_options;
     std::uint64_t seed = 0;                     // sampling and RANSAC
     // When set, it estimates the transform instead of `method`'s classical estimator, and
-    // `method` is only its name (a learned backbone: training::make_learned_estimator).
+    // `method` is only its name (a learned backbone: pipeline::make_learned_estimator).
     estimators::CorrespondenceEstimator estimator;
 
     // The dataset's descriptor and estimator settings (spec §6), as Protocol::for_dataset gives

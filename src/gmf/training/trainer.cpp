@@ -23,7 +23,7 @@
 #include "gmf/training/batch.hpp"
 #include "gmf/training/checkpoint.hpp"
 #include "gmf/training/encoder_init.hpp"
-#include "gmf/training/inference.hpp"
+#include "gmf/models/inference.hpp"
 #include "gmf/training/init_weights.hpp"
 #include "gmf/training/losses.hpp"
 #include "gmf/training/validation.hpp"
@@ -386,7 +386,7 @@ TrainResult train_on(const TrainOptions& options, const std::vector<PairSample>&
             }
         }
     }
-    const ScopedTorchThreads threads(options.threads);
+    const models::ScopedTorchThreads threads(options.threads);
 
     TrainResult result;
     result.train_pairs = train_pairs.size();

@@ -8,7 +8,7 @@
 #include "gmf/core/rng.hpp"
 #include "gmf/correspondence/labels.hpp"
 #include "gmf/correspondence/sampling.hpp"
-#include "gmf/training/inference.hpp"
+#include "gmf/models/inference.hpp"
 
 namespace gmf::training {
 
@@ -58,7 +58,7 @@ std::vector<evaluation::PairResult> validate_backbone(models::Backbone& backbone
         }
         const auto t0 = std::chrono::steady_clock::now();
         const estimators::RegistrationResult est =
-            infer_correspondences(backbone, c, src_image, tgt_image, src_camera, tgt_camera);
+            models::infer_correspondences(backbone, c, src_image, tgt_image, src_camera, tgt_camera);
         r.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
                         .count();
         r.valid = est.valid;

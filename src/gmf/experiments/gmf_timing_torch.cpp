@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "gmf/training/gmf_timing.hpp"
+#include "gmf/experiments/gmf_timing.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -7,9 +7,9 @@
 
 #include "gmf/core/error.hpp"
 #include "gmf/models/backbones/pointdsc.hpp"
-#include "gmf/training/inference.hpp"
+#include "gmf/models/inference.hpp"
 
-namespace gmf::training {
+namespace gmf::experiments {
 
 namespace {
 
@@ -63,7 +63,7 @@ GMFTimingResult time_gmf_components(const std::function<models::BackboneInput(in
                                     const GMFTimingOptions& options) {
     using namespace models;
     options.validate();
-    const ScopedTorchThreads threads(options.threads);
+    const models::ScopedTorchThreads threads(options.threads);
     torch::NoGradGuard no_grad;
     // The tiled form: the one inference uses (the dense form is the parity reference).
     torch::manual_seed(0);
@@ -138,4 +138,4 @@ std::string gmf_timing_markdown(const GMFTimingResult& r) {
     return md;
 }
 
-}  // namespace gmf::training
+}  // namespace gmf::experiments

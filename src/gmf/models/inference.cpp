@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "gmf/training/inference.hpp"
+#include "gmf/models/inference.hpp"
 
 #include <algorithm>
 #include <cstdio>
@@ -8,7 +8,7 @@
 #include "gmf/core/error.hpp"
 #include "gmf/models/pixel_projection.hpp"
 
-namespace gmf::training {
+namespace gmf::models {
 
 namespace {
 
@@ -105,4 +105,4 @@ estimators::RegistrationResult infer_correspondences(models::Backbone& backbone,
     return to_registration_result(backbone.infer(input), 0);
 }
 
-}  // namespace gmf::training
+}  // namespace gmf::models

@@ -15,7 +15,7 @@
 #include "gmf/estimators/registration_result.hpp"
 #include "gmf/models/backbone_config.hpp"
 
-namespace gmf::training {
+namespace gmf::pipeline {
 
 struct LearnedEstimatorOptions {
     std::string model;               // backbone name (learned_method_names())
@@ -69,4 +69,4 @@ CorrespondenceEstimator make_learned_estimator(const LearnedEstimatorOptions& op
 // The backbones a learned estimator can be made of, sorted.
 std::vector<std::string> learned_method_names();
 
-}  // namespace gmf::training
+}  // namespace gmf::pipeline

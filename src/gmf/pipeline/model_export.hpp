@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // A trained checkpoint made fit to ship: the weights only (no optimizer state), optionally rounded
 // to float16, which halves the file and changes the logits by ~1e-3 (measured in
-// tests/training/model_export_test.cpp). The result is still a `gmf train` checkpoint: it loads
+// tests/pipeline/model_export_torch_test.cpp). The result is still a `gmf train` checkpoint: it loads
 // with load_backbone / `--weights`, its floats converted back to the model's float32.
 #pragma once
 
@@ -9,7 +9,7 @@
 #include <filesystem>
 #include <string>
 
-namespace gmf::training {
+namespace gmf::pipeline {
 
 struct ExportOptions {
     std::string precision = "float16";  // "float16" or "float32"
@@ -32,4 +32,4 @@ struct ExportResult {
 ExportResult export_model(const std::filesystem::path& in, const std::filesystem::path& out,
                           const ExportOptions& options = {});
 
-}  // namespace gmf::training
+}  // namespace gmf::pipeline

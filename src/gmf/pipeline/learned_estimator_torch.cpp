@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "gmf/training/learned_estimator.hpp"
+#include "gmf/pipeline/learned_estimator.hpp"
 
 #include <torch/torch.h>
 
@@ -16,9 +16,9 @@
 #include "gmf/models/backbones/regnet3d.hpp"
 #include "gmf/models/gmf/image_preprocessing.hpp"
 #include "gmf/training/checkpoint.hpp"
-#include "gmf/training/inference.hpp"
+#include "gmf/models/inference.hpp"
 
-namespace gmf::training {
+namespace gmf::pipeline {
 
 namespace {
 
@@ -84,7 +84,7 @@ CorrespondenceEstimator make_learned_estimator(const LearnedEstimatorOptions& op
                             : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     models::BackboneConfig config;
     std::shared_ptr<models::Backbone> backbone =
-        load_backbone(options.model, options.weights, options.backbone, &config);
+        training::load_backbone(options.model, options.weights, options.backbone, &config);
     if (options.check_gmf && options.backbone.gmf != config.gmf) {
         throw InvalidArgument(options.weights.string() + ": a " + options.model +
                               (config.gmf ? " trained with GMF" : " trained without GMF") +
@@ -131,8 +131,8 @@ CorrespondenceEstimator make_learned_estimator(const LearnedEstimatorOptions& op
                           model = options.model](const Correspondences& c,
                                                  const PairViews& views) {
         std::lock_guard<std::mutex> lock(*mutex);
-        const ScopedTorchThreads scoped(threads);
-        if (!gmf) return finish(c, infer_correspondences(*backbone, c));
+        const models::ScopedTorchThreads scoped(threads);
+        if (!gmf) return finish(c, models::infer_correspondences(*backbone, c));
         if (!views.has_images()) {
             throw InvalidArgument("the " + model + " model reads images, and the " +
                                   (views.src_image.empty() ? "source" : "target") +
@@ -151,15 +151,15 @@ CorrespondenceEstimator make_learned_estimator(const LearnedEstimatorOptions& op
                                   "and the " + (views.src_camera ? "target" : "source") +
                                   " view has no camera (camera-intrinsics.txt)");
         }
-        return finish(c,
-                      infer_correspondences(*backbone, c, tensor(views.src_image, views.src_name),
-                                            tensor(views.tgt_image, views.tgt_name),
-                                            pixels ? &*views.src_camera : nullptr,
-                                            pixels ? &*views.tgt_camera : nullptr));
+        return finish(c, models::infer_correspondences(
+                             *backbone, c, tensor(views.src_image, views.src_name),
+                             tensor(views.tgt_image, views.tgt_name),
+                             pixels ? &*views.src_camera : nullptr,
+                             pixels ? &*views.tgt_camera : nullptr));
     };
     return estimator;
 }
 
 std::vector<std::string> learned_method_names() { return models::backbone_names(); }
 
-}  // namespace gmf::training
+}  // namespace gmf::pipeline

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "gmf/training/model_export.hpp"
+#include "gmf/pipeline/model_export.hpp"
 
 #include <torch/torch.h>
 
@@ -8,7 +8,7 @@
 #include "gmf/core/error.hpp"
 #include "gmf/training/checkpoint.hpp"
 
-namespace gmf::training {
+namespace gmf::pipeline {
 
 void ExportOptions::validate() const {
     if (precision != "float16" && precision != "float32") {
@@ -20,7 +20,7 @@ void ExportOptions::validate() const {
 ExportResult export_model(const std::filesystem::path& in, const std::filesystem::path& out,
                           const ExportOptions& options) {
     options.validate();
-    const Checkpoint ck = read_checkpoint(in);
+    const training::Checkpoint ck = training::read_checkpoint(in);
     if (ck.meta.is_null()) {
         throw InvalidArgument(in.string() + ": a plain state dict; export needs a `gmf train` "
                               "checkpoint (its meta names the backbone and configuration)");
@@ -52,9 +52,9 @@ ExportResult export_model(const std::filesystem::path& in, const std::filesystem
     if (!options.keep_history) meta.erase("history");
     meta["precision"] = options.precision;
     meta["exported_from"] = in.filename().string();
-    write_checkpoint(out, weights, meta);
+    training::write_checkpoint(out, weights, meta);
     r.bytes = std::filesystem::file_size(out);
     return r;
 }
 
-}  // namespace gmf::training
+}  // namespace gmf::pipeline

@@ -2,7 +2,7 @@
 // export_model: a trained checkpoint rounded to float16 is half the size, loads with
 // load_backbone, and gives nearly the float32 logits and the same transforms; bad input is refused
 // with the reason. Also DGR's safeguard switch of the learned estimator.
-#include "gmf/training/model_export.hpp"
+#include "gmf/pipeline/model_export.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -10,13 +10,15 @@
 #include "gmf/core/error.hpp"
 #include "gmf/models/backbone.hpp"
 #include "gmf/training/checkpoint.hpp"
-#include "gmf/training/learned_estimator.hpp"
+#include "gmf/pipeline/learned_estimator.hpp"
 #include "gmf/training/trainer.hpp"
 #include "test_data.hpp"
 #include "training/training_fixtures.hpp"
 
-namespace gmf::training {
+namespace gmf::pipeline {
 namespace {
+
+using namespace gmf::training;
 
 using ::testing::HasSubstr;
 
@@ -134,4 +136,4 @@ TEST(LearnedEstimator, DGRSafeguardSwitch) {
 }
 
 }  // namespace
-}  // namespace gmf::training
+}  // namespace gmf::pipeline

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "gmf/training/learned_estimator.hpp"
+#include "gmf/pipeline/learned_estimator.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -22,8 +22,10 @@
 #include "test_data.hpp"
 #include "training/training_fixtures.hpp"
 
-namespace gmf::training {
+namespace gmf::pipeline {
 namespace {
+
+using namespace gmf::training;
 
 using ::testing::HasSubstr;
 
@@ -373,4 +375,4 @@ TEST(LearnedEstimator, RegisterStatesTheSelection) {
 }
 
 }  // namespace
-}  // namespace gmf::training
+}  // namespace gmf::pipeline

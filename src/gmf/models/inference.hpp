@@ -11,7 +11,7 @@
 #include "gmf/estimators/registration_result.hpp"
 #include "gmf/models/backbone.hpp"
 
-namespace gmf::training {
+namespace gmf::models {
 
 // Sets LibTorch's intra-op thread count for a scope and restores the previous one, so a library
 // call with its own `threads` option leaves the process as it found it. n <= 0: no change.
@@ -45,4 +45,4 @@ estimators::RegistrationResult infer_correspondences(models::Backbone& backbone,
                                                      const ViewCamera* src_camera = nullptr,
                                                      const ViewCamera* tgt_camera = nullptr);
 
-}  // namespace gmf::training
+}  // namespace gmf::models

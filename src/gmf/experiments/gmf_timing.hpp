@@ -14,7 +14,7 @@
 
 #include "gmf/models/backbone.hpp"
 
-namespace gmf::training {
+namespace gmf::experiments {
 
 struct GMFTimingOptions {
     std::vector<int64_t> sizes = {1000, 5000};  // correspondence counts N
@@ -46,4 +46,4 @@ GMFTimingResult time_gmf_components(const std::function<models::BackboneInput(in
 // overhead per N.
 std::string gmf_timing_markdown(const GMFTimingResult& r);
 
-}  // namespace gmf::training
+}  // namespace gmf::experiments
