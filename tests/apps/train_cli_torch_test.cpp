@@ -23,9 +23,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
-using estimators::CorrespondenceEstimator;
-using pipeline::LearnedEstimatorOptions;
-using pipeline::make_learned_estimator;
 
 using TrainCliRun = test::CliRun;
 
@@ -139,11 +136,11 @@ TEST(TrainCli, EvaluateAndRegisterUseTheTrainedWeights) {
     const fs::path corr = dir / "corr.txt";
     io::write_correspondences(corr, pairs[0].correspondences);
     const Correspondences read = io::read_correspondences(corr);
-    LearnedEstimatorOptions lo;
+    pipeline::LearnedEstimatorOptions lo;
     lo.model = "pointcn";
     lo.weights = weights;
     lo.threads = 1;
-    const auto expected = make_learned_estimator(lo)(read);
+    const auto expected = pipeline::make_learned_estimator(lo)(read);
     // --corr replaces matching; the clouds are still read (and must be valid), so any small one.
     const fs::path ply = dir / "p.ply";
     {
@@ -227,14 +224,14 @@ TEST(TrainCli, GMFTrainsEvaluatesAndRegistersWithTheViews) {
     const fs::path frag = dir / "data" / "val" / "fragments" / "tiny-1";
     const std::string a = (frag / "cloud_bin_1.color.png").string();
     const std::string b = (frag / "cloud_bin_0.color.png").string();
-    LearnedEstimatorOptions lo;
+    pipeline::LearnedEstimatorOptions lo;
     lo.model = "pointcn";
     lo.weights = weights;
     lo.threads = 1;
     PairViews views;
     views.src_image = io::read_color_image(a);
     views.tgt_image = io::read_color_image(b);
-    const auto expected = make_learned_estimator(lo)(io::read_correspondences(corr), views);
+    const auto expected = pipeline::make_learned_estimator(lo)(io::read_correspondences(corr), views);
     const std::string cloud = (frag / "cloud_bin_0.ply").string();
     const std::string reg = cloud + " " + cloud + " --corr " + corr.string() +
                             " --method pointcn --weights " + weights;

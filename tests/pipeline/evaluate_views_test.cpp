@@ -13,6 +13,7 @@
 #include "gmf/io/image.hpp"
 #include "gmf/pipeline/evaluate_dataset.hpp"
 #include "test_data.hpp"
+#include "synth_options.hpp"
 
 namespace gmf::pipeline {
 namespace {
@@ -51,16 +52,9 @@ class EvaluateViews : public ::testing::Test {
    protected:
     void SetUp() override {
         root_ = test::scratch_dir() / "synth";
-        data::SynthOptions o;
-        o.scenes = 2;
-        o.fragments_per_scene = 4;
-        o.frames_per_fragment = 2;
-        o.width = 96;
-        o.height = 72;
+        data::SynthOptions o = test::small_synth(2, 4, 2, 96, 72, 4, 1);
         o.train_fraction = 1.0;
         o.val_fraction = 0.0;
-        o.seed = 4;
-        o.threads = 1;
         data::generate_synthetic_dataset(root_, o, false);
         split_ = data::resolve_split(root_, "train");
     }

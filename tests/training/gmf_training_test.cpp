@@ -23,9 +23,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
-using estimators::CorrespondenceEstimator;
-using pipeline::LearnedEstimatorOptions;
-using pipeline::make_learned_estimator;
 
 // A w×h image of one colour with a seeded pattern, so that two views differ everywhere.
 ColorImage gmf_training_image(int w, int h, std::uint8_t r, std::uint8_t g, std::uint8_t b,
@@ -164,15 +161,10 @@ TEST(GMFTraining, AGMFModelTrainsAndItsEstimatorNeedsTheViews) {
     }
     EXPECT_TRUE(has_encoder);
 
-    LearnedEstimatorOptions eo;
-    eo.model = "pointdsc";
-    eo.weights = r.last;
-    eo.threads = 1;
-    const CorrespondenceEstimator estimate = make_learned_estimator(eo);
+    const estimators::CorrespondenceEstimator estimate =
+        fixtures::checkpoint_estimator("pointdsc", r.last);
     EXPECT_TRUE(estimate.needs_images);
-    PairViews views;
-    views.src_image = io::read_color_image(val[0].src_image);
-    views.tgt_image = io::read_color_image(val[0].tgt_image);
+    PairViews views = fixtures::pair_views(val[0]);
     const auto res = estimate(val[0].correspondences, views);
     EXPECT_EQ(res.inlier_mask.size(), val[0].correspondences.size());
     // Views change the answer's inputs: swapping them gives other logits, hence (almost surely)
@@ -199,17 +191,21 @@ TEST(GMFTraining, AGMFModelTrainsAndItsEstimatorNeedsTheViews) {
         EXPECT_THAT(e.what(), HasSubstr("--src-image/--tgt-image"));
     }
     // Asking for the plain architecture of a GMF checkpoint is refused, naming both.
+    pipeline::LearnedEstimatorOptions eo;
+    eo.model = "pointdsc";
+    eo.weights = r.last;
+    eo.threads = 1;
     eo.check_gmf = true;
     eo.backbone.gmf = false;
     try {
-        make_learned_estimator(eo);
+        pipeline::make_learned_estimator(eo);
         FAIL() << "no error";
     } catch (const InvalidArgument& e) {
         EXPECT_THAT(e.what(), HasSubstr("trained with GMF"));
         EXPECT_THAT(e.what(), HasSubstr("--gmf off"));
     }
     eo.backbone.gmf = true;
-    EXPECT_TRUE(make_learned_estimator(eo).needs_images);
+    EXPECT_TRUE(pipeline::make_learned_estimator(eo).needs_images);
 }
 
 // --image-encoder-weights + --freeze-image-encoder: the encoder of another run, unchanged by

@@ -13,6 +13,7 @@
 #include "gmf/training/trainer.hpp"
 #include "test_data.hpp"
 #include "training/training_fixtures.hpp"
+#include "synth_options.hpp"
 
 namespace gmf::training {
 namespace {
@@ -98,16 +99,9 @@ TEST(SynthStream, ThePoolOfAStepDependsOnTheStepAlone) {
 TEST(SynthStream, ARunResumedMidStreamEqualsTheUninterruptedOne) {
     const fs::path dir = test::scratch_dir();
     // Only the val split of this dataset is read.
-    data::SynthOptions val;
-    val.scenes = 1;
-    val.fragments_per_scene = 4;
-    val.frames_per_fragment = 2;
-    val.width = 128;
-    val.height = 96;
-    val.seed = 77;
+    data::SynthOptions val = test::small_synth(1, 4, 2, 128, 96, 77, 1);
     val.train_fraction = 0.0;
     val.val_fraction = 1.0;
-    val.threads = 1;
     data::generate_synthetic_dataset(dir / "val", val, false);
 
     const auto options = [&](const fs::path& out) {

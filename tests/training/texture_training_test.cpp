@@ -26,9 +26,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
-using estimators::CorrespondenceEstimator;
-using pipeline::LearnedEstimatorOptions;
-using pipeline::make_learned_estimator;
 
 ColorImage textrain_image(int w, int h, std::uint64_t seed) {
     Rng rng(seed);
@@ -149,15 +146,10 @@ TEST(TextureTraining, AnRgbModelTrainsValidatesAndIsRebuiltAsOne) {
     }
     EXPECT_EQ(layer0_width, 12);
 
-    LearnedEstimatorOptions eo;
-    eo.model = "pointdsc";
-    eo.weights = r.last;
-    eo.threads = 1;
-    const CorrespondenceEstimator estimate = make_learned_estimator(eo);
+    const estimators::CorrespondenceEstimator estimate =
+        fixtures::checkpoint_estimator("pointdsc", r.last);
     EXPECT_TRUE(estimate.needs_images);
-    PairViews views;
-    views.src_image = io::read_color_image(val[0].src_image);
-    views.tgt_image = io::read_color_image(val[0].tgt_image);
+    PairViews views = fixtures::pair_views(val[0]);
     try {
         estimate(val[0].correspondences, views);
         FAIL() << "no error";

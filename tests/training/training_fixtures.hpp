@@ -14,6 +14,7 @@
 #include "gmf/io/image.hpp"
 #include "gmf/io/point_cloud_io.hpp"
 #include "gmf/io/threedmatch.hpp"
+#include "gmf/pipeline/learned_estimator.hpp"
 #include "gmf/training/pair_cache.hpp"
 #include "gmf/training/trainer.hpp"
 
@@ -158,6 +159,25 @@ inline void write_fragment_intrinsics(const std::filesystem::path& root,
             std::ofstream(scene.path() / "camera-intrinsics.txt") << "585 0 320\n0 585 240\n0 0 1\n";
         }
     }
+}
+
+// The estimator of a checkpoint as it was trained, on one thread, with the pure selection unless
+// `safeguard`.
+inline estimators::CorrespondenceEstimator checkpoint_estimator(const std::string& model,
+                                                                const std::filesystem::path& weights) {
+    pipeline::LearnedEstimatorOptions o;
+    o.model = model;
+    o.weights = weights;
+    o.threads = 1;
+    return pipeline::make_learned_estimator(o);
+}
+
+// A pair's two views as read from its files, without cameras.
+inline PairViews pair_views(const PairSample& pair) {
+    PairViews views;
+    views.src_image = io::read_color_image(pair.src_image);
+    views.tgt_image = io::read_color_image(pair.tgt_image);
+    return views;
 }
 
 }  // namespace gmf::training::fixtures

@@ -155,6 +155,15 @@ void BackboneInput::validate(int64_t corr_dim) const {
     if (tgt_pixels.defined()) check_points(tgt_pixels, "tgt_pixels", b, n, 2, src);
 }
 
+void BackboneInput::validate(int64_t corr_dim, const torch::Device& model_device,
+                             const std::string& who) const {
+    validate(corr_dim);
+    if (src.device() != model_device) {
+        throw InvalidArgument(who + ": input on " + src.device().str() + ", model on " +
+                              model_device.str() + " (move one with .to())");
+    }
+}
+
 void WeightedSVDOptions::validate() const {
     if (!std::isfinite(inlier_threshold) || !(inlier_threshold > 0)) {
         throw InvalidArgument("WeightedSVDOptions.inlier_threshold = " +

@@ -49,6 +49,8 @@ struct BackboneInput {
     // Throws InvalidArgument naming the field when a shape, dtype or device disagrees, when
     // corr is not [B, N, corr_dim] or a value is not finite.
     void validate(int64_t corr_dim) const;
+    // The same, and the input on `model_device` (the model's parameters'); `who` names the model.
+    void validate(int64_t corr_dim, const torch::Device& model_device, const std::string& who) const;
 
     int64_t batch_size() const { return src.size(0); }
     int64_t num_corr() const { return src.size(1); }

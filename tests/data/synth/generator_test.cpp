@@ -25,6 +25,7 @@
 #include "gmf/io/rgbd.hpp"
 #include "gmf/io/threedmatch.hpp"
 #include "test_data.hpp"
+#include "synth_options.hpp"
 
 namespace fs = std::filesystem;
 using gmf::data::SynthOptions;
@@ -35,15 +36,7 @@ using gmf::test::tree;
 namespace {
 
 SynthOptions tiny(std::uint64_t seed = 3) {
-    SynthOptions o;
-    o.scenes = 3;
-    o.fragments_per_scene = 4;
-    o.frames_per_fragment = 2;
-    o.width = 128;
-    o.height = 96;
-    o.seed = seed;
-    o.threads = 1;
-    return o;
+    return gmf::test::small_synth(3, 4, 2, 128, 96, seed, 1);
 }
 
 nlohmann::json dataset_json(const fs::path& root) {

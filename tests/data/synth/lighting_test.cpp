@@ -20,6 +20,7 @@
 #include "gmf/data/synth/trajectory.hpp"
 #include "gmf/io/point_cloud_io.hpp"
 #include "test_data.hpp"
+#include "synth_options.hpp"
 
 namespace fs = std::filesystem;
 namespace synth = gmf::data::synth;
@@ -123,14 +124,7 @@ TEST(Lighting, AFragmentUnderAnotherLightHasTheSameCloudAndTintedColours) {
 }
 
 TEST(Lighting, DatasetWithLightingChangesKeepsPointsAndSpreadsFragmentBrightness) {
-    gmf::data::SynthOptions o;
-    o.scenes = 2;
-    o.fragments_per_scene = 6;
-    o.frames_per_fragment = 1;
-    o.width = 96;
-    o.height = 72;
-    o.seed = 8;
-    o.threads = 2;
+    gmf::data::SynthOptions o = gmf::test::small_synth(2, 6, 1, 96, 72, 8, 2);
     const fs::path base = gmf::test::scratch_dir();
     gmf::data::generate_synthetic_dataset(base / "plain", o, false);
     o.lighting_change.enabled = true;

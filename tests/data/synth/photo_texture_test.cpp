@@ -20,6 +20,7 @@
 #include "gmf/io/image.hpp"
 #include "gmf/io/point_cloud_io.hpp"
 #include "test_data.hpp"
+#include "synth_options.hpp"
 
 namespace fs = std::filesystem;
 namespace synth = gmf::data::synth;
@@ -48,15 +49,7 @@ fs::path debian_photos() {
 }
 
 gmf::data::SynthOptions tiny() {
-    gmf::data::SynthOptions o;
-    o.scenes = 3;
-    o.fragments_per_scene = 3;
-    o.frames_per_fragment = 1;
-    o.width = 128;
-    o.height = 96;
-    o.seed = 5;
-    o.threads = 2;
-    return o;
+    return gmf::test::small_synth(3, 3, 1, 128, 96, 5, 2);
 }
 
 }  // namespace

@@ -16,6 +16,7 @@
 #include "gmf/data/synth/generator.hpp"
 #include "gmf/io/image.hpp"
 #include "test_data.hpp"
+#include "synth_options.hpp"
 
 namespace fs = std::filesystem;
 
@@ -57,14 +58,7 @@ std::uint64_t tree_checksum(const fs::path& root) {
 }  // namespace
 
 TEST(SynthPinnedOutput, DefaultOptionsGiveTheSameFilesAsBeforeThePhotoAndRandomizeOptions) {
-    gmf::data::SynthOptions o;
-    o.scenes = 3;
-    o.fragments_per_scene = 4;
-    o.frames_per_fragment = 2;
-    o.width = 128;
-    o.height = 96;
-    o.seed = 3;
-    o.threads = 2;
+    const gmf::data::SynthOptions o = gmf::test::small_synth(3, 4, 2, 128, 96, 3, 2);
     const fs::path root = gmf::test::scratch_dir() / "synth";
     gmf::data::generate_synthetic_dataset(root, o, false);
     // Recorded at commit 924f913 (before the options existed). A deliberate change of the

@@ -22,6 +22,7 @@
 #include "gmf/data/synth/photo_library.hpp"
 #include "gmf/io/rgbd.hpp"
 #include "test_data.hpp"
+#include "synth_options.hpp"
 
 namespace fs = std::filesystem;
 namespace synth = gmf::data::synth;
@@ -124,14 +125,7 @@ TEST(Randomize, InvalidRangesNameTheField) {
 }
 
 TEST(RandomizedDataset, RecordsWhatEachSceneDrewAndIsGeneratedWithIt) {
-    gmf::data::SynthOptions o;
-    o.scenes = 4;
-    o.fragments_per_scene = 4;
-    o.frames_per_fragment = 1;
-    o.width = 96;
-    o.height = 72;
-    o.seed = 12;
-    o.threads = 2;
+    gmf::data::SynthOptions o = gmf::test::small_synth(4, 4, 1, 96, 72, 12, 2);
     o.randomize = true;
     const fs::path base = gmf::test::scratch_dir();
     gmf::data::generate_synthetic_dataset(base / "a", o, false);

@@ -113,11 +113,7 @@ torch::Tensor PointCNImpl::image_context(const BackboneInput& input) {
 }
 
 BackboneOutput PointCNImpl::forward(const BackboneInput& input) {
-    input.validate(options.in_dim());
-    if (input.src.device() != layer0->weight.device()) {
-        throw InvalidArgument("PointCN: input on " + input.src.device().str() + ", model on " +
-                              layer0->weight.device().str() + " (move one with .to())");
-    }
+    input.validate(options.in_dim(), layer0->weight.device(), "PointCN");
     torch::Tensor image_feat;  // F_i, once per forward, shared by every block's Fusion-2
     FusionQueryExtras extras;
     if (options.gmf().enabled()) {
@@ -133,9 +129,7 @@ BackboneOutput PointCNImpl::forward(const BackboneInput& input) {
         feat = pointcn[i]->forward(feat);
         if (image_feat.defined()) {
             // Fusion-2 keeps the identity on feat inside (its residuals): F_p + image message.
-            feat = fusion_layer_2[i]
-                       ->forward(feat.permute({0, 2, 1}), /*context=*/image_feat, extras)
-                       .permute({0, 2, 1});
+            feat = fuse_point_features(*fusion_layer_2[i], feat, image_feat, extras);
         }
     }
     BackboneOutput out;

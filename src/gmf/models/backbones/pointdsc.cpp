@@ -229,11 +229,7 @@ bool PointDSCImpl::uses_sparse_training(const BackboneInput& input) const {
 }
 
 PointDSCInference PointDSCImpl::run_network(const BackboneInput& input, torch::Tensor* src_dist) {
-    input.validate(options.in_dim());
-    if (input.src.device() != sigma.device()) {
-        throw InvalidArgument("PointDSC: input on " + input.src.device().str() + ", model on " +
-                              sigma.device().str() + " (move one with .to())");
-    }
+    input.validate(options.in_dim(), sigma.device(), "PointDSC");
     PointDSCInference out;
     validate_texture_input(input, options.texture(), "PointDSC (texture " +
                                                          name_of(options.texture()) + ")");

@@ -164,11 +164,7 @@ torch::Tensor RegNet3DImpl::image_context(const BackboneInput& input) {
 }
 
 BackboneOutput RegNet3DImpl::forward(const BackboneInput& input) {
-    input.validate(options.in_dim());
-    if (input.src.device() != layer0->weight.device()) {
-        throw InvalidArgument("3DRegNet: input on " + input.src.device().str() + ", model on " +
-                              layer0->weight.device().str() + " (move one with .to())");
-    }
+    input.validate(options.in_dim(), layer0->weight.device(), "3DRegNet");
     torch::Tensor image_feat;  // F_i, once per forward, shared by every block's Fusion-2
     if (options.gmf().enabled()) {
         validate_gmf_images(input, "3DRegNet (GMF)");
@@ -183,9 +179,7 @@ BackboneOutput RegNet3DImpl::forward(const BackboneInput& input) {
             // downstream (the next block and the classifier take it), so pooling it too gives the
             // regression head the same image-informed features instead of an image-blind
             // side branch; Fusion-2 keeps the identity on feat inside (its residuals).
-            feat = fusion_layer_2[i]
-                       ->forward(feat.permute({0, 2, 1}), /*context=*/image_feat)
-                       .permute({0, 2, 1});
+            feat = fuse_point_features(*fusion_layer_2[i], feat, image_feat);
         }
         pooled.push_back(std::get<0>(feat.max(2)));
     }

@@ -181,6 +181,12 @@ torch::Tensor gmf_image_context(ImageEncoder& encoder, FusionLayer& fusion1,
     return fuse_images(*encoder, fusion1 ? fusion1.get() : nullptr, input, who);
 }
 
+torch::Tensor fuse_point_features(FusionLayerImpl& fusion2, const torch::Tensor& features,
+                                  const torch::Tensor& image_context,
+                                  const FusionQueryExtras& extras) {
+    return fusion2.forward(features.permute({0, 2, 1}), image_context, extras).permute({0, 2, 1});
+}
+
 void validate_gmf_images(const BackboneInput& input, const std::string& who) {
     if (has_image_tokens(input)) {
         require_gmf_tokens(input, input.src_image_tokens, "src_image_tokens", who);

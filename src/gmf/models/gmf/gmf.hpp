@@ -87,6 +87,12 @@ torch::Tensor gmf_image_context(ImageEncoder& encoder, FusionLayer& fusion1,
 // Throws InvalidArgument naming the field unless input.src_image and input.tgt_image are
 // [B, 3, H, W] float32 (B = the correspondence batch; the two sizes may differ, Fusion-1 takes
 // any token counts), on src's device and finite. `who` names the caller in the message.
+// Fusion-2 on channel-major point features: F_p [B, C, N] as the queries of `image_context`
+// [B, M, C_i] -> [B, C, N] (the backbones' blocks keep F_p channel-major, the layer is token-major).
+torch::Tensor fuse_point_features(FusionLayerImpl& fusion2, const torch::Tensor& features,
+                                  const torch::Tensor& image_context,
+                                  const FusionQueryExtras& extras = {});
+
 void validate_gmf_images(const BackboneInput& input, const std::string& who);
 
 // Reference initialisation of GMF's layers inside `module` (GMF_PointDSC's constructor loop):

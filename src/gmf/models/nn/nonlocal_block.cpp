@@ -85,8 +85,7 @@ torch::Tensor NonLocalBlockImpl::fuse_image(const torch::Tensor& feat,
     if (!fusion_layer_2) {
         throw InvalidArgument("NonLocalBlock::fuse_image: GMF is off for this block");
     }
-    return fusion_layer_2->forward(feat.permute({0, 2, 1}), image_context, extras)
-        .permute({0, 2, 1});
+    return fuse_point_features(*fusion_layer_2, feat, image_context, extras);
 }
 
 torch::Tensor NonLocalBlockImpl::combine(const torch::Tensor& feat, const torch::Tensor& message,
