@@ -53,8 +53,16 @@ TEST(SC2PCR, HypothesesAreWhatItChoosesFrom) {
     const auto best = std::max_element(h.begin(), h.end(), [](const auto& a, const auto& b) {
         return a.inliers < b.inliers;
     });
-    // The best one, refined, is sc2pcr's answer: before the refit it is already close.
-    const RegistrationResult r = sc2pcr(c);
+    // The best one, refined, is sc2pcr's answer: before the refit it is already close. sc2pcr
+    // hands out the same list, so a later choice needs no second search.
+    std::vector<SC2PCRHypothesis> handed;
+    const RegistrationResult r = sc2pcr(c, {}, nullptr, &handed);
+    ASSERT_EQ(handed.size(), h.size());
+    for (std::size_t k = 0; k < h.size(); ++k) {
+        EXPECT_EQ(handed[k].T_tgt_src, h[k].T_tgt_src) << k;
+        EXPECT_EQ(handed[k].inliers, h[k].inliers) << k;
+        EXPECT_EQ(handed[k].seed, h[k].seed) << k;
+    }
     ASSERT_TRUE(r.valid) << r.reason;
     EXPECT_LT(test::rotation_error_deg(best->T_tgt_src, r.T_tgt_src), 1.0);
     EXPECT_LT(test::translation_error_m(best->T_tgt_src, r.T_tgt_src), 0.05);

@@ -85,6 +85,17 @@ TEST(FreeSpaceVerification, TheFalseSetThatOutvotesTheTruthLoses) {
     for (std::size_t i = 0; i < 40; ++i) in_mask += estimate.inlier_mask[i];
     EXPECT_EQ(in_mask, 40u);
 
+    // The estimate's own search handed over gives the same choice without searching again.
+    std::vector<estimators::SC2PCRHypothesis> handed;
+    estimators::RegistrationResult reused = estimators::sc2pcr(p.c, search, nullptr, &handed);
+    const FreeSpaceVerification again =
+        verify_free_space(view, view, p.c, o, search, 0.10, 5, &reused, &handed);
+    EXPECT_TRUE(again.changed);
+    EXPECT_EQ(again.candidates, v.candidates);
+    EXPECT_EQ(again.violation, v.violation);
+    EXPECT_EQ(reused.T_tgt_src, estimate.T_tgt_src);
+    EXPECT_EQ(reused.inlier_mask, estimate.inlier_mask);
+
     // With a floor above the truth's share (40 / 60) only the false set competes: kept.
     estimators::RegistrationResult kept = estimators::sc2pcr(p.c, search);
     o.min_relative_inliers = 0.7;

@@ -429,12 +429,8 @@ SC2Search sc2_search(const Correspondences& c, const SC2PCROptions& options,
     return out;
 }
 
-}  // namespace
-
-std::vector<SC2PCRHypothesis> sc2pcr_hypotheses(const Correspondences& c,
-                                                const SC2PCROptions& options,
-                                                const std::vector<double>* extra_seed_scores) {
-    const SC2Search s = sc2_search(c, options, extra_seed_scores);
+// The valid hypotheses of a search, in seed order.
+std::vector<SC2PCRHypothesis> search_hypotheses(const SC2Search& s) {
     std::vector<SC2PCRHypothesis> out;
     for (std::size_t k = 0; k < s.hypotheses.size(); ++k) {
         if (!s.hypotheses[k].valid) continue;
@@ -443,9 +439,19 @@ std::vector<SC2PCRHypothesis> sc2pcr_hypotheses(const Correspondences& c,
     return out;
 }
 
+}  // namespace
+
+std::vector<SC2PCRHypothesis> sc2pcr_hypotheses(const Correspondences& c,
+                                                const SC2PCROptions& options,
+                                                const std::vector<double>* extra_seed_scores) {
+    return search_hypotheses(sc2_search(c, options, extra_seed_scores));
+}
+
 RegistrationResult sc2pcr(const Correspondences& c, const SC2PCROptions& options,
-                          const std::vector<double>* extra_seed_scores) {
+                          const std::vector<double>* extra_seed_scores,
+                          std::vector<SC2PCRHypothesis>* hypotheses) {
     const SC2Search s = sc2_search(c, options, extra_seed_scores);
+    if (hypotheses) *hypotheses = search_hypotheses(s);
     RegistrationResult result;
     result.inlier_mask.assign(c.size(), 0);
     if (!s.reason.empty()) {

@@ -62,8 +62,13 @@ struct SC2PCROptions {
 // the ones already in are not repeated), all on the one compatibility graph, and the hypothesis
 // with most inliers among all wins (the eigenvector's on ties). A wrong score thus costs time,
 // never the eigenvector's answer. A count other than c.size() or a non-finite score throws.
+//
+// `hypotheses`, when given, receives what sc2pcr_hypotheses below returns for the same call, so
+// that a later choice among them (pipeline/free_space_verification.hpp) needs no second search.
+struct SC2PCRHypothesis;
 RegistrationResult sc2pcr(const Correspondences& c, const SC2PCROptions& options = {},
-                          const std::vector<double>* extra_seed_scores = nullptr);
+                          const std::vector<double>* extra_seed_scores = nullptr,
+                          std::vector<SC2PCRHypothesis>* hypotheses = nullptr);
 
 // One seed's hypothesis, before the final choice: its weighted Kabsch fit (not refined) and its
 // inlier count at inlier_threshold over the correspondences SC²-PCR works on (at most

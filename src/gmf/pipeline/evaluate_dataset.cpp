@@ -190,11 +190,13 @@ EvaluateResult evaluate_dataset(const data::FragmentDataset& dataset,
             const FreeSpaceView* tgt_view =
                 ro.free_space.enabled ? &free_space_view(p.tgt_cloud, views.tgt_camera) : nullptr;
             const auto t0 = std::chrono::steady_clock::now();
-            auto est = estimate_transform(c, ro, views);
+            std::optional<std::vector<estimators::SC2PCRHypothesis>> hypotheses;
+            auto est = estimate_transform(c, ro, views, &hypotheses);
             if (ro.free_space.enabled) {
                 out.free_space_changes +=
                     verify_free_space(*src_view, *tgt_view, c, ro.free_space, ro.sc2pcr_search(),
-                                      ro.ransac.inlier_threshold, ro.ransac.refine_iterations, &est)
+                                      ro.ransac.inlier_threshold, ro.ransac.refine_iterations, &est,
+                                      hypotheses ? &*hypotheses : nullptr)
                         .changed;
             }
             r.time_ms =

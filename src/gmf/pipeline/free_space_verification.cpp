@@ -86,7 +86,8 @@ FreeSpaceVerification verify_free_space(const FreeSpaceView& src, const FreeSpac
                                         const FreeSpaceVerificationOptions& options,
                                         const estimators::SC2PCROptions& search,
                                         double inlier_threshold, int refine_iterations,
-                                        estimators::RegistrationResult* estimate) {
+                                        estimators::RegistrationResult* estimate,
+                                        const std::vector<estimators::SC2PCRHypothesis>* given) {
     options.validate();
     FreeSpaceVerification out;
     if (!src.usable() || !tgt.usable()) {
@@ -100,7 +101,8 @@ FreeSpaceVerification verify_free_space(const FreeSpaceView& src, const FreeSpac
     }
     // Candidate 0 is the estimate as it came; the others are refit as RANSAC's last step is.
     std::vector<estimators::RegistrationResult> candidates{*estimate};
-    std::vector<estimators::SC2PCRHypothesis> hypotheses = estimators::sc2pcr_hypotheses(c, search);
+    std::vector<estimators::SC2PCRHypothesis> hypotheses =
+        given ? *given : estimators::sc2pcr_hypotheses(c, search);
     // Strongest first (seed order on ties, so the result does not depend on the sort).
     std::stable_sort(hypotheses.begin(), hypotheses.end(),
                      [](const auto& a, const auto& b) { return a.inliers > b.inliers; });

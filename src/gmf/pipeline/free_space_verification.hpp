@@ -69,12 +69,13 @@ struct FreeSpaceVerification {
 // competes only above the floor. Ties go to more inliers, then to the estimate. The winner comes
 // back refit on its inliers at inlier_threshold (estimators::refine_on_inliers,
 // `refine_iterations`), its mask over `c`; an estimate that wins is left as it was. `search` makes
-// the SC²-PCR hypotheses (its inlier_threshold is used as given). Deterministic.
-FreeSpaceVerification verify_free_space(const FreeSpaceView& src, const FreeSpaceView& tgt,
-                                        const Correspondences& c,
-                                        const FreeSpaceVerificationOptions& options,
-                                        const estimators::SC2PCROptions& search,
-                                        double inlier_threshold, int refine_iterations,
-                                        estimators::RegistrationResult* estimate);
+// the SC²-PCR hypotheses (its inlier_threshold is used as given), unless `hypotheses` brings
+// them: what estimators::sc2pcr_hypotheses(c, search) returns, e.g. from the estimate's own
+// SC²-PCR run (estimators::sc2pcr's `hypotheses`), which saves the second search. Deterministic.
+FreeSpaceVerification verify_free_space(
+    const FreeSpaceView& src, const FreeSpaceView& tgt, const Correspondences& c,
+    const FreeSpaceVerificationOptions& options, const estimators::SC2PCROptions& search,
+    double inlier_threshold, int refine_iterations, estimators::RegistrationResult* estimate,
+    const std::vector<estimators::SC2PCRHypothesis>* hypotheses = nullptr);
 
 }  // namespace gmf::pipeline

@@ -53,9 +53,9 @@ const std::vector<std::string>& method_names() {
     return names;
 }
 
-estimators::RegistrationResult estimate_transform(const Correspondences& c,
-                                                  const RegisterOptions& options,
-                                                  const PairViews& views) {
+estimators::RegistrationResult estimate_transform(
+    const Correspondences& c, const RegisterOptions& options, const PairViews& views,
+    std::optional<std::vector<estimators::SC2PCRHypothesis>>* sc2pcr_hypotheses) {
     options.validate();
     if (options.estimator) {
         if (options.estimator.needs_images && !views.has_images()) {
@@ -71,7 +71,11 @@ estimators::RegistrationResult estimate_transform(const Correspondences& c,
         ro.seed = options.seed;
         return estimators::ransac(c, ro);
     }
-    if (options.method == "sc2pcr") return estimators::sc2pcr(c, options.sc2pcr_search());
+    if (options.method == "sc2pcr") {
+        std::vector<estimators::SC2PCRHypothesis>* out = nullptr;
+        if (sc2pcr_hypotheses) out = &sc2pcr_hypotheses->emplace();
+        return estimators::sc2pcr(c, options.sc2pcr_search(), nullptr, out);
+    }
     if (options.method == "fgr") return estimators::fgr(c, options.fgr);
     return estimators::svd_all(c, options.ransac.inlier_threshold);
 }
@@ -96,13 +100,14 @@ void register_estimate_and_refine(const PointCloud& src, const PointCloud& tgt,
                                   PairRegistration* out_ptr) {
     PairRegistration& out = *out_ptr;
     const auto t0 = std::chrono::steady_clock::now();
-    out.result = estimate_transform(out.correspondences, options, views);
+    std::optional<std::vector<estimators::SC2PCRHypothesis>> hypotheses;
+    out.result = estimate_transform(out.correspondences, options, views, &hypotheses);
     if (options.free_space.enabled) {
         out.free_space = verify_free_space(
             make_free_space_view(src, options.free_space, views.src_camera),
             make_free_space_view(tgt, options.free_space, views.tgt_camera), out.correspondences,
             options.free_space, options.sc2pcr_search(), options.ransac.inlier_threshold,
-            options.ransac.refine_iterations, &out.result);
+            options.ransac.refine_iterations, &out.result, hypotheses ? &*hypotheses : nullptr);
     }
     if (options.icp && out.result.valid) {
         const auto refined =

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -60,10 +61,12 @@ const std::vector<std::string>& method_names();
 // Runs options.estimator, or else options.method, on putative correspondences. Throws
 // InvalidArgument for an unknown method, or when the estimator needs images and `views` has
 // none; expected failures (too few correspondences, degenerate geometry) come back as
-// valid = false.
-estimators::RegistrationResult estimate_transform(const Correspondences& c,
-                                                  const RegisterOptions& options,
-                                                  const PairViews& views = {});
+// valid = false. When the method ran SC²-PCR's search (method sc2pcr, no estimator),
+// `*sc2pcr_hypotheses` (when given) receives its hypotheses, for verify_free_space
+// (free_space_verification.hpp); otherwise it is left empty.
+estimators::RegistrationResult estimate_transform(
+    const Correspondences& c, const RegisterOptions& options, const PairViews& views = {},
+    std::optional<std::vector<estimators::SC2PCRHypothesis>>* sc2pcr_hypotheses = nullptr);
 
 // Putative correspondences between two keypoint sets, sampled to max_correspondences if set.
 Correspondences match_keypoints(const geometry::Keypoints& src, const geometry::Keypoints& tgt,
