@@ -15,6 +15,7 @@ option(GMF_BUILD_BENCH "Build the benchmarks" ON)
 option(GMF_BUILD_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 option(GMF_WITH_TORCH "Build the learned models (LibTorch)" ON)
 option(GMF_BUILD_PYTHON "Build the Python package (pybind11), when pybind11 and Python 3 are found" ON)
+option(GMF_UNITY_BUILD "Compile the torch sources and torch tests in unity batches of 8" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nanoflann REQUIRED)
@@ -45,7 +46,9 @@ file(GLOB_RECURSE GMF_CORE_SOURCES CONFIGURE_DEPENDS
      ${PROJECT_SOURCE_DIR}/src/gmf/estimators/*.cpp
      ${PROJECT_SOURCE_DIR}/src/gmf/evaluation/*.cpp
      ${PROJECT_SOURCE_DIR}/src/gmf/pipeline/*.cpp
-     ${PROJECT_SOURCE_DIR}/src/gmf/experiments/*.cpp)
+     ${PROJECT_SOURCE_DIR}/src/gmf/experiments/*.cpp
+     # torch-free: the learned settings the classical command line and experiments also name
+     ${PROJECT_SOURCE_DIR}/src/gmf/models/backbone_config.cpp)
 list(FILTER GMF_CORE_SOURCES EXCLUDE REGEX "_torch\\.cpp$")
 # The reports' scripts live as .js files and are compiled in as strings (evaluation/point_viewer.hpp);
 # editing one re-runs this configure step.

@@ -9,6 +9,8 @@ file(GLOB_RECURSE GMF_TORCH_SOURCES CONFIGURE_DEPENDS
      ${PROJECT_SOURCE_DIR}/src/gmf/training/*.cpp
      ${PROJECT_SOURCE_DIR}/src/gmf/*_torch.cpp)
 list(REMOVE_DUPLICATES GMF_TORCH_SOURCES)
+# models/backbone_config.cpp is torch-free and in gmf_core (CMakeLists.txt).
+list(FILTER GMF_TORCH_SOURCES EXCLUDE REGEX "/models/backbone_config\\.cpp$")
 
 add_library(gmf_torch STATIC ${GMF_TORCH_SOURCES})
 add_library(gmf::torch ALIAS gmf_torch)
@@ -19,7 +21,7 @@ target_precompile_headers(gmf_torch PRIVATE <torch/torch.h>)
 # The torch headers, not our code, dominate each TU's cost, so the sources are compiled as unity
 # batches of 8: one concept per file stays, the compiler runs a few times. File-local helpers in
 # anonymous namespaces must therefore have names unique across src/gmf/models and training.
-set_target_properties(gmf_torch PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
+set_target_properties(gmf_torch PROPERTIES UNITY_BUILD ${GMF_UNITY_BUILD} UNITY_BUILD_BATCH_SIZE 8)
 gmf_warnings(gmf_torch)
 
 # Links an executable against gmf_torch and tcmalloc (glibc's fresh mmap per big tensor costs

@@ -55,6 +55,8 @@ endforeach()
 add_executable(fuzz_make_seeds ${CMAKE_CURRENT_SOURCE_DIR}/make_seeds.cpp)
 target_compile_options(fuzz_make_seeds PRIVATE -fsanitize=${GMF_FUZZ_SANITIZERS})
 target_link_libraries(fuzz_make_seeds PRIVATE gmf_fuzz_io)
+# tests/io/jpeg_test_util.hpp: libjpeg-made JPEG seeds, as the image tests make them.
+target_include_directories(fuzz_make_seeds PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 gmf_warnings(fuzz_make_seeds)
 
 add_custom_target(gmf_fuzz DEPENDS fuzz_make_seeds)

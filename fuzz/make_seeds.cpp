@@ -5,12 +5,9 @@
 // libpng/libjpeg directly. Deterministic, so a rerun rewrites identical files.
 //   fuzz_make_seeds OUTDIR   ->  OUTDIR/<target>/<seed>
 // The hand-written text seeds live in fuzz/corpus/<target>/.
-// clang-format off
-#include <cstdio>   // jpeglib.h needs FILE and size_t declared first
 #include <png.h>
-#include <jpeglib.h>
-// clang-format on
 
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -20,6 +17,7 @@
 #include "gmf/io/image.hpp"
 #include "gmf/io/pcd.hpp"
 #include "gmf/io/ply.hpp"
+#include "io/jpeg_test_util.hpp"
 
 namespace {
 
@@ -79,35 +77,15 @@ std::string png_bytes(int w, int h, int depth, int type, bool interlace,
     return out;
 }
 
+// A smooth ramp, quality 80.
 std::string jpeg_bytes(int w, int h, int components, bool progressive) {
-    jpeg_compress_struct cinfo;
-    jpeg_error_mgr err;
-    cinfo.err = jpeg_std_error(&err);
-    jpeg_create_compress(&cinfo);
-    unsigned char* buf = nullptr;
-    unsigned long len = 0;
-    jpeg_mem_dest(&cinfo, &buf, &len);
-    cinfo.image_width = JDIMENSION(w);
-    cinfo.image_height = JDIMENSION(h);
-    cinfo.input_components = components;
-    cinfo.in_color_space = components == 1 ? JCS_GRAYSCALE : JCS_RGB;
-    jpeg_set_defaults(&cinfo);
-    jpeg_set_quality(&cinfo, 80, TRUE);
-    if (progressive) jpeg_simple_progression(&cinfo);
-    jpeg_start_compress(&cinfo, TRUE);
-    std::vector<unsigned char> row(std::size_t(w * components));
-    while (cinfo.next_scanline < cinfo.image_height) {
+    std::vector<std::uint8_t> pixels(std::size_t(w) * h * components);
+    for (int y = 0; y < h; ++y) {
         for (int x = 0; x < w * components; ++x) {
-            row[x] = static_cast<unsigned char>(x * 16 + cinfo.next_scanline * 8);
+            pixels[std::size_t(y) * w * components + x] = static_cast<std::uint8_t>(x * 16 + y * 8);
         }
-        JSAMPROW r = row.data();
-        jpeg_write_scanlines(&cinfo, &r, 1);
     }
-    jpeg_finish_compress(&cinfo);
-    jpeg_destroy_compress(&cinfo);
-    std::string out(reinterpret_cast<char*>(buf), len);
-    std::free(buf);
-    return out;
+    return gmf::test::encode_jpeg(pixels, w, h, components, 80, progressive);
 }
 
 std::vector<unsigned char> ramp(std::size_t n) {

@@ -17,6 +17,7 @@
 #include "gmf/experiments/report.hpp"
 #include "gmf/experiments/studies.hpp"
 #include "gmf/experiments/timing.hpp"
+#include "named_option.hpp"
 #include "shipped_models.hpp"
 
 namespace gmf::app {
@@ -105,11 +106,9 @@ void add_experiment(CLI::App& app) {
     cmd->add_flag("--train-freeze-image-encoder", a->o.train.freeze_image_encoder,
                   "--train: do not train those variants' image encoder");
     cmd->add_option("--seed", a->o.seed, "seed of --train and of timing's sampling")->capture_default_str();
-    cmd->add_option("--regnet-solver", a->o.regnet_solver,
-                    "3dregnet's solver: regression (its pose head) or svd (weighted Procrustes of "
-                    "its weights); --train also validates with it")
-        ->check(CLI::IsMember({"regression", "svd"}))
-        ->capture_default_str();
+    add_named_option(cmd, "--regnet-solver", a->o.regnet_solver, models::regnet3d_solver_names(),
+                     "3dregnet's solver: regression (its pose head) or svd (weighted Procrustes "
+                     "of its weights); --train also validates with it");
     cmd->add_option("--timing-sizes", a->o.timing_sizes, "timing: correspondence counts N")
         ->capture_default_str();
     cmd->add_option("--timing-repetitions", a->o.timing_repetitions, "timing: runs per component (median)")

@@ -111,10 +111,9 @@ void add_train(CLI::App& app) {
         cmd->add_option("--val-correspondences", o.val_correspondences,
                         "correspondences per val pair, 0 = all (default 1000; dgr all)");
     add_named_option(cmd, "--regnet-solver", o.backbone.inference.regnet3d_solver,
-                     {{"regression", models::RegNet3DSolver::kRegression},
-                      {"svd", models::RegNet3DSolver::kWeightedSVD}},
-                    "3dregnet: the solver validation scores with, so best.pt is the best for it: "
-                    "regression (its pose head) or svd (as `--regnet-solver svd` at test)");
+                     models::regnet3d_solver_names(),
+                     "3dregnet: the solver validation scores with, so best.pt is the best for it: "
+                     "regression (its pose head) or svd (as `--regnet-solver svd` at test)");
     cmd->add_option("--cache", a->cache,
                     "correspondence cache folder, shareable between runs (default RUN_DIR/cache)");
     cmd->add_option("--gmf", a->gmf,

@@ -28,7 +28,7 @@ void bind_learned_method(pipeline::RegisterOptions& options, LearnedFlags& flags
                               ": this gmf was built without LibTorch (GMF_WITH_TORCH=OFF), so "
                               "it has no learned methods to select for");
     }
-    if (flags.regnet_solver != "regression") {
+    if (flags.regnet_solver != models::RegNet3DSolver::kRegression) {
         throw InvalidArgument("--regnet-solver: this gmf was built without LibTorch "
                               "(GMF_WITH_TORCH=OFF), so it has no 3dregnet");
     }

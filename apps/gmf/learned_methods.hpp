@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "gmf/models/backbone_config.hpp"
 #include "gmf/pipeline/method_choice.hpp"
 #include "gmf/pipeline/register_pair.hpp"
 
@@ -18,8 +19,8 @@ struct LearnedFlags {
     int threads = 0;            // LibTorch intra-op threads; 0 = all cores
     std::string gmf = "auto";   // --gmf on|off|auto: auto = as the checkpoint was trained
     bool no_safeguard = false;  // DGR without its RANSAC safeguard (the paper's "DGR" row)
-    // 3dregnet's transform: "regression" (its head's pose) or "svd" (logit-weighted Procrustes).
-    std::string regnet_solver = "regression";
+    // 3dregnet's transform: its head's pose, or logit-weighted Procrustes.
+    models::RegNet3DSolver regnet_solver = models::RegNet3DSolver::kRegression;
     // --selection: a learned method's final transform, "safeguard" (its own or a RANSAC guided by
     // its inlier probabilities, the one with more inliers; estimators/safeguard.hpp), "pure" (its
     // solver's alone, the paper's form) or "auto" = safeguard_by_default, except that dgr's

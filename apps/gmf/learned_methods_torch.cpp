@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // The LibTorch half of learned_methods.hpp.
 #include <algorithm>
+#include <optional>
 
 #include "gmf/core/error.hpp"
 #include "gmf/pipeline/learned_estimator.hpp"
@@ -21,7 +22,7 @@ void bind_learned_method(pipeline::RegisterOptions& options, LearnedFlags& flags
                                   "' is classical and fuses no images (GMF needs a learned "
                                   "--method and its --weights)");
         }
-        if (flags.no_safeguard || flags.regnet_solver != "regression") {
+        if (flags.no_safeguard || flags.regnet_solver != models::RegNet3DSolver::kRegression) {
             throw InvalidArgument(std::string(flags.no_safeguard ? "--no-safeguard"
                                                                  : "--regnet-solver") +
                                   ": method '" + options.method +
@@ -61,30 +62,18 @@ void bind_learned_method(pipeline::RegisterOptions& options, LearnedFlags& flags
                               options.method +
                               " (every learned method's final selection: --selection pure)");
     }
-    if (flags.regnet_solver != "regression" && options.method != "3dregnet") {
-        throw InvalidArgument("--regnet-solver " + flags.regnet_solver +
+    if (flags.regnet_solver != models::RegNet3DSolver::kRegression && options.method != "3dregnet") {
+        throw InvalidArgument("--regnet-solver " + models::name_of(flags.regnet_solver) +
                               ": only 3dregnet has a choice of solver, not " + options.method);
     }
-    pipeline::LearnedEstimatorOptions lo;
-    lo.model = options.method;
-    lo.weights = weights;
-    const auto solver = models::regnet3d_solver_from_name(flags.regnet_solver);
-    if (!solver) {
-        throw InvalidArgument("--regnet-solver " + flags.regnet_solver +
-                              ": must be regression or svd");
-    }
+    pipeline::LearnedEstimatorOptions lo = pipeline::learned_estimator_options(
+        options.method, weights, options.ransac, options.seed,
+        flags.gmf == "auto" ? std::nullopt : std::optional<bool>(flags.gmf == "on"));
     lo.backbone.inference.dgr_safeguard = !flags.no_safeguard;
-    lo.backbone.inference.regnet3d_solver = *solver;
+    lo.backbone.inference.regnet3d_solver = flags.regnet_solver;
     lo.safeguard = flags.safeguard();
-    // The guided RANSAC takes the command's RANSAC settings and seed; τ comes from the model.
-    lo.safeguard_ransac = options.ransac;
-    lo.safeguard_ransac.seed = options.seed;
     lo.device = flags.device;
     lo.threads = flags.threads;
-    lo.backbone.gmf = flags.gmf == "on";
-    lo.check_gmf = flags.gmf != "auto";
-    // Only plain state dicts use this; a checkpoint brings the τ it was trained with.
-    lo.backbone.inlier_threshold = options.ransac.inlier_threshold;
     options.estimator = pipeline::make_learned_estimator(lo);
     flags.weights_used = weights;
 }

@@ -12,6 +12,7 @@
 #include "gmf/io/point_cloud_io.hpp"
 #include "gmf/pipeline/register_pair.hpp"
 #include "learned_methods.hpp"
+#include "named_option.hpp"
 
 namespace gmf::app {
 
@@ -83,11 +84,9 @@ inline void add_estimator_flags(CLI::App* cmd, pipeline::RegisterOptions& o, Lea
                                                       : "pure here"))
         ->check(CLI::IsMember({"auto", "pure", "safeguard"}))
         ->capture_default_str();
-    cmd->add_option("--regnet-solver", learned.regnet_solver,
-                    "3dregnet's transform: regression (its regression head's pose, the "
-                    "original's) or svd (weighted Procrustes with its classifier's weights)")
-        ->check(CLI::IsMember({"regression", "svd"}))
-        ->capture_default_str();
+    add_named_option(cmd, "--regnet-solver", learned.regnet_solver, models::regnet3d_solver_names(),
+                     "3dregnet's transform: regression (its regression head's pose, the "
+                     "original's) or svd (weighted Procrustes with its classifier's weights)");
     cmd->add_option("--iterations,--ransac-iterations", o.ransac.max_iterations, "RANSAC iterations")
         ->capture_default_str();
     cmd->add_option("--confidence", o.ransac.confidence, "RANSAC stopping confidence")

@@ -18,18 +18,15 @@ void add_train_model_flags(CLI::App* cmd, training::TrainOptions& options) {
                   "tokens directly");
     cmd->add_flag("--gmf-no-lcpe{false}", net.gmf_lcpe,
                   "ablation (with --gmf on): no LCPE before the Fusion-2 layers");
-    add_named_option(cmd, "--texture-concat", net.texture_concat,
-                     {{"none", models::TextureConcat::kNone},
-                      {"rgb", models::TextureConcat::kRgb},
-                      {"features", models::TextureConcat::kFeatures}},
-                    "the paper's concatenation baselines (with --gmf off; pointdsc, pointcn): "
-                    "rgb = [x y z r g b] per end point (12-d input), features = ResNet34-layer2 "
-                    "features at both end points' pixels concatenated to F_p; needs the views "
-                    "and camera-intrinsics.txt");
-    add_named_option(cmd, "--gmf-lcpe-order", net.gmf_lcpe_order,
-                     {{"index", models::LCPEOrder::kIndex}, {"morton", models::LCPEOrder::kMorton}},
-           "with --gmf on (pointdsc, pointcn): the order LCPE convolves the "
-           "correspondences in: index (the paper) or morton (Z-order of the source points)");
+    add_named_option(cmd, "--texture-concat", net.texture_concat, models::texture_concat_names(),
+                     "the paper's concatenation baselines (with --gmf off; pointdsc, pointcn): "
+                     "rgb = [x y z r g b] per end point (12-d input), features = ResNet34-layer2 "
+                     "features at both end points' pixels concatenated to F_p; needs the views "
+                     "and camera-intrinsics.txt");
+    add_named_option(
+        cmd, "--gmf-lcpe-order", net.gmf_lcpe_order, models::lcpe_order_names(),
+        "with --gmf on (pointdsc, pointcn): the order LCPE convolves the "
+        "correspondences in: index (the paper) or morton (Z-order of the source points)");
     cmd->add_flag("--gmf-pixel-pe", net.gmf_pixel_pe,
                   "with --gmf on (pointdsc, pointcn): a sinusoidal encoding of each "
                   "correspondence's two pixels added to Fusion-2's queries; needs "

@@ -19,23 +19,13 @@
 # sides' times then measure the scheduler. Needs /usr/bin/python3 with python3-torch.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/../.." && pwd)"
-build="${1:-$root/build}"
 rounds="${2:-3}"
-bench="$build/gmf_torch_bench"
+# shellcheck source=bench/torch/side_by_side_env.sh
+source "$root/bench/torch/side_by_side_env.sh" "${1:-$root/build}"
 sizes="${SIZES:-1000,5000,20000,50000}"
 dense_sizes="${DENSE_SIZES:-1000,5000}"
 ref_sizes="${REF_SIZES:-1000 5000}"
-repeat="${REPEAT:-3}"
-threads="${THREADS:-2}"
 compare_sizes="${COMPARE_SIZES-1000 5000}"
-[[ -x "$bench" ]] || { echo "run_pointdsc_side_by_side.sh: $bench not found (build target gmf_torch_bench)" >&2; exit 1; }
-/usr/bin/python3 -c "import torch" 2>/dev/null ||
-    { echo "run_pointdsc_side_by_side.sh: /usr/bin/python3 cannot import torch (apt-get install python3-torch)" >&2; exit 1; }
-export MALLOC_MMAP_MAX_=0 MALLOC_TRIM_THRESHOLD_=68719476736 OMP_NUM_THREADS="$threads"
-export OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-passive}"
-
-out="$(mktemp -d)"
-trap 'rm -rf "$out"' EXIT
 all_sizes="$(echo "$sizes,${ref_sizes// /,}" | tr ',' '\n' | sort -nu | tr '\n' ' ')"
 # shellcheck disable=SC2086
 /usr/bin/python3 "$root/scripts/pointdsc_reference_bench.py" --write-inputs "$out/inputs" --sizes $all_sizes

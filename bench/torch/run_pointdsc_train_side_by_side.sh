@@ -16,21 +16,11 @@
 # python3-torch.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/../.." && pwd)"
-build="${1:-$root/build}"
 rounds="${2:-2}"
-bench="$build/gmf_torch_bench"
-repeat="${REPEAT:-3}"
-threads="${THREADS:-2}"
+# shellcheck source=bench/torch/side_by_side_env.sh
+source "$root/bench/torch/side_by_side_env.sh" "${1:-$root/build}"
 shapes="${SHAPES:-16x1000,4x500}"
 configs="${CONFIGS:-pointdsc-bce,pointdsc-bce-dense-attention}"
-[[ -x "$bench" ]] || { echo "run_pointdsc_train_side_by_side.sh: $bench not found" >&2; exit 1; }
-/usr/bin/python3 -c "import torch" 2>/dev/null ||
-    { echo "run_pointdsc_train_side_by_side.sh: /usr/bin/python3 cannot import torch (apt-get install python3-torch)" >&2; exit 1; }
-export MALLOC_MMAP_MAX_=0 MALLOC_TRIM_THRESHOLD_=68719476736 OMP_NUM_THREADS="$threads"
-export OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-passive}"
-
-out="$(mktemp -d)"
-trap 'rm -rf "$out"' EXIT
 for ((r = 0; r < rounds; ++r)); do
     echo "round $((r + 1))/$rounds: load $(cut -d' ' -f1-3 /proc/loadavg)" >&2
     "$bench" --table --json --threads="$threads" --models= --sizes= \

@@ -85,18 +85,13 @@ void bind_learned(pipeline::RegisterOptions& options, const std::string& weights
                                   ": no model of this kind ships with gmf; pass weights=PATH");
         }
     }
-    pipeline::LearnedEstimatorOptions lo;
-    lo.model = options.method;
-    lo.weights = weights;
+    pipeline::LearnedEstimatorOptions lo = pipeline::learned_estimator_options(
+        options.method, weights, options.ransac, options.seed,
+        gmf == "auto" ? std::nullopt : std::optional<bool>(gmf == "on"));
     // As `gmf register`: the safeguarded selection unless asked for the paper's pure form.
     lo.safeguard = selection == "auto" ? true : selection == "safeguard";
-    lo.safeguard_ransac = options.ransac;
-    lo.safeguard_ransac.seed = options.seed;
     lo.device = device;
     lo.threads = threads;
-    lo.backbone.gmf = gmf == "on";
-    lo.check_gmf = gmf != "auto";
-    lo.backbone.inlier_threshold = options.ransac.inlier_threshold;
     options.estimator = pipeline::make_learned_estimator(lo);
     *weights_used = weights;
     *safeguard = *lo.safeguard;

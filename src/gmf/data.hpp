@@ -6,6 +6,7 @@
 
 #include "gmf/data/datasets/descriptor_cache.hpp"
 #include "gmf/data/datasets/fragment_dataset.hpp"
+#include "gmf/data/datasets/fragment_overlap.hpp"
 #include "gmf/data/datasets/kitti_layout.hpp"
 #include "gmf/data/datasets/kitti_odometry.hpp"
 #include "gmf/data/datasets/prepared_manifest.hpp"

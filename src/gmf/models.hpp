@@ -25,6 +25,7 @@
 #include "gmf/models/nn/pair_kernels.hpp"
 #include "gmf/models/nn/sparse_attention_function.hpp"
 #include "gmf/models/nn/sparse_attention_kernel.hpp"
+#include "gmf/models/nn/sparse_compatibility.hpp"
 #include "gmf/models/nn/tiled_attention.hpp"
 #include "gmf/models/pixel_projection.hpp"
 #include "gmf/models/sparse/convolution.hpp"

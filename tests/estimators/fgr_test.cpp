@@ -18,8 +18,7 @@ TEST(FGR, RecoversTransformWithOutliers) {
     const Correspondences c = test::make_correspondences(2, 1000, 400, T, 0.005);
     const RegistrationResult r = fgr(c);
     ASSERT_TRUE(r.valid) << r.reason;
-    EXPECT_LT(test::rotation_error_deg(r.T_tgt_src, T), 1.0);
-    EXPECT_LT(test::translation_error_m(r.T_tgt_src, T), 0.03);
+    EXPECT_TRUE(test::near_transform(r.T_tgt_src, T, 1.0, 0.03));
     EXPECT_GE(r.num_inliers, 400u);
     EXPECT_EQ(r.inlier_mask.size(), c.size());
     EXPECT_EQ(r.iterations, 64);

@@ -3,7 +3,6 @@
 // probabilities): good weights stop it early, wrong ones cost at most the uniform share's
 // budget, a seed gives one answer for any thread count, and bad weights are errors.
 #include <gtest/gtest.h>
-#include <omp.h>
 
 #include <algorithm>
 #include <iostream>
@@ -32,18 +31,14 @@ std::vector<double> noisy_probabilities(const std::vector<std::uint8_t>& labels,
 
 TEST(GuidedRANSAC, GoodWeightsFindTheTransformInTheFirstBlocks) {
     // 2% inliers: plain RANSAC's adaptive bound (~8.6e5 samples) is far above its 50k budget.
-    Rng rng(21);
-    const Eigen::Matrix4d T = test::random_rigid(rng, M_PI, 2.0);
-    const Correspondences c = test::make_correspondences(22, 2000, 40, T, 0.01);
-    std::vector<std::uint8_t> labels(c.size(), 0);
-    std::fill(labels.begin(), labels.begin() + 40, 1);
-    const std::vector<double> p = noisy_probabilities(labels, 0.8, 0.15, 23);
+    const auto [T, c] = test::rigid_problem(21, 2000, 40, 0.01);
+    const std::vector<double> p =
+        noisy_probabilities(test::first_labelled(c.size(), 40), 0.8, 0.15, 23);
     RANSACOptions o;
     o.seed = 4;
     const RegistrationResult g = guided_ransac(c, p, o);
     ASSERT_TRUE(g.valid) << g.reason;
-    EXPECT_LT(test::rotation_error_deg(g.T_tgt_src, T), 1.0);
-    EXPECT_LT(test::translation_error_m(g.T_tgt_src, T), 0.02);
+    EXPECT_TRUE(test::near_transform(g.T_tgt_src, T, 1.0, 0.02));
     EXPECT_GE(g.num_inliers, 40u);
     // The inliers hold a share m ~ 32 / (32 + 294) ~ 0.098 of the weight, so half the samples
     // (the weighted ones) are all-inlier with chance ~m^3 ~ 9.4e-4: the 0.999 stop comes at
@@ -59,9 +54,7 @@ TEST(GuidedRANSAC, GoodWeightsFindTheTransformInTheFirstBlocks) {
 TEST(GuidedRANSAC, WrongWeightsCostAtMostTheUniformShare) {
     // Adversarial weights (all on the outliers): only the uniform half of the samples can find
     // the 20% inliers; the stop accounts for that, so it still reaches the confidence.
-    Rng rng(31);
-    const Eigen::Matrix4d T = test::random_rigid(rng, M_PI, 2.0);
-    const Correspondences c = test::make_correspondences(32, 500, 100, T, 0.01);
+    const auto [T, c] = test::rigid_problem(31, 500, 100, 0.01);
     std::vector<double> p(c.size(), 1.0);
     std::fill(p.begin(), p.begin() + 100, 0.0);
     RANSACOptions o;
@@ -83,21 +76,14 @@ TEST(GuidedRANSAC, WrongWeightsCostAtMostTheUniformShare) {
 }
 
 TEST(GuidedRANSAC, DeterministicForASeedAndAnyThreadCount) {
-    Rng rng(41);
-    const Eigen::Matrix4d T = test::random_rigid(rng, M_PI, 2.0);
-    const Correspondences c = test::make_correspondences(42, 1500, 60, T, 0.02);
-    std::vector<std::uint8_t> labels(c.size(), 0);
-    std::fill(labels.begin(), labels.begin() + 60, 1);
-    const std::vector<double> p = noisy_probabilities(labels, 0.6, 0.3, 43);
+    const auto [T, c] = test::rigid_problem(41, 1500, 60, 0.02);
+    const std::vector<double> p =
+        noisy_probabilities(test::first_labelled(c.size(), 60), 0.6, 0.3, 43);
     RANSACOptions o;
     o.seed = 9;
     o.refine_iterations = 0;  // the raw best sample shows the draws
-    const int saved = omp_get_max_threads();
-    omp_set_num_threads(1);
-    const RegistrationResult a = guided_ransac(c, p, o);
-    omp_set_num_threads(std::max(2, saved));
-    const RegistrationResult b = guided_ransac(c, p, o);
-    omp_set_num_threads(saved);
+    const auto [a, b] =
+        test::with_one_then_many_threads([&c = c, &p, &o] { return guided_ransac(c, p, o); });
     ASSERT_TRUE(a.valid) << a.reason;
     EXPECT_EQ(a.T_tgt_src, b.T_tgt_src);
     EXPECT_EQ(a.inlier_mask, b.inlier_mask);
@@ -109,9 +95,7 @@ TEST(GuidedRANSAC, DeterministicForASeedAndAnyThreadCount) {
 }
 
 TEST(GuidedRANSAC, WeightsThatCannotGuideLeaveItUniform) {
-    Rng rng(51);
-    const Eigen::Matrix4d T = test::random_rigid(rng, M_PI, 2.0);
-    const Correspondences c = test::make_correspondences(52, 400, 80, T, 0.01);
+    const auto [T, c] = test::rigid_problem(51, 400, 80, 0.01);
     RANSACOptions o;
     o.seed = 2;
     const RegistrationResult u = ransac(c, o);
@@ -163,16 +147,14 @@ TEST(GuidedRANSAC, BadInput) {
 TEST(GuidedRANSAC, RealFpfhCorrespondences) {
     const auto dir = test::real_data("3dmatch_fragments_redkitchen/mac_fpfh_correspondences_24_59");
     GMF_REQUIRE_DATA(dir);
-    const Correspondences c = io::read_correspondences(dir / "corr_data.txt");
-    const Eigen::Matrix4d T_gt = test::read_matrix4_txt((dir / "GTmat.txt").string());
+    const auto [c, T_gt] = test::read_correspondence_set(dir);
     const auto labels = correspondence::inlier_labels(c, T_gt, 0.10);
     const std::vector<double> p = noisy_probabilities(labels, 0.6, 0.3, 7);
     RANSACOptions o;
     o.seed = 0;
     const RegistrationResult g = guided_ransac(c, p, o);
     ASSERT_TRUE(g.valid) << g.reason;
-    EXPECT_LT(test::rotation_error_deg(g.T_tgt_src, T_gt), 15.0);
-    EXPECT_LT(test::translation_error_m(g.T_tgt_src, T_gt), 0.30);
+    EXPECT_TRUE(test::near_transform(g.T_tgt_src, T_gt, 15.0, 0.30));
     EXPECT_LT(g.iterations, 50000);
     std::cout << "[ guided ] MAC 24-59: " << g.iterations << " samples, " << g.num_inliers
               << " inliers\n";

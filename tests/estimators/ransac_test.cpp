@@ -2,7 +2,6 @@
 #include "gmf/estimators/ransac.hpp"
 
 #include <gtest/gtest.h>
-#include <omp.h>
 
 #include <cmath>
 
@@ -15,19 +14,14 @@ namespace gmf::estimators {
 namespace {
 
 TEST(RANSAC, RecoversTransformAtTenPercentInliers) {
-    Rng rng(1);
-    const Eigen::Matrix4d T = test::random_rigid(rng, M_PI, 2.0);
-    const Correspondences c = test::make_correspondences(2, 2000, 200, T, 0.01);
+    const auto [T, c] = test::rigid_problem(1, 2000, 200, 0.01);
     RANSACOptions o;
     o.seed = 3;
     const RegistrationResult r = ransac(c, o);
     ASSERT_TRUE(r.valid) << r.reason;
-    EXPECT_LT(test::rotation_error_deg(r.T_tgt_src, T), 1.0);
-    EXPECT_LT(test::translation_error_m(r.T_tgt_src, T), 0.02);
+    EXPECT_TRUE(test::near_transform(r.T_tgt_src, T, 1.0, 0.02));
     // Every true inlier (noise 1 cm << 10 cm) is found; random pairs rarely land within 10 cm.
-    std::size_t found = 0;
-    for (std::size_t i = 0; i < 200; ++i) found += r.inlier_mask[i];
-    EXPECT_EQ(found, 200u);
+    EXPECT_EQ(test::kept_among_first(r.inlier_mask, 200), 200u);
     EXPECT_GE(r.num_inliers, 200u);
     EXPECT_LT(r.num_inliers, 260u);
     // 10% inliers: the adaptive stop needs ~6.9e3 samples at 0.999.
@@ -36,19 +30,12 @@ TEST(RANSAC, RecoversTransformAtTenPercentInliers) {
 }
 
 TEST(RANSAC, DeterministicForASeedAndAnyThreadCount) {
-    Rng rng(4);
-    const Eigen::Matrix4d T = test::random_rigid(rng, M_PI, 2.0);
-    const Correspondences c = test::make_correspondences(5, 1500, 60, T, 0.02);
+    const auto [T, c] = test::rigid_problem(4, 1500, 60, 0.02);
     RANSACOptions o;
     o.seed = 9;
     o.max_iterations = 20000;
-    const int saved = omp_get_max_threads();
-    omp_set_num_threads(1);
-    const RegistrationResult a = ransac(c, o);
-    omp_set_num_threads(std::max(2, saved));
-    const RegistrationResult b = ransac(c, o);
+    const auto [a, b] = test::with_one_then_many_threads([&c = c, &o] { return ransac(c, o); });
     const RegistrationResult b2 = ransac(c, o);
-    omp_set_num_threads(saved);
     ASSERT_TRUE(a.valid);
     EXPECT_EQ(a.T_tgt_src, b.T_tgt_src);
     EXPECT_EQ(a.inlier_mask, b.inlier_mask);
@@ -102,9 +89,7 @@ TEST(RANSAC, EdgeCheckAndAdaptiveStop) {
 }
 
 TEST(RANSAC, BadInput) {
-    Correspondences two;
-    two.src = {{0, 0, 0}, {1, 0, 0}};
-    two.tgt = two.src;
+    const Correspondences two = test::two_correspondences();
     const RegistrationResult r = ransac(two);
     EXPECT_FALSE(r.valid);
     EXPECT_NE(r.reason.find("need at least 3"), std::string::npos);

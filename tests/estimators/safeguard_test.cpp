@@ -5,7 +5,6 @@
 #include "gmf/estimators/safeguard.hpp"
 
 #include <gtest/gtest.h>
-#include <omp.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -67,8 +66,7 @@ bool registered(const Eigen::Matrix4d& T, const Eigen::Matrix4d& T_gt) {
 TEST(Safeguard, PicksRansacWhenTheLearnedTransformIsWrong) {
     const auto dir = test::real_data(kMac);
     GMF_REQUIRE_DATA(dir);
-    const Correspondences c = io::read_correspondences(dir / "corr_data.txt");
-    const Eigen::Matrix4d T_gt = test::read_matrix4_txt((dir / "GTmat.txt").string());
+    const auto [c, T_gt] = test::read_correspondence_set(dir);
     const Eigen::Matrix4d off = forty_degrees_off();
     SafeguardOptions o = ransac_only();
     o.ransac.seed = 0;
@@ -104,8 +102,7 @@ TEST(Safeguard, PicksRansacWhenTheLearnedTransformIsWrong) {
 TEST(Safeguard, KeepsTheLearnedTransformWhenItIsRight) {
     const auto dir = test::real_data(kMac);
     GMF_REQUIRE_DATA(dir);
-    const Correspondences c = io::read_correspondences(dir / "corr_data.txt");
-    const Eigen::Matrix4d T_gt = test::read_matrix4_txt((dir / "GTmat.txt").string());
+    const auto [c, T_gt] = test::read_correspondence_set(dir);
     const Eigen::Matrix4d nudge = make_transform(
         Eigen::AngleAxisd(2.0 * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix(),
         Eigen::Vector3d(0.03, 0.0, 0.0));
@@ -190,9 +187,7 @@ TEST(Safeguard, PlainRansacCoversConfidentlyWrongProbabilities) {
 }
 
 TEST(Safeguard, InvalidLearnedAnswerGoesToRansac) {
-    Rng rng(5);
-    const Eigen::Matrix4d T = test::random_rigid(rng, M_PI, 2.0);
-    const Correspondences c = test::make_correspondences(6, 800, 200, T, 0.01);
+    const auto [T, c] = test::rigid_problem(5, 800, 200, 0.01);
     RegistrationResult none;
     none.inlier_mask.assign(c.size(), 0);
     none.reason = "2 correspondences with w > 0; need 3";
@@ -213,8 +208,7 @@ TEST(Safeguard, InvalidLearnedAnswerGoesToRansac) {
 TEST(Safeguard, SC2PCRCandidateRegistersWhereStarvedRansacCannot) {
     const auto dir = test::real_data(kMac);
     GMF_REQUIRE_DATA(dir);
-    const Correspondences c = io::read_correspondences(dir / "corr_data.txt");
-    const Eigen::Matrix4d T_gt = test::read_matrix4_txt((dir / "GTmat.txt").string());
+    const auto [c, T_gt] = test::read_correspondence_set(dir);
     const Eigen::Matrix4d off = forty_degrees_off();
     SafeguardOptions o;
     o.ransac.seed = 0;
@@ -282,12 +276,8 @@ TEST(Safeguard, DeterministicAndChecksItsInput) {
     const Correspondences c = test::make_correspondences(12, 1200, 60, T, 0.02);
     const RegistrationResult wrong = learned_answer(c, test::random_rigid(rng, M_PI, 2.0));
     const std::vector<double> p = random_probabilities(c.size(), 13);
-    const int saved = omp_get_max_threads();
-    omp_set_num_threads(1);
-    const SafeguardResult a = safeguard(c, wrong, p);
-    omp_set_num_threads(std::max(2, saved));
-    const SafeguardResult b = safeguard(c, wrong, p);
-    omp_set_num_threads(saved);
+    const auto [a, b] =
+        test::with_one_then_many_threads([&c = c, &wrong, &p] { return safeguard(c, wrong, p); });
     ASSERT_TRUE(a.registration.valid);
     EXPECT_EQ(a.registration.T_tgt_src, b.registration.T_tgt_src);
     EXPECT_EQ(a.registration.selected, b.registration.selected);

@@ -20,16 +20,11 @@ namespace gmf::estimators {
 namespace {
 
 TEST(SC2PCR, RecoversTransformAtFivePercentInliers) {
-    Rng rng(1);
-    const Eigen::Matrix4d T = test::random_rigid(rng, M_PI, 2.0);
-    const Correspondences c = test::make_correspondences(2, 3000, 150, T, 0.01);
+    const auto [T, c] = test::rigid_problem(1, 3000, 150, 0.01);
     const RegistrationResult r = sc2pcr(c);
     ASSERT_TRUE(r.valid) << r.reason;
-    EXPECT_LT(test::rotation_error_deg(r.T_tgt_src, T), 1.0);
-    EXPECT_LT(test::translation_error_m(r.T_tgt_src, T), 0.02);
-    std::size_t found = 0;
-    for (std::size_t i = 0; i < 150; ++i) found += r.inlier_mask[i];
-    EXPECT_EQ(found, 150u);
+    EXPECT_TRUE(test::near_transform(r.T_tgt_src, T, 1.0, 0.02));
+    EXPECT_EQ(test::kept_among_first(r.inlier_mask, 150), 150u);
     EXPECT_LT(r.num_inliers, 200u);
     EXPECT_EQ(r.iterations, 600);  // seed_ratio 0.2 of 3000
 
@@ -45,9 +40,7 @@ TEST(SC2PCR, RecoversTransformAtFivePercentInliers) {
 }
 
 TEST(SC2PCR, HypothesesAreWhatItChoosesFrom) {
-    Rng rng(1);
-    const Eigen::Matrix4d T = test::random_rigid(rng, M_PI, 2.0);
-    const Correspondences c = test::make_correspondences(2, 3000, 150, T, 0.01);
+    const auto [T, c] = test::rigid_problem(1, 3000, 150, 0.01);
     const std::vector<SC2PCRHypothesis> h = sc2pcr_hypotheses(c);
     ASSERT_EQ(h.size(), 600u);  // every seed's consensus set fixes a transform here
     const auto best = std::max_element(h.begin(), h.end(), [](const auto& a, const auto& b) {
@@ -88,15 +81,8 @@ TEST(SC2PCR, HypothesesAreWhatItChoosesFrom) {
 }
 
 TEST(SC2PCR, DeterministicForAnyThreadCountAndThinsLargeSets) {
-    Rng rng(4);
-    const Eigen::Matrix4d T = test::random_rigid(rng, M_PI, 2.0);
-    const Correspondences c = test::make_correspondences(5, 2500, 100, T, 0.02);
-    const int saved = omp_get_max_threads();
-    omp_set_num_threads(1);
-    const RegistrationResult a = sc2pcr(c);
-    omp_set_num_threads(std::max(2, saved));
-    const RegistrationResult b = sc2pcr(c);
-    omp_set_num_threads(saved);
+    const auto [T, c] = test::rigid_problem(4, 2500, 100, 0.02);
+    const auto [a, b] = test::with_one_then_many_threads([&c = c] { return sc2pcr(c); });
     ASSERT_TRUE(a.valid) << a.reason;
     EXPECT_EQ(a.T_tgt_src, b.T_tgt_src);
     EXPECT_EQ(a.inlier_mask, b.inlier_mask);
@@ -154,8 +140,7 @@ TEST(SC2PCR, OptionsAreChecked) {
 TEST(SC2PCR, RegistersTheRealMacCorrespondences) {
     const auto dir = test::real_data("3dmatch_fragments_redkitchen/mac_fpfh_correspondences_24_59");
     GMF_REQUIRE_DATA(dir);
-    const Correspondences c = io::read_correspondences(dir / "corr_data.txt");
-    const Eigen::Matrix4d T_gt = test::read_matrix4_txt((dir / "GTmat.txt").string());
+    const auto [c, T_gt] = test::read_correspondence_set(dir);
     const auto labels = correspondence::inlier_labels(c, T_gt, 0.10);
     const auto t0 = std::chrono::steady_clock::now();
     const RegistrationResult r = sc2pcr(c);

@@ -75,9 +75,7 @@ TEST(SvdAll, ExactWithoutOutliersAndFailsWithThem) {
 }
 
 TEST(SvdAll, DegenerateAndBadInput) {
-    Correspondences two;
-    two.src = {{0, 0, 0}, {1, 0, 0}};
-    two.tgt = two.src;
+    Correspondences two = test::two_correspondences();
     const RegistrationResult r = svd_all(two);
     EXPECT_FALSE(r.valid);
     EXPECT_NE(r.reason.find("need at least 3"), std::string::npos) << r.reason;

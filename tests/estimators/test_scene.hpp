@@ -5,16 +5,24 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <gtest/gtest.h>
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "gmf/core/correspondences.hpp"
 #include "gmf/core/point_cloud.hpp"
 #include "gmf/core/rng.hpp"
 #include "gmf/core/transform.hpp"
+#include "gmf/geometry/kdtree.hpp"
+#include "gmf/io/correspondence_file.hpp"
 
 namespace gmf::test {
 
@@ -31,6 +39,18 @@ inline Eigen::Matrix4d random_rigid(Rng& rng, double max_angle, double max_t) {
     const Eigen::Vector3d t(rng.uniform(-max_t, max_t), rng.uniform(-max_t, max_t),
                             rng.uniform(-max_t, max_t));
     return make_transform(R, t);
+}
+
+// `n` points uniform in the box [lo, hi], coordinates drawn x, y, z in turn from Rng(seed).
+inline std::vector<Eigen::Vector3d> uniform_points(std::uint64_t seed, std::size_t n,
+                                                   const Eigen::Vector3d& lo,
+                                                   const Eigen::Vector3d& hi) {
+    Rng rng(seed);
+    std::vector<Eigen::Vector3d> points(n);
+    for (auto& p : points) {
+        for (int k = 0; k < 3; ++k) p[k] = rng.uniform(lo[k], hi[k]);
+    }
+    return points;
 }
 
 // Points sampled on a floor, two walls, a box, a sphere and a cylinder (about 3 x 3 x 1.5 m),
@@ -113,6 +133,46 @@ inline Correspondences make_correspondences(std::uint64_t seed, std::size_t n, s
     return c;
 }
 
+// The estimator tests' problem: a motion drawn from Rng(seed) (any angle, up to 2 m per axis) and
+// `n_in` of its inliers, first, among `n` correspondences (make_correspondences, seed + 1).
+struct RigidProblem {
+    Eigen::Matrix4d T;
+    Correspondences c;
+};
+inline RigidProblem rigid_problem(std::uint64_t seed, std::size_t n, std::size_t n_in,
+                                  double noise = 0.0) {
+    Rng rng(seed);
+    const Eigen::Matrix4d T = random_rigid(rng, M_PI, 2.0);
+    return {T, make_correspondences(seed + 1, n, n_in, T, noise)};
+}
+
+// How many of the first `n` entries a mask keeps (make_correspondences puts the inliers first).
+inline std::size_t kept_among_first(const std::vector<std::uint8_t>& mask, std::size_t n) {
+    std::size_t kept = 0;
+    for (std::size_t i = 0; i < n && i < mask.size(); ++i) kept += mask[i] != 0;
+    return kept;
+}
+
+// Labels of a make_correspondences set: its first `n_in` entries are the inliers.
+inline std::vector<std::uint8_t> first_labelled(std::size_t n, std::size_t n_in) {
+    std::vector<std::uint8_t> labels(n, 0);
+    std::fill(labels.begin(), labels.begin() + std::ptrdiff_t(std::min(n, n_in)), 1);
+    return labels;
+}
+
+// `run()` with one OpenMP thread, then with at least two: a seeded answer must not depend on the
+// thread count. The caller's thread count is restored.
+template <class Run>
+auto with_one_then_many_threads(Run&& run) {
+    const int saved = omp_get_max_threads();
+    omp_set_num_threads(1);
+    auto one = run();
+    omp_set_num_threads(std::max(2, saved));
+    auto many = run();
+    omp_set_num_threads(saved);
+    return std::make_pair(std::move(one), std::move(many));
+}
+
 // spec §6: RE = arccos((tr(R^T R_gt) - 1) / 2) in degrees, TE = ||t - t_gt|| in m.
 inline double rotation_error_deg(const Eigen::Matrix4d& T, const Eigen::Matrix4d& T_gt) {
     const Eigen::Matrix3d R = T.topLeftCorner<3, 3>(), Rg = T_gt.topLeftCorner<3, 3>();
@@ -121,6 +181,29 @@ inline double rotation_error_deg(const Eigen::Matrix4d& T, const Eigen::Matrix4d
 }
 inline double translation_error_m(const Eigen::Matrix4d& T, const Eigen::Matrix4d& T_gt) {
     return (T.topRightCorner<3, 1>() - T_gt.topRightCorner<3, 1>()).norm();
+}
+
+// RE < max_deg and TE < max_m, with both errors in the message when not.
+inline ::testing::AssertionResult near_transform(const Eigen::Matrix4d& T, const Eigen::Matrix4d& T_gt,
+                                                 double max_deg, double max_m) {
+    const double re = rotation_error_deg(T, T_gt), te = translation_error_m(T, T_gt);
+    if (re < max_deg && te < max_m) return ::testing::AssertionSuccess();
+    return ::testing::AssertionFailure() << "RE " << re << " deg (limit " << max_deg << "), TE "
+                                         << te << " m (limit " << max_m << ")";
+}
+
+// Median over the points of `from` of the distance to the nearest point of `to`.
+inline double median_nn_distance(const PointCloud& from, const PointCloud& to) {
+    const geometry::KDTree3 tree(to.points);
+    std::vector<double> dist;
+    dist.reserve(from.size());
+    for (const auto& p : from.points) {
+        double d2 = 0.0;
+        tree.nearest(p, &d2);
+        dist.push_back(std::sqrt(d2));
+    }
+    std::nth_element(dist.begin(), dist.begin() + std::ptrdiff_t(dist.size() / 2), dist.end());
+    return dist[dist.size() / 2];
 }
 
 // 16 whitespace-separated numbers, row-major (GTmat.txt, gt_T_0_6.txt).
@@ -134,6 +217,25 @@ inline Eigen::Matrix4d read_matrix4_txt(const std::string& path) {
         }
     }
     return T;
+}
+
+// Two correspondences: too few for any estimator (a rigid motion needs three).
+inline Correspondences two_correspondences() {
+    Correspondences two;
+    two.src = {{0, 0, 0}, {1, 0, 0}};
+    two.tgt = two.src;
+    return two;
+}
+
+// A folder of real correspondences with their ground truth, as MAC ships them: corr_data.txt
+// (xs ys zs xt yt zt per line) and GTmat.txt (T_tgt_src).
+struct CorrespondenceSet {
+    Correspondences c;
+    Eigen::Matrix4d T_gt;
+};
+inline CorrespondenceSet read_correspondence_set(const std::filesystem::path& dir) {
+    return {io::read_correspondences(dir / "corr_data.txt"),
+            read_matrix4_txt((dir / "GTmat.txt").string())};
 }
 
 }  // namespace gmf::test

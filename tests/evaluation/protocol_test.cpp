@@ -5,6 +5,7 @@
 
 #include <Eigen/Geometry>
 
+#include "evaluation/pair_result_maker.hpp"
 #include "gmf/core/error.hpp"
 #include "gmf/core/transform.hpp"
 #include "gmf/evaluation/report.hpp"
@@ -13,13 +14,7 @@ using namespace gmf::evaluation;
 
 namespace {
 PairResult pair(const std::string& scene, double angle_deg, double dt, bool valid = true) {
-    PairResult r;
-    r.scene = scene;
-    r.valid = valid;
-    r.T_tgt_src = gmf::make_transform(
-        Eigen::AngleAxisd(angle_deg * M_PI / 180, Eigen::Vector3d::UnitY()).matrix(),
-        Eigen::Vector3d(dt, 0, 0));
-    return r;
+    return gmf::test::pair_off_by(scene, angle_deg, dt, valid, Eigen::Vector3d::UnitY());
 }
 }  // namespace
 

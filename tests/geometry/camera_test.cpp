@@ -8,6 +8,7 @@
 #include <limits>
 #include <vector>
 
+#include "estimators/test_scene.hpp"
 #include "gmf/core/error.hpp"
 #include "gmf/core/rng.hpp"
 #include "gmf/geometry/kdtree.hpp"
@@ -168,20 +169,6 @@ TEST(BackProject, RejectsMismatchedInputsNamingBothSizes) {
     EXPECT_TRUE((throws_with<InvalidArgument>([&] { back_project(d, zero); }, {"fx, fy > 0"})));
 }
 
-// Median over the points of `from` of the distance to the nearest point of `to`.
-double median_nn_distance(const PointCloud& from, const PointCloud& to) {
-    const KDTree3 tree(to.points);
-    std::vector<double> dist;
-    dist.reserve(from.size());
-    for (const auto& p : from.points) {
-        double d2 = 0;
-        tree.nearest(p, &d2);
-        dist.push_back(std::sqrt(d2));
-    }
-    std::nth_element(dist.begin(), dist.begin() + dist.size() / 2, dist.end());
-    return dist[dist.size() / 2];
-}
-
 // SOURCES.md: 3DMatch fragment cloud_bin_k is expressed in the camera frame of frame 50k, so
 // frame 0's depth (millimetres, 585/320/240) back-projected with no transform must lie on
 // cloud_bin_0. This ties together the depth scale, the intrinsics reader, the pixel-centre
@@ -203,7 +190,7 @@ TEST(BackProject, RealFrameZeroLandsOnFragmentZero) {
     const PointCloud cloud = back_project(depth, K);
     ASSERT_GT(cloud.size(), 270000u);  // 640 x 480 minus 33257 invalid pixels
     const PointCloud bin0 = io::read_ply(frag);
-    const double median = median_nn_distance(bin0, cloud);
+    const double median = test::median_nn_distance(bin0, cloud);
     EXPECT_LT(median, 0.01) << "median NN distance " << median << " m";
 
     // The check fails for a wrong convention or input: a 10-pixel shift of the principal point
@@ -211,17 +198,17 @@ TEST(BackProject, RealFrameZeroLandsOnFragmentZero) {
     // frame 300, which is cloud_bin_6's view (249 mm).
     PinholeIntrinsics shifted = K;
     shifted.cx += 10;
-    EXPECT_GT(median_nn_distance(bin0, back_project(depth, shifted)), 0.012);
+    EXPECT_GT(test::median_nn_distance(bin0, back_project(depth, shifted)), 0.012);
     const DepthImage scaled = io::read_depth_png(frames / "frame-000000.depth.png", 1100.0);
-    EXPECT_GT(median_nn_distance(bin0, back_project(scaled, K)), 0.05);
+    EXPECT_GT(test::median_nn_distance(bin0, back_project(scaled, K)), 0.05);
     const DepthImage other = io::read_depth_png(frames / "frame-000300.depth.png");
-    EXPECT_GT(median_nn_distance(bin0, back_project(other, K)), 0.1);
+    EXPECT_GT(test::median_nn_distance(bin0, back_project(other, K)), 0.1);
 
     const auto full =
         gmf::test::real_data("3dmatch_fragments_redkitchen/mac_demo_pair_0_7/cloud_bin_0.pcd");
     GMF_REQUIRE_DATA(full);
     const double median_full =
-        median_nn_distance(back_project(depth, K, nullptr, 2), io::read_pcd(full));
+        test::median_nn_distance(back_project(depth, K, nullptr, 2), io::read_pcd(full));
     EXPECT_LT(median_full, 0.005) << "median NN distance " << median_full << " m";
 }
 

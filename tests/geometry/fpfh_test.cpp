@@ -2,7 +2,6 @@
 #include "gmf/geometry/fpfh.hpp"
 
 #include <gtest/gtest.h>
-#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -113,12 +112,7 @@ TEST(FPFH, MatchesOpen3dOnARealFragmentForAnyThreadCount) {
     EXPECT_LT(
         worst_row_difference(compute_fpfh(cloud, raw), detail::compute_fpfh_open3d(cloud, raw)),
         1e-4f);  // raw rows have norm ~350
-    const int saved = omp_get_max_threads();
-    omp_set_num_threads(1);
-    const Descriptors one = compute_fpfh(cloud);
-    omp_set_num_threads(std::max(2, saved));
-    const Descriptors many = compute_fpfh(cloud);
-    omp_set_num_threads(saved);
+    const auto [one, many] = test::with_one_then_many_threads([&] { return compute_fpfh(cloud); });
     EXPECT_EQ(worst_row_difference(one, many), 0.0f);
     EXPECT_EQ(worst_row_difference(one, ours), 0.0f);
 }

@@ -8,16 +8,14 @@
 #include <numeric>
 
 #include "gmf/core/error.hpp"
+#include "estimators/test_scene.hpp"
 #include "gmf/core/rng.hpp"
 
 namespace gmf::geometry {
 namespace {
 
 std::vector<Eigen::Vector3d> random_points(std::uint64_t seed, std::size_t n) {
-    Rng rng(seed);
-    std::vector<Eigen::Vector3d> pts(n);
-    for (auto& p : pts) p = {rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)};
-    return pts;
+    return test::uniform_points(seed, n, Eigen::Vector3d::Constant(-1), Eigen::Vector3d::Constant(1));
 }
 
 // Brute-force k nearest, ties by index (continuous random data has none).

@@ -2,7 +2,6 @@
 #include "gmf/geometry/normals.hpp"
 
 #include <gtest/gtest.h>
-#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -125,14 +124,11 @@ TEST(EstimateNormals, MatchesOpen3dOnARealFragmentForAnyThreadCount) {
     }
     EXPECT_LT(worst, 1e-6);
     // The result is a function of the points only, not of the thread count.
-    const int saved = omp_get_max_threads();
-    omp_set_num_threads(1);
-    PointCloud one = cloud;
-    estimate_normals(one);
-    omp_set_num_threads(std::max(2, saved));
-    PointCloud many = cloud;
-    estimate_normals(many);
-    omp_set_num_threads(saved);
+    const auto [one, many] = test::with_one_then_many_threads([&] {
+        PointCloud normals_of = cloud;
+        estimate_normals(normals_of);
+        return normals_of;
+    });
     EXPECT_EQ(one.normals, many.normals);
     EXPECT_EQ(one.normals, ours.normals);
 }

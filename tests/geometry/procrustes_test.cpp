@@ -12,10 +12,7 @@ namespace gmf::geometry {
 namespace {
 
 std::vector<Eigen::Vector3d> cloud(std::uint64_t seed, std::size_t n) {
-    Rng rng(seed);
-    std::vector<Eigen::Vector3d> p(n);
-    for (auto& x : p) x = {rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(-1, 3)};
-    return p;
+    return test::uniform_points(seed, n, {-2, -2, -1}, {2, 2, 3});
 }
 
 std::vector<Eigen::Vector3d> mapped(const std::vector<Eigen::Vector3d>& p,

@@ -3,11 +3,6 @@
 
 #include <gtest/gtest.h>
 
-// clang-format off
-#include <cstdio>   // jpeglib.h needs FILE and size_t declared first
-#include <jpeglib.h>
-// clang-format on
-
 #include <cmath>
 #include <cstdlib>
 #include <string>
@@ -17,6 +12,7 @@
 #include "gmf/core/rng.hpp"
 #include "gmf/io/atomic_file.hpp"
 #include "io/io_test_util.hpp"
+#include "io/jpeg_test_util.hpp"
 #include "io/png_test_util.hpp"
 #include "test_data.hpp"
 
@@ -35,36 +31,6 @@ ColorImage noise_image(int w, int h, std::uint64_t seed) {
     img.data.resize(std::size_t(w) * h * 3);
     for (auto& b : img.data) b = static_cast<std::uint8_t>(rng.index(256));
     return img;
-}
-
-// A JPEG made by libjpeg itself (gmf has no JPEG writer): what a camera or another tool writes.
-std::string encode_jpeg(const std::vector<std::uint8_t>& pixels, int w, int h, int components,
-                        int quality, bool progressive) {
-    jpeg_compress_struct cinfo;
-    jpeg_error_mgr err;
-    cinfo.err = jpeg_std_error(&err);
-    jpeg_create_compress(&cinfo);
-    unsigned char* buf = nullptr;
-    unsigned long len = 0;
-    jpeg_mem_dest(&cinfo, &buf, &len);
-    cinfo.image_width = JDIMENSION(w);
-    cinfo.image_height = JDIMENSION(h);
-    cinfo.input_components = components;
-    cinfo.in_color_space = components == 1 ? JCS_GRAYSCALE : JCS_RGB;
-    jpeg_set_defaults(&cinfo);
-    jpeg_set_quality(&cinfo, quality, TRUE);
-    if (progressive) jpeg_simple_progression(&cinfo);
-    jpeg_start_compress(&cinfo, TRUE);
-    while (cinfo.next_scanline < cinfo.image_height) {
-        JSAMPROW row =
-            const_cast<JSAMPROW>(pixels.data() + std::size_t(cinfo.next_scanline) * w * components);
-        jpeg_write_scanlines(&cinfo, &row, 1);
-    }
-    jpeg_finish_compress(&cinfo);
-    jpeg_destroy_compress(&cinfo);
-    std::string out(reinterpret_cast<char*>(buf), len);
-    std::free(buf);
-    return out;
 }
 
 // A smooth RGB test pattern (JPEG is lossy; smooth content keeps its error small).
@@ -186,7 +152,7 @@ TEST(ColorJpeg, SyntheticRgbAndGreyWithinJpegError) {
     const std::vector<std::uint8_t> px = smooth_rgb(w, h);
     for (const bool progressive : {false, true}) {
         const ColorImage img =
-            decode_color_image(encode_jpeg(px, w, h, 3, 95, progressive), "s.jpg");
+            decode_color_image(test::encode_jpeg(px, w, h, 3, 95, progressive), "s.jpg");
         ASSERT_EQ(img.width, w);
         ASSERT_EQ(img.height, h);
         ASSERT_EQ(img.data.size(), px.size());
@@ -202,7 +168,7 @@ TEST(ColorJpeg, SyntheticRgbAndGreyWithinJpegError) {
     // Grey JPEG: R = G = B = the grey value.
     std::vector<std::uint8_t> grey(std::size_t(w) * h);
     for (std::size_t i = 0; i < grey.size(); ++i) grey[i] = static_cast<std::uint8_t>(60 + i % 48);
-    const ColorImage g = decode_color_image(encode_jpeg(grey, w, h, 1, 95, false), "g.jpg");
+    const ColorImage g = decode_color_image(test::encode_jpeg(grey, w, h, 1, 95, false), "g.jpg");
     ASSERT_EQ(g.data.size(), grey.size() * 3);
     double max_err = 0;
     for (std::size_t i = 0; i < grey.size(); ++i) {
@@ -277,7 +243,7 @@ TEST(ColorImageErrors, CorruptTruncatedAndHostileFilesNameTheFile) {
     };
     std::string bad_crc = png;
     bad_crc[png.size() / 2] = static_cast<char>(bad_crc[png.size() / 2] ^ 0x55);  // inside IDAT
-    const std::string jpeg = encode_jpeg(smooth_rgb(32, 32), 32, 32, 3, 90, false);
+    const std::string jpeg = test::encode_jpeg(smooth_rgb(32, 32), 32, 32, 3, 90, false);
     std::string huge = gmf::test::png_signature() + gmf::test::png_ihdr(60000, 60000, 8, 2);
     huge += gmf::test::png_chunk("IDAT", gmf::test::zlib_stored(std::string(100, '\0')));
     const std::vector<Case> cases = {
@@ -395,7 +361,7 @@ TEST(DepthPng, WrongKindsOfFilesAndScales) {
                                           {"c.png", "got 16-bit RGB"})));
     EXPECT_TRUE((throws_with<FormatError>(
         [&] {
-            decode_depth_png(encode_jpeg(std::vector<std::uint8_t>(64, 9), 8, 8, 1, 90, false),
+            decode_depth_png(test::encode_jpeg(std::vector<std::uint8_t>(64, 9), 8, 8, 1, 90, false),
                              "d.jpg");
         },
         {"d.jpg", "not a PNG file"})));

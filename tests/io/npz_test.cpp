@@ -5,6 +5,8 @@
 
 #include <cstdint>
 #include <cstring>
+#include <initializer_list>
+#include <utility>
 
 #include "gmf/core/error.hpp"
 #include "gmf/io/atomic_file.hpp"
@@ -57,80 +59,51 @@ struct ZipSpec {
     bool central_zip64 = false;
     bool zip64_end = false;
 };
+// Little-endian fields {value, bytes} in a record's order (PKWARE APPNOTE 6.3, 4.3.7 - 4.3.16).
+void put_fields(std::string* s, std::initializer_list<std::pair<std::uint64_t, int>> fields) {
+    for (const auto& [value, bytes] : fields) put(s, value, bytes);
+}
+
 std::string build_zip(const std::vector<std::pair<std::string, std::string>>& members, ZipSpec z) {
     std::string body, cd;
     for (const auto& [name, data] : members) {
         const std::uint64_t off = body.size();
         const std::uint32_t crc = crc32_ref(data);
-        put(&body, 0x04034b50, 4);
-        put(&body, 45, 2);
-        put(&body, 0, 2);
-        put(&body, 0, 2);
-        put(&body, 0, 4);
-        put(&body, crc, 4);
-        put(&body, z.local_ffff ? 0xFFFFFFFFu : data.size(), 4);
-        put(&body, z.local_ffff ? 0xFFFFFFFFu : data.size(), 4);
-        put(&body, name.size(), 2);
-        put(&body, z.local_ffff ? 20 : 0, 2);
+        const std::uint64_t local_size = z.local_ffff ? 0xFFFFFFFFu : data.size();
+        // Local header: signature, version needed, flags, method (stored), time + date, CRC,
+        // sizes, name and extra lengths.
+        put_fields(&body, {{0x04034b50, 4}, {45, 2}, {0, 2}, {0, 2}, {0, 4}, {crc, 4},
+                           {local_size, 4}, {local_size, 4}, {name.size(), 2},
+                           {z.local_ffff ? 20 : 0, 2}});
         body += name;
-        if (z.local_ffff) {
-            put(&body, 1, 2);
-            put(&body, 16, 2);
-            put(&body, data.size(), 8);
-            put(&body, data.size(), 8);
-        }
+        if (z.local_ffff) put_fields(&body, {{1, 2}, {16, 2}, {data.size(), 8}, {data.size(), 8}});
         body += data;
-        put(&cd, 0x02014b50, 4);
-        put(&cd, 45, 2);
-        put(&cd, 45, 2);
-        put(&cd, 0, 2);
-        put(&cd, 0, 2);
-        put(&cd, 0, 4);
-        put(&cd, crc, 4);
-        put(&cd, z.central_zip64 ? 0xFFFFFFFFu : data.size(), 4);
-        put(&cd, z.central_zip64 ? 0xFFFFFFFFu : data.size(), 4);
-        put(&cd, name.size(), 2);
-        put(&cd, z.central_zip64 ? 28 : 0, 2);
-        put(&cd, 0, 2);
-        put(&cd, 0, 2);
-        put(&cd, 0, 2);
-        put(&cd, 0, 4);
-        put(&cd, z.central_zip64 ? 0xFFFFFFFFu : off, 4);
+        // Central entry: as the local header with "version made by" first, then comment length,
+        // disk, internal and external attributes, and the local header's offset.
+        const std::uint64_t central_size = z.central_zip64 ? 0xFFFFFFFFu : data.size();
+        put_fields(&cd, {{0x02014b50, 4}, {45, 2}, {45, 2}, {0, 2}, {0, 2}, {0, 4}, {crc, 4},
+                         {central_size, 4}, {central_size, 4}, {name.size(), 2},
+                         {z.central_zip64 ? 28 : 0, 2}, {0, 2}, {0, 2}, {0, 2}, {0, 4},
+                         {z.central_zip64 ? 0xFFFFFFFFu : off, 4}});
         cd += name;
         if (z.central_zip64) {
-            put(&cd, 1, 2);
-            put(&cd, 24, 2);
-            put(&cd, data.size(), 8);  // uncompressed, compressed, offset: the APPNOTE order
-            put(&cd, data.size(), 8);
-            put(&cd, off, 8);
+            // uncompressed, compressed, offset: the APPNOTE order
+            put_fields(&cd, {{1, 2}, {24, 2}, {data.size(), 8}, {data.size(), 8}, {off, 8}});
         }
     }
     const std::uint64_t cd_off = body.size();
     body += cd;
     if (z.zip64_end) {
         const std::uint64_t rec = body.size();
-        put(&body, 0x06064b50, 4);
-        put(&body, 44, 8);
-        put(&body, 45, 2);
-        put(&body, 45, 2);
-        put(&body, 0, 4);
-        put(&body, 0, 4);
-        put(&body, members.size(), 8);
-        put(&body, members.size(), 8);
-        put(&body, cd.size(), 8);
-        put(&body, cd_off, 8);
-        put(&body, 0x07064b50, 4);
-        put(&body, 0, 4);
-        put(&body, rec, 8);
-        put(&body, 1, 4);
+        put_fields(&body, {{0x06064b50, 4}, {44, 8}, {45, 2}, {45, 2}, {0, 4}, {0, 4},
+                           {members.size(), 8}, {members.size(), 8}, {cd.size(), 8},
+                           {cd_off, 8}});
+        put_fields(&body, {{0x07064b50, 4}, {0, 4}, {rec, 8}, {1, 4}});  // the locator
     }
-    put(&body, 0x06054b50, 4);
-    put(&body, 0, 4);
-    put(&body, z.zip64_end ? 0xFFFF : members.size(), 2);
-    put(&body, z.zip64_end ? 0xFFFF : members.size(), 2);
-    put(&body, z.zip64_end ? 0xFFFFFFFFu : cd.size(), 4);
-    put(&body, z.zip64_end ? 0xFFFFFFFFu : cd_off, 4);
-    put(&body, 0, 2);
+    const std::uint64_t count = z.zip64_end ? 0xFFFF : members.size();
+    put_fields(&body, {{0x06054b50, 4}, {0, 4}, {count, 2}, {count, 2},
+                       {z.zip64_end ? 0xFFFFFFFFu : cd.size(), 4},
+                       {z.zip64_end ? 0xFFFFFFFFu : cd_off, 4}, {0, 2}});
     return body;
 }
 

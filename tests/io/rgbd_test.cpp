@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "gmf/core/error.hpp"
@@ -20,6 +21,11 @@ namespace {
 
 using gmf::test::throws_with;
 
+// Size and pinhole parameters, compared in one expectation (gtest prints both tuples).
+std::tuple<int, int, double, double, double, double> pinhole_of(const PinholeIntrinsics& K) {
+    return {K.width, K.height, K.fx, K.fy, K.cx, K.cy};
+}
+
 const char* kRedkitchen = "3dmatch_rgbd_7scenes_redkitchen/rgbd-frames";
 const char* kToolbox = "3dmatch_rgbd_7scenes_redkitchen/rgbd-frames-png-3dmatch-toolbox";
 
@@ -28,24 +34,14 @@ TEST(Intrinsics, RealFilesAreThe7ScenesDepthCamera) {
     GMF_REQUIRE_DATA(a);
     for (const auto& dir : {a, gmf::test::real_data(kToolbox)}) {
         const PinholeIntrinsics K = read_intrinsics(dir / "camera-intrinsics.txt");
-        EXPECT_EQ(K.width, 640);
-        EXPECT_EQ(K.height, 480);
-        EXPECT_EQ(K.fx, 585.0);
-        EXPECT_EQ(K.fy, 585.0);
-        EXPECT_EQ(K.cx, 320.0);
-        EXPECT_EQ(K.cy, 240.0);
+        EXPECT_EQ(pinhole_of(K), std::make_tuple(640, 480, 585.0, 585.0, 320.0, 240.0)) << dir;
     }
 }
 
 TEST(Intrinsics, ParseWriteAndSizeArguments) {
     const PinholeIntrinsics K = parse_intrinsics(
         "\r\n 525.5\t0 319.5\r\n0 +5.2e2 2.395e+002\r\n0 0 1\r\n\r\n", "K.txt", 320, 240);
-    EXPECT_EQ(K.width, 320);
-    EXPECT_EQ(K.height, 240);
-    EXPECT_EQ(K.fx, 525.5);
-    EXPECT_EQ(K.fy, 520.0);
-    EXPECT_EQ(K.cx, 319.5);
-    EXPECT_EQ(K.cy, 239.5);
+    EXPECT_EQ(pinhole_of(K), std::make_tuple(320, 240, 525.5, 520.0, 319.5, 239.5));
     const auto path = gmf::test::scratch_dir() / "camera-intrinsics.txt";
     write_intrinsics(path, K);
     const PinholeIntrinsics back = read_intrinsics(path, 320, 240);

@@ -9,16 +9,12 @@
 #include "gmf/models/backbones/dgr.hpp"
 #include "gmf/models/backbones/regnet3d.hpp"
 #include "models/cube_correspondences.hpp"
+#include "models/small_backbone_config.hpp"
 
 namespace gmf::models {
 namespace {
 
-BackboneConfig backbone_interface_small() {
-    BackboneConfig c;
-    c.num_layers = 2;
-    c.num_channels = 8;
-    return c;
-}
+BackboneConfig backbone_interface_small() { return test::small_backbone_config(2, 8); }
 
 TEST(BackboneInterface, InferenceOptionsReachTheBackbonesThatHaveThem) {
     InferenceOptions off;

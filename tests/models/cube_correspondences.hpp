@@ -10,6 +10,8 @@
 #include <cstdint>
 #include <tuple>
 
+#include "gmf/models/backbone.hpp"
+
 namespace gmf::models::test_sets {
 
 struct CubeCorrespondences {
@@ -27,6 +29,14 @@ inline CubeCorrespondences cube_correspondences(int64_t batch, int64_t n, double
     const torch::Tensor moved = src.matmul(R.t()) + t + 0.01 * torch::randn({batch, n, 3});
     tgt = torch::where(inlier.unsqueeze(-1), moved, tgt);
     return {src, tgt, inlier.to(torch::kFloat32)};
+}
+
+// B sets of n correspondences, all inliers of one translation: sources in a 2 m cube, targets
+// their copy shifted by 0.3 m with 1 cm noise.
+inline BackboneInput shifted_copy_input(int64_t b, int64_t n, uint64_t seed) {
+    torch::manual_seed(seed);
+    const torch::Tensor src = torch::rand({b, n, 3}) * 2;
+    return BackboneInput::from_points(src, src + 0.3 + 0.01 * torch::randn({b, n, 3}));
 }
 
 }  // namespace gmf::models::test_sets

@@ -12,6 +12,7 @@
 #include "gmf/training/checkpoint.hpp"
 #include "gmf/pipeline/learned_estimator.hpp"
 #include "gmf/training/trainer.hpp"
+#include "models/small_backbone_config.hpp"
 #include "test_data.hpp"
 #include "training/training_fixtures.hpp"
 
@@ -81,12 +82,7 @@ TEST(ModelExport, Float16HalvesTheFileAndKeepsTheModel) {
 
 TEST(ModelExport, RefusesPlainDictsAndValuesOutsideFloat16) {
     const auto dir = test::scratch_dir();
-    auto m = models::make_backbone("pointcn", [] {
-        models::BackboneConfig c;
-        c.num_layers = 2;
-        c.num_channels = 16;
-        return c;
-    }());
+    auto m = models::make_backbone("pointcn", test::small_backbone_config(2, 16));
     models::save_state_dict(m->module(), dir / "plain.pt");
     try {
         export_model(dir / "plain.pt", dir / "out.pt");

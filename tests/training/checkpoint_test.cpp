@@ -9,6 +9,7 @@
 #include "gmf/core/error.hpp"
 #include "gmf/models/backbones/pointcn.hpp"
 #include "gmf/models/backbones/pointdsc.hpp"
+#include "models/small_backbone_config.hpp"
 #include "test_data.hpp"
 
 namespace gmf::training {
@@ -18,9 +19,7 @@ namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
 models::BackboneConfig checkpoint_test_config() {
-    models::BackboneConfig c;
-    c.num_layers = 2;
-    c.num_channels = 8;
+    models::BackboneConfig c = test::small_backbone_config(2, 8);
     c.inlier_threshold = 0.2;
     return c;
 }
@@ -245,8 +244,9 @@ TEST(Checkpoint, TheGMFSwitchBuildsGMFPointDSCAndRoundTrips) {
     }
     // An extension knows nothing of GMF: asking it for GMF is an error, not its plain form.
     models::register_backbone("checkpoint-test-extension", [](const models::BackboneConfig& cfg) {
-        return models::make_backbone("pointcn", models::BackboneConfig{cfg.in_dim, cfg.num_layers,
-                                                                       cfg.num_channels});
+        models::BackboneConfig plain = test::small_backbone_config(cfg.num_layers, cfg.num_channels);
+        plain.in_dim = cfg.in_dim;
+        return models::make_backbone("pointcn", plain);
     });
     try {
         models::make_backbone("checkpoint-test-extension", c);

@@ -10,6 +10,7 @@
 #include "gmf/core/error.hpp"
 #include "gmf/models/backbone.hpp"
 #include "gmf/training/checkpoint.hpp"
+#include "models/small_backbone_config.hpp"
 #include "test_data.hpp"
 
 namespace gmf::training {
@@ -17,13 +18,7 @@ namespace {
 
 using ::testing::HasSubstr;
 
-models::BackboneConfig small_gmf() {
-    models::BackboneConfig c;
-    c.num_layers = 2;
-    c.num_channels = 16;
-    c.gmf = true;
-    return c;
-}
+models::BackboneConfig small_gmf() { return test::small_backbone_config(2, 16, true); }
 
 // Max |a − b| over the trunk of the first encoder of two models.
 double trunk_difference(torch::nn::Module& a, torch::nn::Module& b) {

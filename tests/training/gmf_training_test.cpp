@@ -15,6 +15,7 @@
 #include "gmf/training/image_token_cache.hpp"
 #include "gmf/pipeline/learned_estimator.hpp"
 #include "gmf/training/trainer.hpp"
+#include "models/small_backbone_config.hpp"
 #include "test_data.hpp"
 #include "training/training_fixtures.hpp"
 
@@ -60,8 +61,7 @@ std::vector<PairSample> gmf_training_pairs(const fs::path& dir, int count, int n
 
 TEST(GMFTraining, ViewsFollowTheirCloudsThroughTheSwap) {
     const auto pairs = gmf_training_pairs(test::scratch_dir(), 8, 40, 5);
-    std::vector<const PairSample*> ptrs;
-    for (const auto& p : pairs) ptrs.push_back(&p);
+    const auto ptrs = fixtures::pointers_to(pairs);
     Rng rng(9);
     TrainingBatch batch = make_batch(ptrs, 32, AugmentOptions(), 0.10, rng);
     ImageCache images;
@@ -100,8 +100,7 @@ TEST(GMFTraining, ViewsFollowTheirCloudsThroughTheSwap) {
 
 TEST(GMFTraining, ImageAugmentationPerturbsOneViewOfEachPair) {
     const auto pairs = gmf_training_pairs(test::scratch_dir(), 8, 40, 6);
-    std::vector<const PairSample*> ptrs;
-    for (const auto& p : pairs) ptrs.push_back(&p);
+    const auto ptrs = fixtures::pointers_to(pairs);
     Rng rng(3);
     TrainingBatch batch = make_batch(ptrs, 32, AugmentOptions(), 0.10, rng);
     ImageCache images;
@@ -292,13 +291,9 @@ TEST(GMFTraining, AFrozenEncoderFromAnotherRunStaysAsLoaded) {
 // refuses them.
 TEST(GMFTraining, CachedTokensOfAFrozenEncoderEqualTheImagesPath) {
     const auto pairs = gmf_training_pairs(test::scratch_dir(), 4, 48, 77);
-    std::vector<const PairSample*> ptrs;
-    for (const auto& p : pairs) ptrs.push_back(&p);
+    const auto ptrs = fixtures::pointers_to(pairs);
     torch::manual_seed(3);
-    models::BackboneConfig config;
-    config.num_layers = 2;
-    config.num_channels = 16;
-    config.gmf = true;
+    const models::BackboneConfig config = test::small_backbone_config(2, 16, true);
     const auto model = models::make_backbone("pointdsc", config);
     EncoderInitOptions freeze;
     freeze.freeze = true;

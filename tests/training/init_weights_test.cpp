@@ -10,19 +10,14 @@
 #include "gmf/core/error.hpp"
 #include "gmf/models/backbone.hpp"
 #include "gmf/training/encoder_init.hpp"
+#include "models/small_backbone_config.hpp"
 
 namespace gmf::training {
 namespace {
 
 using ::testing::HasSubstr;
 
-models::BackboneConfig small(bool gmf) {
-    models::BackboneConfig c;
-    c.num_layers = 2;
-    c.num_channels = 16;
-    c.gmf = gmf;
-    return c;
-}
+models::BackboneConfig small(bool gmf) { return test::small_backbone_config(2, 16, gmf); }
 
 models::BackboneInput input_with_views(std::uint64_t seed) {
     torch::manual_seed(seed);

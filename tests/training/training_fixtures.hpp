@@ -27,6 +27,14 @@ inline Eigen::Matrix4d rigid(double angle, const Eigen::Vector3d& axis, const Ei
     return T;
 }
 
+// The pairs as the batch makers take them: one pointer each, in order.
+inline std::vector<const PairSample*> pointers_to(const std::vector<PairSample>& pairs) {
+    std::vector<const PairSample*> out;
+    out.reserve(pairs.size());
+    for (const auto& p : pairs) out.push_back(&p);
+    return out;
+}
+
 // `count` pairs of n correspondences each: a fraction `inliers` is exact (q = T p + 2 mm noise),
 // the rest random in the target's box. Scenes are named "fixture-<k % 2>".
 inline std::vector<PairSample> synthetic_pairs(int count, int n, double inliers,

@@ -50,6 +50,15 @@ struct SC2PCROptions {
     void validate() const;
 };
 
+// One seed's hypothesis, before the final choice: its weighted Kabsch fit (not refined) and its
+// inlier count at inlier_threshold over the correspondences SC²-PCR works on (at most
+// max_correspondences of them); `seed` is the seed's row in the input.
+struct SC2PCRHypothesis {
+    Eigen::Matrix4d T_tgt_src = Eigen::Matrix4d::Identity();
+    std::size_t inliers = 0;
+    std::size_t seed = 0;
+};
+
 // Invalid options or non-finite coordinates throw InvalidArgument. Fewer than 3 correspondences,
 // a source or target set that is collinear or coincident as a whole, no seed giving a transform,
 // or a best hypothesis with fewer than 3 inliers return valid = false with the reason.
@@ -65,19 +74,9 @@ struct SC2PCROptions {
 //
 // `hypotheses`, when given, receives what sc2pcr_hypotheses below returns for the same call, so
 // that a later choice among them (pipeline/free_space_verification.hpp) needs no second search.
-struct SC2PCRHypothesis;
 RegistrationResult sc2pcr(const Correspondences& c, const SC2PCROptions& options = {},
                           const std::vector<double>* extra_seed_scores = nullptr,
                           std::vector<SC2PCRHypothesis>* hypotheses = nullptr);
-
-// One seed's hypothesis, before the final choice: its weighted Kabsch fit (not refined) and its
-// inlier count at inlier_threshold over the correspondences SC²-PCR works on (at most
-// max_correspondences of them); `seed` is the seed's row in the input.
-struct SC2PCRHypothesis {
-    Eigen::Matrix4d T_tgt_src = Eigen::Matrix4d::Identity();
-    std::size_t inliers = 0;
-    std::size_t seed = 0;
-};
 
 // Every hypothesis sc2pcr chooses from (the seeds whose consensus set fixes a transform), in seed
 // order: for callers that judge them otherwise, e.g. training's hard negatives

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "gmf/models/backbone_config.hpp"
 #include "gmf/pipeline/keypoint_cache.hpp"
 
 namespace gmf::experiments {
@@ -55,8 +56,8 @@ struct ExperimentOptions {
     bool render_missing_views = false;
     TrainBudget train;
     std::uint64_t seed = 0;  // of training and of timing's sampling
-    // 3dregnet's solver at test (LearnedEstimatorOptions::regnet3d_solver) and in its validation.
-    std::string regnet_solver = "regression";
+    // 3dregnet's solver at test (InferenceOptions::regnet3d_solver) and in its validation.
+    models::RegNet3DSolver regnet_solver = models::RegNet3DSolver::kRegression;
     std::vector<int64_t> timing_sizes = {1000, 5000};  // timing: correspondence counts
     int timing_repetitions = 5;                        // timing: runs per component (median)
     // One FPFH computation per fragment for every row of the study.

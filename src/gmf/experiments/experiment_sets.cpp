@@ -14,8 +14,6 @@ void ExperimentOptions::validate() const {
     require(ransac_iterations >= 1, "ExperimentOptions.ransac_iterations = ", ransac_iterations,
             ": must be >= 1");
     require(threads >= 0, "ExperimentOptions.threads = ", threads, ": must be >= 0");
-    require(regnet_solver == "regression" || regnet_solver == "svd",
-            "ExperimentOptions.regnet_solver = '", regnet_solver, "': regression or svd");
     require(!timing_sizes.empty(), "ExperimentOptions.timing_sizes: empty");
     for (int64_t n : timing_sizes) {
         require(n >= 1, "ExperimentOptions.timing_sizes: ", n, " is not a count");

@@ -39,9 +39,6 @@ ModelVariant gmf_variant(const std::string& backbone);
 // interrupted run of this OUT is continued instead.
 std::filesystem::path resolve_variant(const ExperimentOptions& options, const ModelVariant& variant);
 
-// options.regnet_solver as the backbones take it (InvalidArgument for an unknown name).
-models::RegNet3DSolver regnet_solver(const ExperimentOptions& options);
-
 // Every variant resolved, or IoError listing the missing ones and how to get them.
 std::vector<std::filesystem::path> require_variants(const ExperimentOptions& options,
                                                     const std::vector<ModelVariant>& variants);

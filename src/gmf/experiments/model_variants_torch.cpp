@@ -53,7 +53,7 @@ fs::path train_variant(const ExperimentOptions& o, const ModelVariant& v, const 
     if (v.backbone == "dgr" && b.channels <= 0) t.backbone.num_channels = b.dgr_channels;
     t.min_inlier_ratio = b.min_inlier_ratio;
     if (b.learning_rate > 0) t.learning_rate = b.learning_rate;
-    if (v.backbone == "3dregnet") t.backbone.inference.regnet3d_solver = regnet_solver(o);
+    if (v.backbone == "3dregnet") t.backbone.inference.regnet3d_solver = o.regnet_solver;
     if (v.configure) v.configure(t);
     if (t.backbone.has_image_encoder()) {
         t.image_encoder_weights = b.image_encoder;
@@ -70,14 +70,6 @@ fs::path train_variant(const ExperimentOptions& o, const ModelVariant& v, const 
 
 }  // namespace
 
-models::RegNet3DSolver regnet_solver(const ExperimentOptions& o) {
-    const auto solver = models::regnet3d_solver_from_name(o.regnet_solver);
-    if (!solver) {
-        throw InvalidArgument("ExperimentOptions.regnet_solver = '" + o.regnet_solver +
-                              "': regression or svd");
-    }
-    return *solver;
-}
 
 ModelVariant plain_variant(const std::string& backbone) { return {backbone, {}, backbone, {}}; }
 

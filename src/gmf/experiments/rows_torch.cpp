@@ -22,7 +22,7 @@ pipeline::EvaluateResult evaluate_row(const ExperimentOptions& o, const Experime
         lo.model = method;
         lo.weights = weights;
         lo.backbone.inference.dgr_safeguard = dgr_safeguard;
-        if (method == "3dregnet") lo.backbone.inference.regnet3d_solver = regnet_solver(o);
+        if (method == "3dregnet") lo.backbone.inference.regnet3d_solver = o.regnet_solver;
         lo.safeguard = false;  // the paper's pure rows
         lo.safeguard_ransac = eo.registration.ransac;
         lo.safeguard_ransac.seed = eo.registration.seed;

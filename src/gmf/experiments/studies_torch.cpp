@@ -37,10 +37,12 @@ ExperimentReport study_report(const ExperimentOptions& o, const std::string& nam
         r.settings += " Every pair's putative correspondences are sampled to " +
                       std::to_string(o.max_correspondences) + ".";
     }
-    if (o.regnet_solver != "regression") r.settings += " 3dregnet uses its " + o.regnet_solver + " solver.";
+    if (o.regnet_solver != models::RegNet3DSolver::kRegression) {
+        r.settings += " 3dregnet uses its " + models::name_of(o.regnet_solver) + " solver.";
+    }
     r.settings_json = {{"ransac_iterations", o.ransac_iterations},
                        {"max_correspondences", o.max_correspondences},
-                       {"regnet_solver", o.regnet_solver}};
+                       {"regnet_solver", models::name_of(o.regnet_solver)}};
     return r;
 }
 

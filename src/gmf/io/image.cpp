@@ -334,6 +334,28 @@ ColorImage read_color_view(const std::filesystem::path& path) {
     return decode_color_image(b, path.string());
 }
 
+namespace {
+
+// RGB8 rows (`depth` false) or big-endian 16-bit grey rows (`depth` true), packed, to PNG bytes.
+std::string encode_png_rows(const unsigned char* pixels, int width, int height, bool depth,
+                            const std::string& name) {
+    const std::size_t row_bytes = std::size_t(width) * (depth ? 2 : 3);
+    std::string out;
+    Codec c;
+    c.out = &out;
+    c.width = width;
+    c.height = height;
+    c.rows.resize(height);
+    for (int y = 0; y < height; ++y) {
+        // libpng's write API takes non-const rows but does not modify them.
+        c.rows[y] = const_cast<unsigned char*>(pixels + std::size_t(y) * row_bytes);
+    }
+    if (!png_encode(&c, depth)) throw IoError(name + ": cannot encode PNG: " + c.error);
+    return out;
+}
+
+}  // namespace
+
 std::string encode_png(const ColorImage& image, const std::string& name) {
     if (image.width <= 0 || image.height <= 0 ||
         image.data.size() != std::size_t(image.width) * image.height * 3) {
@@ -341,19 +363,7 @@ std::string encode_png(const ColorImage& image, const std::string& name) {
                               "x" + std::to_string(image.height) + " with " +
                               std::to_string(image.data.size()) + " bytes");
     }
-    std::string out;
-    Codec c;
-    c.out = &out;
-    c.width = image.width;
-    c.height = image.height;
-    c.rows.resize(image.height);
-    for (int y = 0; y < image.height; ++y) {
-        // libpng's write API takes non-const rows but does not modify them.
-        c.rows[y] =
-            const_cast<unsigned char*>(image.data.data() + std::size_t(y) * image.width * 3);
-    }
-    if (!png_encode(&c, false)) throw IoError(name + ": cannot encode PNG: " + c.error);
-    return out;
+    return encode_png_rows(image.data.data(), image.width, image.height, false, name);
 }
 
 void write_png(const std::filesystem::path& path, const ColorImage& image) {
@@ -409,16 +419,7 @@ std::string encode_depth_png(const DepthImage& depth, double depth_scale, const 
         raw[2 * i] = static_cast<unsigned char>(u >> 8);  // PNG stores 16-bit samples big-endian
         raw[2 * i + 1] = static_cast<unsigned char>(u & 0xff);
     }
-    std::string out;
-    Codec c;
-    c.out = &out;
-    c.width = depth.width;
-    c.height = depth.height;
-    c.rows.resize(depth.height);
-    for (int y = 0; y < depth.height; ++y)
-        c.rows[y] = raw.data() + std::size_t(y) * depth.width * 2;
-    if (!png_encode(&c, true)) throw IoError(name + ": cannot encode PNG: " + c.error);
-    return out;
+    return encode_png_rows(raw.data(), depth.width, depth.height, true, name);
 }
 
 void write_depth_png(const std::filesystem::path& path, const DepthImage& depth,

@@ -5,42 +5,58 @@
 
 namespace gmf::models {
 
-std::optional<RegNet3DSolver> regnet3d_solver_from_name(const std::string& name) {
-    if (name == "regression") return RegNet3DSolver::kRegression;
-    if (name == "svd") return RegNet3DSolver::kWeightedSVD;
-    return std::nullopt;
-}
+namespace {
 
-std::optional<TextureConcat> texture_concat_from_name(const std::string& name) {
-    if (name == "none") return TextureConcat::kNone;
-    if (name == "rgb") return TextureConcat::kRgb;
-    if (name == "features") return TextureConcat::kFeatures;
-    return std::nullopt;
-}
-
-std::optional<LCPEOrder> lcpe_order_from_name(const std::string& name) {
-    if (name == "index") return LCPEOrder::kIndex;
-    if (name == "morton") return LCPEOrder::kMorton;
-    return std::nullopt;
-}
-
-std::string name_of(RegNet3DSolver solver) {
-    return solver == RegNet3DSolver::kWeightedSVD ? "svd" : "regression";
-}
-
-std::string name_of(TextureConcat mode) {
-    switch (mode) {
-        case TextureConcat::kRgb:
-            return "rgb";
-        case TextureConcat::kFeatures:
-            return "features";
-        case TextureConcat::kNone:
-            break;
+template <class Enum>
+std::optional<Enum> variant_named(const VariantNames<Enum>& table, const std::string& name) {
+    for (const auto& [n, value] : table) {
+        if (n == name) return value;
     }
-    return "none";
+    return std::nullopt;
 }
 
-std::string name_of(LCPEOrder order) { return order == LCPEOrder::kMorton ? "morton" : "index"; }
+// The tables list every enumerator, so a name is always found.
+template <class Enum>
+std::string name_in(const VariantNames<Enum>& table, Enum value) {
+    for (const auto& [n, v] : table) {
+        if (v == value) return n;
+    }
+    return table.front().first;
+}
+
+}  // namespace
+
+const VariantNames<RegNet3DSolver>& regnet3d_solver_names() {
+    static const VariantNames<RegNet3DSolver> names = {{"regression", RegNet3DSolver::kRegression},
+                                                       {"svd", RegNet3DSolver::kWeightedSVD}};
+    return names;
+}
+
+const VariantNames<TextureConcat>& texture_concat_names() {
+    static const VariantNames<TextureConcat> names = {{"none", TextureConcat::kNone},
+                                                      {"rgb", TextureConcat::kRgb},
+                                                      {"features", TextureConcat::kFeatures}};
+    return names;
+}
+
+const VariantNames<LCPEOrder>& lcpe_order_names() {
+    static const VariantNames<LCPEOrder> names = {{"index", LCPEOrder::kIndex},
+                                                  {"morton", LCPEOrder::kMorton}};
+    return names;
+}
+
+std::optional<RegNet3DSolver> regnet3d_solver_from_name(const std::string& name) {
+    return variant_named(regnet3d_solver_names(), name);
+}
+std::optional<TextureConcat> texture_concat_from_name(const std::string& name) {
+    return variant_named(texture_concat_names(), name);
+}
+std::optional<LCPEOrder> lcpe_order_from_name(const std::string& name) {
+    return variant_named(lcpe_order_names(), name);
+}
+std::string name_of(RegNet3DSolver solver) { return name_in(regnet3d_solver_names(), solver); }
+std::string name_of(TextureConcat mode) { return name_in(texture_concat_names(), mode); }
+std::string name_of(LCPEOrder order) { return name_in(lcpe_order_names(), order); }
 
 void BackboneConfig::validate() const {
     const auto fail = [](const std::string& field, const std::string& value,

@@ -8,6 +8,8 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace gmf::models {
 
@@ -25,10 +27,18 @@ enum class TextureConcat { kNone, kRgb, kFeatures };
 // or the Z-order of the source points (models/gmf/morton_order.hpp; beyond the paper).
 enum class LCPEOrder { kIndex, kMorton };
 
-// The names flags, option files and checkpoints spell these with; nullopt for any other name.
-std::optional<RegNet3DSolver> regnet3d_solver_from_name(const std::string& name);  // regression|svd
-std::optional<TextureConcat> texture_concat_from_name(const std::string& name);  // none|rgb|features
-std::optional<LCPEOrder> lcpe_order_from_name(const std::string& name);          // index|morton
+// Every variant with the name flags, option files and checkpoints spell it with, in the order
+// the help lists them: the one table per enum that *_from_name, name_of and the command line read.
+template <class Enum>
+using VariantNames = std::vector<std::pair<std::string, Enum>>;
+const VariantNames<RegNet3DSolver>& regnet3d_solver_names();  // regression, svd
+const VariantNames<TextureConcat>& texture_concat_names();    // none, rgb, features
+const VariantNames<LCPEOrder>& lcpe_order_names();            // index, morton
+
+// A name's variant; nullopt for any other name.
+std::optional<RegNet3DSolver> regnet3d_solver_from_name(const std::string& name);
+std::optional<TextureConcat> texture_concat_from_name(const std::string& name);
+std::optional<LCPEOrder> lcpe_order_from_name(const std::string& name);
 std::string name_of(RegNet3DSolver solver);
 std::string name_of(TextureConcat mode);
 std::string name_of(LCPEOrder order);

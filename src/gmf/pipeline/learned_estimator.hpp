@@ -4,6 +4,7 @@
 // build one with make_learned_estimator and hand it to the pipeline. Torch-free header.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <optional>
@@ -38,8 +39,8 @@ struct LearnedEstimatorOptions {
     // competes with a RANSAC whose samples follow its inlier probabilities (sigmoid of the
     // logits), by the inlier count at τ after a least-squares refit; RegistrationResult::selected
     // says which won. Off is the paper's pure form. Unset = on (what `gmf register` does), except
-    // for a dgr with backbone.inference.dgr_safeguard = false: the paper's plain "DGR" asks for the network's
-    // answer alone. `gmf evaluate` and `gmf experiment` set it off, so that their "PointDSC",
+    // for a dgr with backbone.inference.dgr_safeguard = false: the paper's plain "DGR" asks for
+    // the network's answer alone. `gmf evaluate` and `gmf experiment` set it off, so that their "PointDSC",
     // "W" and "Wo" rows stay the paper's forms (--selection safeguard reports the other).
     // Separate from DGR's own safeguard above, which runs first when both are on.
     std::optional<bool> safeguard;
@@ -53,6 +54,16 @@ struct LearnedEstimatorOptions {
     std::string device = "cpu";  // a torch::Device string
     void validate() const;       // throws InvalidArgument naming the field
 };
+
+// What `register` and `evaluate` (the command line and Python's gmf.register) run for a learned
+// `model` with these weights: the selection's guided RANSAC takes the registration's RANSAC
+// settings and seed, and τ of a plain state dict (a checkpoint brings its own) is the RANSAC
+// inlier threshold. `gmf`: nullopt takes GMF as the checkpoint was trained; true / false
+// requires it (check_gmf). The rest (selection, device, threads, inference) keeps its defaults.
+LearnedEstimatorOptions learned_estimator_options(const std::string& model,
+                                                  const std::filesystem::path& weights,
+                                                  const estimators::RANSACOptions& ransac,
+                                                  std::uint64_t seed, std::optional<bool> gmf);
 
 // One call per correspondence set; returns the backbone's transform, its inlier mask (one flag per
 // correspondence) and valid = false with the reason when its solver found none, or when the

@@ -13,7 +13,6 @@
 #include "gmf/core/pair_views.hpp"
 #include "gmf/estimators/safeguard.hpp"
 #include "gmf/models/backbone.hpp"
-#include "gmf/models/backbones/regnet3d.hpp"
 #include "gmf/models/gmf/image_preprocessing.hpp"
 #include "gmf/training/checkpoint.hpp"
 #include "gmf/models/inference.hpp"
@@ -33,6 +32,21 @@ std::vector<double> finite_probabilities(std::vector<double> p) {
 }
 
 }  // namespace
+
+LearnedEstimatorOptions learned_estimator_options(const std::string& model,
+                                                  const std::filesystem::path& weights,
+                                                  const estimators::RANSACOptions& ransac,
+                                                  std::uint64_t seed, std::optional<bool> gmf) {
+    LearnedEstimatorOptions o;
+    o.model = model;
+    o.weights = weights;
+    o.safeguard_ransac = ransac;
+    o.safeguard_ransac.seed = seed;
+    o.backbone.gmf = gmf.value_or(false);
+    o.check_gmf = gmf.has_value();
+    o.backbone.inlier_threshold = ransac.inlier_threshold;
+    return o;
+}
 
 void LearnedEstimatorOptions::validate() const {
     if (weights.empty()) {

@@ -97,8 +97,11 @@ struct TrainOptions {
     // Optimizer defaults (lr, weight decay) for `optimizer`.
     void set_optimizer(const std::string& optimizer);
     void validate() const;  // throws InvalidArgument naming the field (unknown model included)
-    // Every field; `resume` compares all but out, cache_dir, epochs, resume, progress, threads.
+    // Every field (the variants only when not their default), as run logs and checkpoints keep it.
     nlohmann::json to_json() const;
+    // InvalidArgument unless these options may continue the run whose to_json() is `stored` (the
+    // checkpoint `last`): all must agree but out, cache_dir, epochs, resume, progress, threads.
+    void check_resumes(const nlohmann::json& stored, const std::filesystem::path& last) const;
 };
 
 struct TrainResult {

@@ -23,6 +23,7 @@
 #include "gmf/io/point_cloud_io.hpp"
 #include "gmf/io/rgbd.hpp"
 #include "gmf/io/threedmatch.hpp"
+#include "estimators/test_scene.hpp"
 #include "io/io_test_util.hpp"
 #include "test_data.hpp"
 
@@ -89,19 +90,6 @@ const Built& built() {
     return b;
 }
 
-double median_nn(const PointCloud& from, const PointCloud& to) {
-    const geometry::KDTree3 tree(to.points);
-    std::vector<double> d;
-    d.reserve(from.size());
-    for (const auto& p : from.points) {
-        double d2 = 0.0;
-        tree.nearest(p, &d2);
-        d.push_back(std::sqrt(d2));
-    }
-    std::nth_element(d.begin(), d.begin() + std::ptrdiff_t(d.size() / 2), d.end());
-    return d[d.size() / 2];
-}
-
 std::map<std::pair<int, int>, Eigen::Matrix4d> official_log(const std::string& bench) {
     std::map<std::pair<int, int>, Eigen::Matrix4d> out;
     for (const auto& e :
@@ -166,7 +154,7 @@ TEST(RgbdFragments, CloudsLieOnTheOfficialFragments) {
                           Case{6, off / "geotransformer_demo_pair_0_6/cloud_bin_6.ply", 0.015}}) {
         const PointCloud mine =
             io::read_point_cloud(ours / ("cloud_bin_" + std::to_string(c.k) + ".ply"));
-        const double med = median_nn(mine, io::read_point_cloud(c.official));
+        const double med = test::median_nn_distance(mine, io::read_point_cloud(c.official));
         std::cout << "[ official ] cloud_bin_" << c.k << " vs " << c.official.filename().string()
                   << " (" << c.official.parent_path().filename().string()
                   << "): median NN distance " << med * 1000 << " mm\n";

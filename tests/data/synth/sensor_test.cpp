@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <string>
+#include <utility>
 
 #include "gmf/core/error.hpp"
 #include "gmf/data/synth/fragment.hpp"
@@ -64,6 +65,19 @@ Stats depth_error(const gmf::DepthImage& d, double truth) {
 const gmf::PinholeIntrinsics kK = synth::scaled_kinect_intrinsics(160, 120);
 const Eigen::Matrix4d kI = Eigen::Matrix4d::Identity();
 
+// A scene rendered once by the test camera (kK at the identity pose), then sensed as often as a
+// test asks, each time with the next draws of one seeded generator.
+struct SensedScene {
+    SensedScene(synth::Scene s, std::uint64_t seed)
+        : scene(std::move(s)), buffers(synth::rasterize(scene.mesh, kK, kI)), rng(seed) {}
+    gmf::DepthImage depth(const synth::SensorOptions& o) {
+        return synth::simulate_depth(scene, buffers, kK, kI, o, rng);
+    }
+    synth::Scene scene;
+    synth::RenderBuffers buffers;
+    gmf::Rng rng;
+};
+
 }  // namespace
 
 TEST(Raster, FrontalPlaneRendersItsExactDepthEverywhere) {
@@ -93,13 +107,9 @@ TEST(Raster, TiltedPlaneBackProjectsOntoThePlane) {
 TEST(Sensor, AxialNoiseFollowsTheKinectModelTimesNoiseScale) {
     for (double noise_scale : {1.0, 2.5}) {
         for (double z : {1.0, 2.0, 3.0}) {
-            const synth::Scene s = frontal_plane(z);
-            const synth::RenderBuffers b = synth::rasterize(s.mesh, kK, kI);
             synth::SensorOptions o = no_dropout();
             o.noise_scale = noise_scale;
-            gmf::Rng rng(11);
-            const gmf::DepthImage d = synth::simulate_depth(s, b, kK, kI, o, rng);
-            const Stats st = depth_error(d, z);
+            const Stats st = depth_error(SensedScene(frontal_plane(z), 11).depth(o), z);
             const double sigma = noise_scale * kinect_sigma(z);
             EXPECT_EQ(st.valid, 1.0) << "z " << z;
             // 19200 samples: the sample sd is within ~1% of sigma; mm rounding adds 0.29 mm rms.
@@ -112,38 +122,30 @@ TEST(Sensor, AxialNoiseFollowsTheKinectModelTimesNoiseScale) {
 }
 
 TEST(Sensor, DepthIsWholeMillimetresAndNoiseFreeWhenScaleIsZero) {
-    const synth::Scene s = frontal_plane(1.2345);
-    const synth::RenderBuffers b = synth::rasterize(s.mesh, kK, kI);
+    SensedScene plane(frontal_plane(1.2345), 1);
     synth::SensorOptions o = no_dropout();
     o.noise_scale = 0;
-    gmf::Rng rng(1);
-    const gmf::DepthImage d = synth::simulate_depth(s, b, kK, kI, o, rng);
-    for (float v : d.data) ASSERT_NEAR(v, 1.235f, 1e-6);
+    for (float v : plane.depth(o).data) ASSERT_NEAR(v, 1.235f, 1e-6);
     o.noise_scale = 2.5;
-    const gmf::DepthImage n = synth::simulate_depth(s, b, kK, kI, o, rng);
+    const gmf::DepthImage n = plane.depth(o);
     for (float v : n.data) ASSERT_NEAR(v * 1000.0, std::round(v * 1000.0), 1e-3);
 }
 
 TEST(Sensor, DropoutRatesAndWorkingRange) {
     {
-        const synth::Scene s = frontal_plane(2.0);
-        const synth::RenderBuffers b = synth::rasterize(s.mesh, kK, kI);
+        SensedScene plane(frontal_plane(2.0), 5);
         synth::SensorOptions o = no_dropout();
         o.pixel_dropout = 0.1;
-        gmf::Rng rng(5);
-        const double lost = 1.0 - depth_error(synth::simulate_depth(s, b, kK, kI, o, rng), 2).valid;
+        const double lost = 1.0 - depth_error(plane.depth(o), 2).valid;
         EXPECT_NEAR(lost, 0.1, 0.01);
         o.pixel_dropout = 0;
         o.hole_rate = 4;
-        const double holes = 1.0 - depth_error(synth::simulate_depth(s, b, kK, kI, o, rng), 2).valid;
+        const double holes = 1.0 - depth_error(plane.depth(o), 2).valid;
         EXPECT_GT(holes, 0.001);
         EXPECT_LT(holes, 0.3);
     }
     for (double z : {0.3, 4.5}) {  // outside the default 0.4-4 m range
-        const synth::Scene s = frontal_plane(z);
-        const synth::RenderBuffers b = synth::rasterize(s.mesh, kK, kI);
-        gmf::Rng rng(5);
-        EXPECT_EQ(depth_error(synth::simulate_depth(s, b, kK, kI, no_dropout(), rng), z).valid, 0)
+        EXPECT_EQ(depth_error(SensedScene(frontal_plane(z), 5).depth(no_dropout()), z).valid, 0)
             << z;
     }
 }

@@ -21,6 +21,7 @@
 #include "gmf/models/backbones/regnet3d.hpp"
 #include "gmf/models/gmf/gmf.hpp"
 #include "gmf/models/state_dict.hpp"
+#include "models/cube_correspondences.hpp"
 
 namespace gmf::models {
 namespace {
@@ -29,9 +30,7 @@ using ::testing::HasSubstr;
 
 // B sets of N correspondences (tgt a shifted, noisy copy of src) and two 64×48 images per set.
 BackboneInput cngmf_input(int64_t b, int64_t n, uint64_t seed) {
-    torch::manual_seed(seed);
-    const torch::Tensor src = torch::rand({b, n, 3}) * 2;
-    BackboneInput in = BackboneInput::from_points(src, src + 0.3 + 0.01 * torch::randn({b, n, 3}));
+    BackboneInput in = test_sets::shifted_copy_input(b, n, seed);
     in.src_image = torch::rand({b, 3, 48, 64});
     in.tgt_image = torch::rand({b, 3, 48, 64});
     return in;

@@ -14,6 +14,8 @@
 #include "gmf/core/error.hpp"
 #include "gmf/models/backbone.hpp"
 #include "gmf/models/nn/geometry.hpp"
+#include "models/cube_correspondences.hpp"
+#include "models/small_backbone_config.hpp"
 
 namespace gmf::models {
 namespace {
@@ -21,9 +23,7 @@ namespace {
 using ::testing::HasSubstr;
 
 BackboneInput pointcn_input(int64_t b, int64_t n, uint64_t seed) {
-    torch::manual_seed(seed);
-    const torch::Tensor src = torch::rand({b, n, 3}) * 2;
-    return BackboneInput::from_points(src, src + 0.3 + 0.01 * torch::randn({b, n, 3}));
+    return test_sets::shifted_copy_input(b, n, seed);
 }
 
 // A set whose first `inliers` rows satisfy q = T p exactly.
@@ -106,9 +106,7 @@ TEST(PointCN, RegisteredByName) {
     for (const char* n : {"pointcn", "pointdsc", "3dregnet"}) {
         EXPECT_NE(std::find(names.begin(), names.end(), n), names.end()) << n;
     }
-    BackboneConfig c;
-    c.num_layers = 3;
-    c.num_channels = 8;
+    BackboneConfig c = test::small_backbone_config(3, 8);
     c.inlier_threshold = 0.2;
     const auto b = make_backbone("pointcn", c);
     auto* p = dynamic_cast<PointCNImpl*>(b.get());

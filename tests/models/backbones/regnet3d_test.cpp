@@ -11,6 +11,7 @@
 #include "gmf/core/error.hpp"
 #include "gmf/models/backbone.hpp"
 #include "gmf/models/nn/geometry.hpp"
+#include "models/small_backbone_config.hpp"
 
 namespace gmf::models {
 namespace {
@@ -101,10 +102,7 @@ TEST(RegNet3D, GradientsReachTheRegressionHeadAndTheClassifier) {
 }
 
 TEST(RegNet3D, MadeByName) {
-    BackboneConfig c;
-    c.num_layers = 4;
-    c.num_channels = 8;
-    const auto b = make_backbone("3dregnet", c);
+    const auto b = make_backbone("3dregnet", test::small_backbone_config(4, 8));
     auto* r = dynamic_cast<RegNet3DImpl*>(b.get());
     ASSERT_NE(r, nullptr);
     EXPECT_EQ(r->resnet.size(), 4u);

@@ -11,6 +11,7 @@
 #include "gmf/core/error.hpp"
 #include "gmf/models/backbone.hpp"
 #include "gmf/models/state_dict.hpp"
+#include "models/small_backbone_config.hpp"
 
 namespace gmf::models {
 namespace {
@@ -26,13 +27,7 @@ BackboneInput ablation_input(uint64_t seed) {
     return in;
 }
 
-BackboneConfig ablation_config() {
-    BackboneConfig c;
-    c.num_layers = 2;
-    c.num_channels = 16;
-    c.gmf = true;
-    return c;
-}
+BackboneConfig ablation_config() { return test::small_backbone_config(2, 16, true); }
 
 std::size_t ablation_keys_with(const torch::nn::Module& m, const std::string& part) {
     std::size_t n = 0;

@@ -11,6 +11,7 @@
 #include "gmf/models/backbone.hpp"
 #include "gmf/models/backbones/pointdsc.hpp"
 #include "gmf/models/gmf/morton_order.hpp"
+#include "models/small_backbone_config.hpp"
 
 namespace gmf::models {
 namespace {
@@ -43,10 +44,7 @@ TEST(MortonOrder, OrderSortsTheCodesAndInverseUndoesIt) {
 
 // GMF-PointDSC, 2 blocks, 16 channels, dense form, eval mode.
 std::shared_ptr<Backbone> morton_model(LCPEOrder order) {
-    BackboneConfig c;
-    c.num_layers = 2;
-    c.num_channels = 16;
-    c.gmf = true;
+    BackboneConfig c = test::small_backbone_config(2, 16, true);
     c.gmf_lcpe_order = order;
     torch::manual_seed(11);
     auto net = make_backbone("pointdsc", c);

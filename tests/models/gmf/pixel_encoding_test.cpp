@@ -13,6 +13,7 @@
 #include "gmf/models/gmf/pixel_encoding.hpp"
 #include "gmf/models/pixel_projection.hpp"
 #include "gmf/models/state_dict.hpp"
+#include "models/small_backbone_config.hpp"
 
 namespace gmf::models {
 namespace {
@@ -41,10 +42,7 @@ TEST(PixelEncoding, LayoutAndValues) {
 }
 
 BackboneConfig pixpe_config(bool on) {
-    BackboneConfig c;
-    c.num_layers = 2;
-    c.num_channels = 16;
-    c.gmf = true;
+    BackboneConfig c = test::small_backbone_config(2, 16, true);
     c.gmf_pixel_pe = on;
     return c;
 }

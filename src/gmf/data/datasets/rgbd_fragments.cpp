@@ -23,9 +23,7 @@
 
 #include "gmf/core/error.hpp"
 #include "gmf/core/progress.hpp"
-#include "gmf/data/synth/neighbour_grid.hpp"
 #include "gmf/geometry/camera.hpp"
-#include "gmf/geometry/voxel.hpp"
 #include "gmf/io/atomic_file.hpp"
 #include "gmf/io/detail/text.hpp"
 #include "gmf/io/image.hpp"
@@ -372,27 +370,6 @@ void build_one(const Window& w, const PinholeIntrinsics& K, const RgbdFragmentOp
     writer->bytes(with(stem, ".json"), record.dump(2) + "\n");
 }
 
-struct OverlapCloud {
-    std::vector<Eigen::Vector3d> points;
-    synth::NeighbourGrid grid;
-    OverlapCloud(const PointCloud& c, double voxel, double radius)
-        : points(geometry::voxel_down_sample(c, voxel).points), grid(points, radius) {}
-};
-
-double ratio(const std::vector<Eigen::Vector3d>& query, const Eigen::Matrix4d& T,
-             const synth::NeighbourGrid& grid) {
-    if (query.empty()) return 0.0;
-    const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
-    const Eigen::Vector3d t = T.topRightCorner<3, 1>();
-    std::size_t hits = 0;
-    for (const auto& p : query) hits += grid.has_neighbour(R * p + t) ? 1 : 0;
-    return double(hits) / double(query.size());
-}
-
-FragmentOverlap overlap_of(const OverlapCloud& a, const OverlapCloud& b, const Eigen::Matrix4d& T) {
-    return {ratio(a.points, pose_inverse(T), b.grid), ratio(b.points, T, a.grid)};
-}
-
 template <class Entry, class Read, class Write, class Same>
 void write_entries_if_changed(const fs::path& p, const std::vector<Entry>& entries, Read read,
                               Write write, Same same, Writer* writer) {
@@ -453,12 +430,6 @@ void RgbdFragmentOptions::validate() const {
         if (k < 0) fail("fragments", std::to_string(k), "must be >= 0");
     }
     shard.validate();
-}
-
-FragmentOverlap fragment_overlap(const PointCloud& cloud_i, const PointCloud& cloud_j,
-                                 const Eigen::Matrix4d& T_i_j, double voxel, double radius) {
-    return overlap_of(OverlapCloud(cloud_i, voxel, radius), OverlapCloud(cloud_j, voxel, radius),
-                      T_i_j);
 }
 
 RgbdFragmentsResult build_fragments(const fs::path& scene_dir, const fs::path& out_root,
@@ -573,7 +544,7 @@ RgbdFragmentsResult build_fragments(const fs::path& scene_dir, const fs::path& o
     for (std::ptrdiff_t n = 0; n < std::ptrdiff_t(result.pairs.size()); ++n) {
         RgbdFragmentPair& p = result.pairs[std::size_t(n)];
         const auto [a, b] = slots[std::size_t(n)];
-        p.overlap = overlap_of(clouds[a], clouds[b], p.T_i_j);
+        p.overlap = fragment_overlap(clouds[a], clouds[b], p.T_i_j);
 #pragma omp critical(gmf_rgbd_fragments_progress)
         pair_bar.tick();
     }

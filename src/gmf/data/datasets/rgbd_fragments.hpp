@@ -4,13 +4,13 @@
 //
 // Input, 3DMatch's training layout: SCENE/camera-intrinsics.txt (3x3 K) and SCENE/seq-XX/ with
 // frame-XXXXXX.{color.png|color.jpg, depth.png (uint16, mm, 0 = invalid), pose.txt (4x4
-// camera -> world)}. Output under OUT:
-//   fragments/<scene>/cloud_bin_<k>.ply            TSDF surface in the reference camera's frame
-//   fragments/<scene>/cloud_bin_<k>.color.<ext>    the fragment's image (a copy of one frame's
-//   file) fragments/<scene>/cloud_bin_<k>.pose.txt       fragment frame -> world (reference frame's
-//   pose) fragments/<scene>/cloud_bin_<k>.json           sequence, frames, image frame and rule,
-//   settings fragments/<scene>/camera-intrinsics.txt benchmarks/{3DMatch,3DLoMatch}/<scene>/gt.log,
-//   gt_overlap.log
+// camera -> world)}. Output under OUT, in fragments/<scene>/:
+//   cloud_bin_<k>.ply          TSDF surface in the reference camera's frame
+//   cloud_bin_<k>.color.<ext>  the fragment's image (a copy of one frame's file)
+//   cloud_bin_<k>.pose.txt     fragment frame -> world (the reference frame's pose)
+//   cloud_bin_<k>.json         sequence, frames, image frame and rule, settings
+//   camera-intrinsics.txt
+// and benchmarks/{3DMatch,3DLoMatch}/<scene>/{gt.log, gt_overlap.log} (fragment_overlap.hpp).
 //
 // Windows, as 3DMatch's depth-fusion/fuseSceneFragments.m cuts them: window w of a sequence holds
 // frame indices [F w, F w + F) (F = frames_per_fragment, 50), whichever of them exist; its first
@@ -28,6 +28,7 @@
 
 #include "gmf/core/point_cloud.hpp"
 #include "gmf/core/shard.hpp"
+#include "gmf/data/datasets/fragment_overlap.hpp"
 
 namespace gmf::data {
 
@@ -83,23 +84,6 @@ struct RgbdFragmentOptions {
     // InvalidArgument naming the field and its value.
     void validate() const;
 };
-
-// Overlap of a pair with p_i = T_i_j p_j, after voxel-averaging both clouds at `voxel`:
-// ratio_i = fraction of fragment i's points with a fragment-j point within `radius`, ratio_j the
-// converse. The benchmark's overlap (gt_overlap.log, 3DMatch/3DLoMatch membership) is ratio_i:
-// Predator's scripts/cal_overlap.py (which made 3DLoMatch) counts the points of the lower-index
-// fragment at 1 cm voxels and 3 cm radius, as 3DMatch's getGtInfoLog.m divides by fragment i's
-// size (1 cm grid average, 5 x 0.006 m threshold). Checked on the official redkitchen clouds 0 and
-// 7: ratio_i 0.289, ratio_j 0.295, gt_overlap.log 0.2872. (The official 3DMatch gt.log is 3DMatch's
-// own list, picked by its ratio >= 0.3, so it also holds pairs this overlap puts at 0.17-0.3; the
-// official 3DLoMatch list is exactly 0.1 <= this overlap <= 0.3.)
-struct FragmentOverlap {
-    double ratio_i = 0.0;
-    double ratio_j = 0.0;
-};
-FragmentOverlap fragment_overlap(const PointCloud& cloud_i, const PointCloud& cloud_j,
-                                 const Eigen::Matrix4d& T_i_j, double voxel = 0.01,
-                                 double radius = 0.03);
 
 struct RgbdFragment {
     int index = -1;           // k of cloud_bin_<k>
