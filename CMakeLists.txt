@@ -15,7 +15,7 @@ option(GMF_BUILD_BENCH "Build the benchmarks" ON)
 option(GMF_BUILD_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 option(GMF_WITH_TORCH "Build the learned models (LibTorch)" ON)
 option(GMF_BUILD_PYTHON "Build the Python package (pybind11), when pybind11 and Python 3 are found" ON)
-option(GMF_UNITY_BUILD "Compile the torch sources and torch tests in unity batches of 8" ON)
+option(GMF_UNITY_BUILD "Compile the torch sources and torch tests as one unity TU per folder" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nanoflann REQUIRED)

@@ -18,10 +18,24 @@ set_target_properties(gmf_torch PROPERTIES EXPORT_NAME torch POSITION_INDEPENDEN
 target_link_libraries(gmf_torch PUBLIC gmf_core ${TORCH_LIBRARIES})
 # PRIVATE + REUSE_FROM builds one .gch (a PUBLIC PCH is rebuilt for every consumer).
 target_precompile_headers(gmf_torch PRIVATE <torch/torch.h>)
-# The torch headers, not our code, dominate each TU's cost, so the sources are compiled as unity
-# batches of 8: one concept per file stays, the compiler runs a few times. File-local helpers in
-# anonymous namespaces must therefore have names unique across src/gmf/models and training.
-set_target_properties(gmf_torch PROPERTIES UNITY_BUILD ${GMF_UNITY_BUILD} UNITY_BUILD_BATCH_SIZE 8)
+# The torch headers, not our code, dominate each TU's cost, so each folder's sources compile as
+# one unity translation unit: one concept per file stays, the compiler runs a few times (from
+# scratch on 2 cores: 127 s for gmf_torch, against 369 s with one TU per file). A file-local helper
+# needs a name unique among its folder's files only, and a file added elsewhere never regroups it.
+function(gmf_unity_by_folder target)
+  if(NOT GMF_UNITY_BUILD)
+    return()
+  endif()
+  get_target_property(sources ${target} SOURCES)
+  foreach(src IN LISTS sources)
+    get_filename_component(dir "${src}" DIRECTORY)
+    file(RELATIVE_PATH rel "${PROJECT_SOURCE_DIR}" "${dir}")
+    string(MAKE_C_IDENTIFIER "${rel}" group)
+    set_source_files_properties("${src}" PROPERTIES UNITY_GROUP "${group}")
+  endforeach()
+  set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
+endfunction()
+gmf_unity_by_folder(gmf_torch)
 gmf_warnings(gmf_torch)
 
 # Links an executable against gmf_torch and tcmalloc (glibc's fresh mmap per big tensor costs

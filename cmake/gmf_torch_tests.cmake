@@ -18,8 +18,9 @@ add_executable(gmf_torch_tests ${GMF_TORCH_TEST_SOURCES} ${PROJECT_SOURCE_DIR}/t
 target_include_directories(gmf_torch_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(gmf_torch_tests PRIVATE GTest::gtest_main GTest::gmock)
 gmf_link_torch(gmf_torch_tests)
-# Unity batches as for gmf_torch (cmake/gmf_torch.cmake): test helpers need unique names.
-set_target_properties(gmf_torch_tests PROPERTIES UNITY_BUILD ${GMF_UNITY_BUILD} UNITY_BUILD_BATCH_SIZE 8)
+# One unity TU per folder, as gmf_torch (cmake/gmf_torch.cmake): a file-local helper's name is
+# unique among its folder's test files.
+gmf_unity_by_folder(gmf_torch_tests)
 target_compile_definitions(gmf_torch_tests PRIVATE
   GMF_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
   GMF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
