@@ -7,6 +7,7 @@
 #include "gmf/training/augment.hpp"
 #include "gmf/training/batch.hpp"
 #include "gmf/training/checkpoint.hpp"
+#include "gmf/training/data_parallel.hpp"
 #include "gmf/training/encoder_init.hpp"
 #include "gmf/training/hard_negatives.hpp"
 #include "gmf/training/image_cache.hpp"
