@@ -73,7 +73,8 @@ if(GMF_BUILD_BENCH)
     ${PROJECT_SOURCE_DIR}/bench/torch/table_mode.cpp
     ${PROJECT_SOURCE_DIR}/bench/torch/compare_mode.cpp
     ${PROJECT_SOURCE_DIR}/bench/torch/breakdown_mode.cpp
-    ${PROJECT_SOURCE_DIR}/bench/torch/gmf_timing_mode.cpp)
+    ${PROJECT_SOURCE_DIR}/bench/torch/gmf_timing_mode.cpp
+    ${PROJECT_SOURCE_DIR}/bench/torch/fusion_parts_mode.cpp)
   target_link_libraries(gmf_torch_bench PRIVATE benchmark::benchmark nlohmann_json::nlohmann_json)
   gmf_link_torch(gmf_torch_bench)
   target_compile_definitions(gmf_torch_bench PRIVATE GMF_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")

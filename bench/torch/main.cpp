@@ -20,6 +20,9 @@
 //       GMF's cost like the paper's Table 1 (issue 4 item 8): the image encoder, Fusion-1, one
 //       LCPE, one Fusion-2, PointDSC's feature network and the full forward with and without GMF,
 //       two 160×120 images, wall ms (medians).
+//   gmf_torch_bench --fusion-parts[=1000,5000] [--repetitions=15]
+//       one Fusion-2 layer, whole and part by part (LCPE, attention, the feed-forward's GEMMs and
+//       GEGLU), and the feed-forward's GEMMs in bfloat16 with their error, wall ms (medians).
 //   gmf_torch_bench [--benchmark_* flags]   plain Google Benchmark (infer/<model>/n:<N>,
 //                                           train/<model>/batch:<B>/n:<N>, B × N = 16 × 1000
 //                                           or 4 × 500).
@@ -42,6 +45,12 @@ int main(int argc, char** argv) {
         if (sizes.empty()) sizes = "1000,5000";
         return run_gmf_timing(parse_sizes(sizes),
                               std::stoi(flag_value(argc, argv, "repetitions", "5")));
+    }
+    if (has_flag(argc, argv, "fusion-parts")) {
+        std::string sizes = flag_value(argc, argv, "fusion-parts", "1000,5000");
+        if (sizes.empty()) sizes = "1000,5000";
+        return run_fusion_parts(parse_sizes(sizes),
+                                std::stoi(flag_value(argc, argv, "repetitions", "15")));
     }
     if (has_flag(argc, argv, "breakdown")) {
         return run_breakdown(std::stoll(flag_value(argc, argv, "breakdown", "5000")),

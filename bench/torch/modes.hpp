@@ -18,5 +18,7 @@ int run_compare(const std::string& path);
 int run_breakdown(int64_t n, int repetitions);
 // gmf_timing_mode.cpp: --gmf-timing[=SIZES].
 int run_gmf_timing(const std::vector<int64_t>& sizes, int repetitions);
+// fusion_parts_mode.cpp: --fusion-parts[=SIZES].
+int run_fusion_parts(const std::vector<int64_t>& sizes, int repetitions);
 
 }  // namespace gmf::bench
