@@ -62,7 +62,8 @@ void bind_learned_method(pipeline::RegisterOptions& options, LearnedFlags& flags
                               options.method +
                               " (every learned method's final selection: --selection pure)");
     }
-    if (flags.regnet_solver != models::RegNet3DSolver::kRegression && options.method != "3dregnet") {
+    if (flags.regnet_solver != models::RegNet3DSolver::kRegression &&
+        options.method != "3dregnet") {
         throw InvalidArgument("--regnet-solver " + models::name_of(flags.regnet_solver) +
                               ": only 3dregnet has a choice of solver, not " + options.method);
     }

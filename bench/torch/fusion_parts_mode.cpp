@@ -72,8 +72,10 @@ int run_fusion_parts(const std::vector<int64_t>& sizes, int repetitions) {
         const double t_ff2 =
             median_wall_ms([&] { torch::linear(gated, ff2.weight, ff2.bias); }, repetitions);
         // bfloat16 GEMMs, the conversions of their inputs and outputs included.
-        const torch::Tensor w1 = ff1.weight.to(torch::kBFloat16), b1 = ff1.bias.to(torch::kBFloat16);
-        const torch::Tensor w2 = ff2.weight.to(torch::kBFloat16), b2 = ff2.bias.to(torch::kBFloat16);
+        const torch::Tensor w1 = ff1.weight.to(torch::kBFloat16),
+                            b1 = ff1.bias.to(torch::kBFloat16);
+        const torch::Tensor w2 = ff2.weight.to(torch::kBFloat16),
+                            b2 = ff2.bias.to(torch::kBFloat16);
         const auto bf16_gemm = [](const torch::Tensor& in, const torch::Tensor& w,
                                   const torch::Tensor& b) {
             return torch::linear(in.to(torch::kBFloat16), w, b).to(torch::kFloat32);

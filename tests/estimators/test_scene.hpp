@@ -184,8 +184,9 @@ inline double translation_error_m(const Eigen::Matrix4d& T, const Eigen::Matrix4
 }
 
 // RE < max_deg and TE < max_m, with both errors in the message when not.
-inline ::testing::AssertionResult near_transform(const Eigen::Matrix4d& T, const Eigen::Matrix4d& T_gt,
-                                                 double max_deg, double max_m) {
+inline ::testing::AssertionResult near_transform(const Eigen::Matrix4d& T,
+                                                 const Eigen::Matrix4d& T_gt, double max_deg,
+                                                 double max_m) {
     const double re = rotation_error_deg(T, T_gt), te = translation_error_m(T, T_gt);
     if (re < max_deg && te < max_m) return ::testing::AssertionSuccess();
     return ::testing::AssertionFailure() << "RE " << re << " deg (limit " << max_deg << "), TE "

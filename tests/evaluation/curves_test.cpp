@@ -15,7 +15,8 @@ using namespace gmf::evaluation;
 namespace {
 
 PairResult pair(const std::string& scene, double angle_deg, double dt, bool valid = true) {
-    return gmf::test::pair_off_by(scene, angle_deg, dt, valid, Eigen::Vector3d(1, 2, 3).normalized());
+    return gmf::test::pair_off_by(scene, angle_deg, dt, valid,
+                                  Eigen::Vector3d(1, 2, 3).normalized());
 }
 
 // 12 pairs in two scenes, scored by `p`: errors spread over both thresholds, with the edge cases

@@ -70,7 +70,6 @@ fs::path train_variant(const ExperimentOptions& o, const ModelVariant& v, const 
 
 }  // namespace
 
-
 ModelVariant plain_variant(const std::string& backbone) { return {backbone, {}, backbone, {}}; }
 
 ModelVariant gmf_variant(const std::string& backbone) {

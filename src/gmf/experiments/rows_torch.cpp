@@ -18,17 +18,13 @@ pipeline::EvaluateResult evaluate_row(const ExperimentOptions& o, const Experime
     eo.keypoints = o.keypoints;
     eo.detailed_pairs = 1;  // the report draws each row's first pair
     if (!weights.empty()) {
-        pipeline::LearnedEstimatorOptions lo;
-        lo.model = method;
-        lo.weights = weights;
+        // GMF as each checkpoint was trained.
+        pipeline::LearnedEstimatorOptions lo = pipeline::learned_estimator_options(
+            method, weights, eo.registration.ransac, eo.registration.seed, std::nullopt);
         lo.backbone.inference.dgr_safeguard = dgr_safeguard;
         if (method == "3dregnet") lo.backbone.inference.regnet3d_solver = o.regnet_solver;
         lo.safeguard = false;  // the paper's pure rows
-        lo.safeguard_ransac = eo.registration.ransac;
-        lo.safeguard_ransac.seed = eo.registration.seed;
         lo.threads = o.threads;
-        // Only plain state dicts use it; a checkpoint brings the τ it was trained with.
-        lo.backbone.inlier_threshold = eo.registration.ransac.inlier_threshold;
         eo.registration.estimator = pipeline::make_learned_estimator(lo);
     }
     eo.protocol = experiment_protocol(set.benchmark);

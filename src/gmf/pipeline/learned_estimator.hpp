@@ -40,8 +40,9 @@ struct LearnedEstimatorOptions {
     // logits), by the inlier count at τ after a least-squares refit; RegistrationResult::selected
     // says which won. Off is the paper's pure form. Unset = on (what `gmf register` does), except
     // for a dgr with backbone.inference.dgr_safeguard = false: the paper's plain "DGR" asks for
-    // the network's answer alone. `gmf evaluate` and `gmf experiment` set it off, so that their "PointDSC",
-    // "W" and "Wo" rows stay the paper's forms (--selection safeguard reports the other).
+    // the network's answer alone. `gmf evaluate` and `gmf experiment` set it off, so that their
+    // "PointDSC", "W" and "Wo" rows stay the paper's forms (--selection safeguard reports the
+    // other).
     // Separate from DGR's own safeguard above, which runs first when both are on.
     std::optional<bool> safeguard;
     bool safeguard_on() const {
@@ -55,7 +56,7 @@ struct LearnedEstimatorOptions {
     void validate() const;       // throws InvalidArgument naming the field
 };
 
-// What `register` and `evaluate` (the command line and Python's gmf.register) run for a learned
+// What `register`, `evaluate` and `experiment` (and Python's gmf.register) run for a learned
 // `model` with these weights: the selection's guided RANSAC takes the registration's RANSAC
 // settings and seed, and τ of a plain state dict (a checkpoint brings its own) is the RANSAC
 // inlier threshold. `gmf`: nullopt takes GMF as the checkpoint was trained; true / false

@@ -191,15 +191,16 @@ nlohmann::json TrainOptions::to_json() const {
         {"init_weights", init_weights.string()},
         {"progress", progress},
     };
-    const nlohmann::json variants = {{"texture_concat", models::name_of(backbone.texture_concat)},
-                                     {"gmf_lcpe_order", models::name_of(backbone.gmf_lcpe_order)},
-                                     {"gmf_pixel_pe", backbone.gmf_pixel_pe},
-                                     {"graph_features", backbone.graph_features},
-                                     {"min_inlier_ratio", min_inlier_ratio},
-                                     {"hard_negative_weight", losses.hard_negative},
-                                     {"image_encoder_weights", image_encoder_weights.string()},
-                                     {"freeze_image_encoder", freeze_image_encoder},
-                                     {"regnet3d_solver", models::name_of(backbone.inference.regnet3d_solver)}};
+    const nlohmann::json variants = {
+        {"texture_concat", models::name_of(backbone.texture_concat)},
+        {"gmf_lcpe_order", models::name_of(backbone.gmf_lcpe_order)},
+        {"gmf_pixel_pe", backbone.gmf_pixel_pe},
+        {"graph_features", backbone.graph_features},
+        {"min_inlier_ratio", min_inlier_ratio},
+        {"hard_negative_weight", losses.hard_negative},
+        {"image_encoder_weights", image_encoder_weights.string()},
+        {"freeze_image_encoder", freeze_image_encoder},
+        {"regnet3d_solver", models::name_of(backbone.inference.regnet3d_solver)}};
     for (const auto& [key, def] : train_option_variant_defaults()) {
         if (variants[key] != def) j[key] = variants[key];
     }
